@@ -1,0 +1,30 @@
+# The project's one entry point. On a fresh clone: `make demo` or `make test`.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test validate build fmus ssp bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+fmus: $(STAMP)
+	$(PY) -m fmus.build
+
+build: fmus
+
+test: build
+	$(PY) -m pytest -q
+
+demo: build
+	$(PY) -m fmus.demo
+
+validate: build
+	$(PY) -m pytest -q -m slow
+
+clean:
+	rm -rf build out

@@ -1,0 +1,94 @@
+"""The ADCS flight-software FMU's connectors and parameters (defaults: CONASAT, seed 001).
+
+Inputs are the sensor FMU's outputs under the same names plus telecommands; the actuator
+outputs feed the plant's inputs under the same names. Modes (Integer): 0 STANDBY,
+1 ACQUISITION (safe: magnetic only), 2 NOMINAL (MEKF + wheels), 3 TWO_AXIS (wheels on
+body x and y only). `mode_request` = -1 leaves the automatic mode logic in charge.
+"""
+from ..common.interface import Interface, inp, out, param
+
+MAX_WHEELS = 4
+_WHEEL_AXES = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.57735026918962573,) * 3)
+
+ADCS_FSW = Interface(
+    "AdcsFsw",
+    "CubeSat ADCS flight software: sun vector, TRIAD/QUEST, MEKF with gyro-bias estimation, "
+    "B-dot, magnetic PD pointing, wheel PID with momentum dumping, two-axis control of an "
+    "underactuated spacecraft, and the operating-mode state machine",
+    [
+        param("epoch_utc", "2026-03-20T00:00:00Z", "", "Epoch of simulation time 0, UTC, ISO 8601", "String"),
+        param("fsw_period", 0.1, "s", "Control and estimation cycle"),
+        # ---- spacecraft knowledge
+        param("J_B", ((0.0547, 0.0, 0.0), (0.0, 0.0519, 0.0), (0.0, 0.0, 0.0574)), "kg.m2", "Inertia known on board, body axes"),
+        param("n_wheels", 3, "", "Number of reaction wheels fitted (0 to 4)", "Integer"),
+        param("wheel_axis_B", _WHEEL_AXES, "", "Unit spin axis of each wheel, body axes"),
+        param("wheel_J", (1.88e-5,) * 4, "kg.m2", "Spin inertia of each wheel rotor"),
+        param("wheel_torque_max", (0.625e-3,) * 4, "N.m", "Torque limit of each wheel"),
+        param("wheel_h_max", (0.0118,) * 4, "N.m.s", "Momentum limit of each wheel"),
+        param("mtq_dipole_max", (0.07,) * 3, "A.m2", "Magnetorquer dipole limit per axis"),
+        # ---- onboard reference models
+        param("field_model", 0, "", "Onboard field model: 0 = IGRF, 1 = tilted dipole", "Integer"),
+        param("igrf_degree", 8, "", "Onboard IGRF truncation degree (lower than the plant's truth)", "Integer"),
+        # ---- attitude determination
+        param("attitude_method", 0, "", "Single-frame attitude: 0 = TRIAD, 1 = QUEST", "Integer"),
+        param("triad_primary", 0, "", "Vector trusted more: 0 = sun, 1 = magnetic field", "Integer"),
+        param("quest_sigma_sun_deg", 1.0, "deg", "Sun-vector accuracy used for the QUEST weights"),
+        param("quest_sigma_mag_deg", 2.0, "deg", "Field-direction accuracy used for the QUEST weights"),
+        param("css_min_current", 0.1, "", "Sum of sun-sensor currents below which the sun is not seen (eclipse)"),
+        param("mekf_R", 1e-4, "", "MEKF measurement variance of each quaternion component (seed 001)"),
+        param("mekf_P0_q", 0.0025, "", "Initial attitude variance (quaternion component, seed 001)"),
+        param("mekf_P0_b", 0.001, "rad2/s2", "Initial gyro-bias variance (seed 001)"),
+        param("mekf_Q_q", 1e-4, "", "Attitude process noise per second (quaternion component, seed 001)"),
+        param("mekf_Q_b", 1e-10, "rad2/s2", "Gyro-bias process noise per second (seed 001)"),
+        param("mekf_converged_deg", 2.0, "deg", "3-sigma attitude uncertainty below which the filter counts as converged"),
+        param("fd_dtheta_deg", 0.6, "deg", "Rotation angle spanned by the safe-mode finite-difference rate (eq. 29)"),
+        # ---- control laws
+        param("bdot_gain", 5.0, "A.m2.s/T", "B-dot gain kd in m = -kd dB/dt / |B| (eqs. 31-32)"),
+        param("mag_kp", 0.0008, "N.m/rad", "Magnetic PD proportional gain (eq. 30, seed value)"),
+        param("mag_kd", 5.0, "N.m.s/rad", "Magnetic PD derivative gain (eq. 30, seed value as printed)"),
+        param("mag_deadzone_deg", 5.0, "deg", "Attitude error dead zone of the magnetic PD"),
+        param("mag_projection", 0, "", "Dipole from torque: 0 = m = B x u / |B|^2, 1 = seed's B x u / |B|", "Integer"),
+        param("pid_kp", 0.006, "N.m/rad", "Wheel PID proportional gain (eq. 25)"),
+        param("pid_kd", 0.08, "N.m.s/rad", "Wheel PID derivative gain (eq. 25)"),
+        param("pid_ki", 4e-5, "N.m/(rad.s)", "Wheel PID integral gain (eq. 25)"),
+        param("dump_on", True, "", "Magnetic momentum dumping on", "Boolean"),
+        param("dump_threshold", 0.3, "", "Fraction of wheel_h_max above which dumping acts"),
+        param("dump_gain", 0.05, "1/s", "Dumping gain k in m = k (B x h) / |B|^2"),
+        param("target_frame", 0, "", "Pointing target: 0 = orbit frame (seed 001), 2 = LVLH (seed 000)", "Integer"),
+        # ---- operating modes
+        param("mode_initial", 0, "", "Mode at start (0 STANDBY, 1 ACQUISITION, 2 NOMINAL, 3 TWO_AXIS)", "Integer"),
+        param("separation_delay", 10.0, "s", "Time in STANDBY before ACQUISITION"),
+        param("acq_rate_threshold_rpm", 1.0, "rpm", "Each body rate below this for NOMINAL (seed 001)"),
+        param("acq_persistence", 300.0, "s", "Time the rate and filter conditions must hold before NOMINAL"),
+        param("safe_error_deg", 30.0, "deg", "Pointing error that, held for safe_persistence, sends NOMINAL to SAFE"),
+        param("safe_persistence", 120.0, "s", "Persistence of a NOMINAL fault before SAFE"),
+        # ---- inputs: measurements
+        inp("gyro_w_B", (0.0,) * 3, "rad/s", "Measured body rate"),
+        inp("mag_B_B", (0.0,) * 3, "T", "Measured geomagnetic field, body axes"),
+        inp("css_I", (0.0,) * 6, "", "Normalised sun-sensor currents"),
+        inp("gnss_r_I", (7008137.0, 0.0, 0.0), "m", "Measured position, inertial"),
+        inp("gnss_v_I", (0.0, 7541.0, 0.0), "m/s", "Measured velocity, inertial"),
+        inp("gnss_valid", True, "", "A GNSS fix is available", "Boolean"),
+        inp("tach_w_wheel", (0.0,) * MAX_WHEELS, "rad/s", "Measured wheel speeds"),
+        inp("st_q_BI", (0.0, 0.0, 0.0, 1.0), "", "Star-tracker attitude"),
+        inp("st_valid", False, "", "The star-tracker attitude is valid", "Boolean"),
+        # ---- inputs: telecommands
+        inp("mode_request", -1, "", "Commanded mode, -1 = automatic", "Integer"),
+        inp("wheel_failed_tc", (False,) * MAX_WHEELS, "", "Telecommand: wheel k has failed", "Boolean"),
+        # ---- outputs: actuator commands
+        out("tau_w_cmd", (0.0,) * MAX_WHEELS, "N.m", "Motor torque command on each wheel (the body feels -tau)"),
+        out("m_cmd_B", (0.0,) * 3, "A.m2", "Magnetorquer dipole command, body axes"),
+        # ---- outputs: evaluation
+        out("mode", 0, "", "Operating mode", "Integer"),
+        out("q_BI_est", (0.0, 0.0, 0.0, 1.0), "", "Estimated attitude relative to inertial"),
+        out("w_BI_B_est", (0.0,) * 3, "rad/s", "Estimated body rate (gyro minus bias, or finite difference in safe mode)"),
+        out("gyro_bias_est", (0.0,) * 3, "rad/s", "Estimated gyro bias"),
+        out("att_err_euler123", (0.0,) * 3, "rad", "Estimated attitude error, 1-2-3 Euler angles w.r.t. the target frame"),
+        out("P_att_diag", (0.0,) * 3, "rad2", "MEKF attitude-error covariance diagonal"),
+        out("P_bias_diag", (0.0,) * 3, "rad2/s2", "MEKF gyro-bias covariance diagonal"),
+        out("sun_B_est", (0.0,) * 3, "", "Sun unit vector from the six currents, body axes"),
+        out("sun_valid", False, "", "The sun vector is valid", "Boolean"),
+        out("eclipse", False, "", "Eclipse detected from the sun sensors", "Boolean"),
+        out("filter_converged", False, "", "The MEKF has converged", "Boolean"),
+    ],
+)
