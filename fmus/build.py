@@ -64,7 +64,13 @@ def _stage(model_identifier: str, folder: str, digest: str, stage: Path) -> tupl
     for d in [pkg, *[x for x in pkg.rglob("*") if x.is_dir()]]:
         (d / "__init__.py").touch()
     script = stage / f"{pkg.name}_slave.py"
-    script.write_text(f"from {pkg.name}.{folder}.fmu import {model_identifier}  # noqa: F401\n")
+    # pythonfmu 0.7.0's binary crashes on a second instance unless the slave class in the
+    # script defines __init__ itself (it mishandles an inherited one): keep this shape.
+    script.write_text(
+        f"from {pkg.name}.{folder}.fmu import {model_identifier} as _Slave\n\n\n"
+        f"class {model_identifier}(_Slave):\n"
+        f"    def __init__(self, **kwargs):\n"
+        f"        super().__init__(**kwargs)\n")
     return script, pkg
 
 

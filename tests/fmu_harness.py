@@ -1,0 +1,128 @@
+"""Drive one FMU alone through fmpy with prescribed inputs, as the tests do.
+
+    with FmuRunner("Plant", {"J_B[1,1]": 0.06}) as fmu:
+        fmu.set({"tau_w_cmd[1]": 1e-4})
+        fmu.step(0.1)
+        w = fmu.get_vec("w_BI_B")
+
+Status codes: fmpy raises FMICallException with `.status` (3 error, 4 fatal); `messages`
+holds every log line the FMU sent, for checking that an error names its cause.
+"""
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+from pathlib import Path
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, calloc, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free
+from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.logging import addLoggerProxy
+
+ROOT = Path(__file__).resolve().parent.parent
+FMU_DIR = ROOT / "build" / "fmus"
+
+_extracted: dict[str, str] = {}
+
+
+def fmu_path(name: str) -> Path:
+    p = FMU_DIR / f"{name}.fmu"
+    if not p.exists():
+        raise FileNotFoundError(f"{p} is missing: run `make build` first")
+    return p
+
+
+def _unzipdir(path: Path) -> str:
+    key = str(path)
+    if key not in _extracted:
+        _extracted[key] = extract(str(path), tempfile.mkdtemp(prefix="fmu_test_"))
+    return _extracted[key]
+
+
+class FmuRunner:
+    """One instance of an FMU, initialised with `params`, stepping from `start_time`."""
+
+    def __init__(self, name_or_path, params: dict | None = None, start_time: float = 0.0,
+                 inputs: dict | None = None, instance_name: str = "instance"):
+        path = Path(name_or_path) if str(name_or_path).endswith(".fmu") else fmu_path(name_or_path)
+        self.md = read_model_description(str(path))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.messages: list[str] = []
+        self.statuses: list[int] = []
+
+        def logger(component, instance, status, category, message):
+            self.messages.append(message.decode(errors="replace"))
+            self.statuses.append(status)
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(cb))
+        self._callbacks = cb  # keep the ctypes callbacks alive as long as the instance
+
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=_unzipdir(path),
+                               modelIdentifier=self.md.coSimulation.modelIdentifier,
+                               instanceName=instance_name)
+        self.slave.instantiate(loggingOn=True, callbacks=cb)
+        self.time = start_time
+        self.slave.setupExperiment(startTime=start_time)
+        self.slave.enterInitializationMode()
+        self.set(params or {})
+        self.set(inputs or {})
+        self.slave.exitInitializationMode()
+
+    # ------------------------------------------------------------------ values by name
+    def set(self, values: dict):
+        for name, value in values.items():
+            v = self.vars[name]
+            if v.type == "Real":
+                self.slave.setReal([v.valueReference], [float(value)])
+            elif v.type == "Integer":
+                self.slave.setInteger([v.valueReference], [int(value)])
+            elif v.type == "Boolean":
+                self.slave.setBoolean([v.valueReference], [bool(value)])
+            else:
+                self.slave.setString([v.valueReference], [str(value)])
+
+    def get(self, name: str):
+        v = self.vars[name]
+        getter = {"Real": self.slave.getReal, "Integer": self.slave.getInteger,
+                  "Boolean": self.slave.getBoolean, "String": self.slave.getString}[v.type]
+        return getter([v.valueReference])[0]
+
+    def get_vec(self, base: str) -> list:
+        names = sorted((n for n in self.vars if n.startswith(base + "[")),
+                       key=lambda n: [int(i) for i in n[len(base) + 1:-1].split(",")])
+        return [self.get(n) for n in names]
+
+    def set_vec(self, base: str, values):
+        self.set({f"{base}[{k + 1}]": x for k, x in enumerate(values)})
+
+    def step(self, h: float):
+        self.slave.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        self.time += h
+
+    def close(self):
+        try:
+            self.slave.terminate()
+        finally:
+            self.slave.freeInstance()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        try:
+            self.close()
+        except Exception:  # an FMU in an error state may refuse terminate; free it anyway
+            pass
+
+
+def copy_fmu(name: str, dest: Path) -> Path:
+    dst = Path(dest) / f"{name}.fmu"
+    shutil.copyfile(fmu_path(name), dst)
+    return dst
+
+
