@@ -16,6 +16,7 @@ import tempfile
 from pathlib import Path
 
 from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, calloc, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.logging import addLoggerProxy
@@ -67,11 +68,17 @@ class FmuRunner:
                                instanceName=instance_name)
         self.slave.instantiate(loggingOn=True, callbacks=cb)
         self.time = start_time
-        self.slave.setupExperiment(startTime=start_time)
-        self.slave.enterInitializationMode()
-        self.set(params or {})
-        self.set(inputs or {})
-        self.slave.exitInitializationMode()
+        self.failed = 0  # status of a failed call: after fmi2Fatal no further call is allowed
+        try:
+            self.slave.setupExperiment(startTime=start_time)
+            self.slave.enterInitializationMode()
+            self.set(params or {})
+            self.set(inputs or {})
+            self.slave.exitInitializationMode()
+        except FMICallException as err:
+            self.failed = err.status
+            self.close()
+            raise
 
     # ------------------------------------------------------------------ values by name
     def set(self, values: dict):
@@ -101,23 +108,28 @@ class FmuRunner:
         self.set({f"{base}[{k + 1}]": x for k, x in enumerate(values)})
 
     def step(self, h: float):
-        self.slave.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        try:
+            self.slave.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        except FMICallException as err:
+            self.failed = err.status
+            raise
         self.time += h
 
     def close(self):
-        try:
-            self.slave.terminate()
-        finally:
-            self.slave.freeInstance()
+        """Terminate and free; after fmi2Fatal FMI 2.0 allows no call, not even
+        fmi2FreeInstance (pythonfmu's binary crashes on it), so leave it to process exit."""
+        if self.failed == 4 or self.slave is None:
+            return
+        slave, self.slave = self.slave, None
+        if not self.failed:
+            slave.terminate()
+        slave.freeInstance()
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
-        try:
-            self.close()
-        except Exception:  # an FMU in an error state may refuse terminate; free it anyway
-            pass
+        self.close()
 
 
 def copy_fmu(name: str, dest: Path) -> Path:

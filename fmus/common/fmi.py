@@ -76,7 +76,9 @@ def model_description(interface: Interface, model_identifier: str, guid: str, da
             raise ValueError(f"{interface.model_name}: unit {name!r} missing from fmus.common.fmi.UNITS")
         base = UNITS[name]
         u = SubElement(units, "Unit", {"name": name})
-        SubElement(u, "BaseUnit", {k: _num(base[k]) for k in _BASE_ORDER if k in base})
+        # FMI 2.0 exponents are integers: a unit such as rad/sqrt(s) is declared by name only
+        if all(float(base[k]).is_integer() for k in base if k not in ("factor", "offset")):
+            SubElement(u, "BaseUnit", {k: _num(base[k]) for k in _BASE_ORDER if k in base})
     cats = SubElement(root, "LogCategories")
     for cat, text in Fmi2Slave.log_categories.items():
         SubElement(cats, "Category", {"name": cat, "description": text})

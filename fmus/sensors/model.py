@@ -1,0 +1,70 @@
+"""The sensor suite's model core: six sampled sensors fed by the plant's truth.
+
+Each sensor samples at its own instants t0 + k T (sensor.py), holds its output between
+samples, and draws its noise from its own stream spawned from `seed` (noise.py). The
+equations are in the sensor modules and README.md. Delays: a step from t to t + h takes
+the instants in [t, t + h) with the inputs held at their values at t, so a sample taken at
+an instant that is a communication point uses the truth at that very instant.
+"""
+from __future__ import annotations
+
+from ..common.interface import InputError
+from . import checks, noise
+from .gnss import Gnss
+from .gyro import Gyro
+from .magnetometer import Magnetometer
+from .sensor import check_fault
+from .star_tracker import StarTracker
+from .sun_sensors import SunSensors
+from .tachometer import Tachometers
+
+_FAULT_INPUTS = ("gyro_fault", "mag_fault", "css_fault", "gnss_fault", "tach_fault", "st_fault")
+
+
+class SensorsModel:
+    def __init__(self, params: dict, t0: float, inputs: dict):
+        gens = noise.spawn_generators(checks.seed(params))
+        self.gyro = Gyro(params, t0, gens)
+        self.mag = Magnetometer(params, t0, gens)
+        self.css = SunSensors(params, t0, gens)
+        self.gnss = Gnss(params, t0, gens)
+        self.tach = Tachometers(params, t0, gens)
+        self.st = StarTracker(params, t0, gens)
+        self.sensors = [self.gyro, self.mag, self.css, self.gnss, self.tach]
+        if self.st.on:
+            self.sensors.append(self.st)
+        self._check(inputs)
+        # the outputs at t0 preview sample 0 with the initial inputs; the first step takes
+        # sample 0 again (same noise row) with the inputs at t0
+        for s in self.sensors:
+            s.update(0, inputs, inputs[s.fault_input])
+
+    def outputs(self) -> dict:
+        g = self.gnss
+        return {"gyro_w_B": self.gyro.out, "mag_B_B": self.mag.out, "css_I": self.css.out,
+                "gnss_r_I": g.out[0], "gnss_v_I": g.out[1], "gnss_valid": g.valid,
+                "tach_w_wheel": self.tach.out, "st_q_BI": self.st.out, "st_valid": self.st.valid}
+
+    def step(self, t: float, h: float, inputs: dict) -> dict:
+        self._check(inputs)
+        t_end = t + h
+        for s in self.sensors:
+            k = s.last_sample(t_end)
+            if k >= 0:
+                s.update(k, inputs, inputs[s.fault_input])
+        return self.outputs()
+
+    def _check(self, u: dict):
+        """Domain checks beyond finiteness (which the FMI adapter checks for every Real)."""
+        for name in _FAULT_INPUTS:
+            check_fault(name, u[name])
+        s = u["sun_B"]
+        if abs(s[0] * s[0] + s[1] * s[1] + s[2] * s[2] - 1.0) > 2.0 * checks.UNIT_TOL:
+            raise InputError("sun_B", s, f"a unit vector (| |s| - 1 | <= {checks.UNIT_TOL:g})")
+        a = u["illumination"]
+        if not 0.0 <= a <= 1.0:
+            raise InputError("illumination", a, "in [0, 1]")
+        if self.st.on:
+            q = u["q_BI"]
+            if abs(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] - 1.0) > 2.0 * checks.UNIT_TOL:
+                raise InputError("q_BI", q, f"a unit quaternion (| |q| - 1 | <= {checks.UNIT_TOL:g})")
