@@ -1,0 +1,286 @@
+"""Quaternion and gyro-bias Kalman filter with reduced 6x6 covariance (seed 001 sec. 3, eqs. 8-20,
+after Lefferts, Markley & Shuster 1982).
+
+State x = (q, b): q = q_BI (scalar last), b the gyro bias (rad/s); the gyro reads
+w~ = w + b + v (eq. 6) and the rate estimate is w^ = w~ - b^ (eq. 13).
+
+Propagation over dt with w^ held (eqs. 10-11): q- = Phi_q(w^) q^ with
+    Phi_q = cos(|w|dt/2) I4 + sin(|w|dt/2)/|w| Omega(w),  Omega = [[-[w x], w], [-w^T, 0]],
+which equals phi (x) q^ with phi = (sin(|w|dt/2) w/|w|, cos(|w|dt/2)); b- = b^.
+
+Reduced covariance (eqs. 14-16). The 7x7 covariance is replaced by P^r = S^T P S with
+S = blockdiag(Xi(q), I3) and
+    Xi(q) = [[eta I3 + [e x]], [-e^T]]          (4x3; the last row is (-e1, -e2, -e3)),
+the standard form. The seed prints the last row as (e1, -e2, -e3), a sign misprint: only the
+standard form satisfies Xi^T q = 0 and Xi^T Xi = I3, which eqs. 14-20 rely on.
+Xi(q) a = (a, 0) (x) q, so the reduced attitude state is the vector part de of the body-frame
+error quaternion dq = q_true (x) q^-1 (small-angle error dtheta = 2 de). This module keeps
+P^r in the seed's units (quaternion components) as three 3x3 blocks
+    P^r = [[A, B], [B^T, D]],  A = cov(de), B = cov(de, db), D = cov(db).
+
+Covariance propagation (eqs. 17-19). For unit quaternions Lambda = Xi^T(q-) Phi_q Xi(q^) is the
+rotation C(phi) = exp(-[w x] dt), and
+    K* = -1/2 int_0^dt Lambda = -1/2 [dt I - (1 - cos th)/|w|^2 [w x] + (th - sin th)/|w|^3 [w x]^2],
+th = |w| dt (closed form; series for small th). These follow from the error dynamics
+de_dot = -[w^ x] de - db/2 - v/2. The seed's Q is a spectral density (per second), diagonal
+Q_q on the four quaternion components and Q_b on the bias; reduced, Q^r = S^T Q S =
+blockdiag(Q_q I3, Q_b I3), and the integral of eq. 17 is (to first order in th for the tiny
+bias-noise cross terms)
+    Qd = [[(Q_q dt + Q_b dt^3/12) I, -Q_b dt^2/4 I], [-Q_b dt^2/4 I, Q_b dt I]].
+
+Measurement update (eqs. 12, 20) with a TRIAD/QUEST quaternion q~, H = [I4 0], R = r I4.
+Because [Xi(q-), q-] is an orthogonal 4x4 matrix, the 4-dimensional update with
+H~ = H S(q-) = [Xi(q-), 0] and an isotropic R is exactly the 3-dimensional update with
+    z = Xi^T(q-) q~ = vector part of q~ (x) q-^-1,   H3 = [I3 0],   R3 = r I3:
+    W = (A + R3)^-1,  de^ = A W z,  db^ = B^T W z,
+    A+ = R3 W A,  B+ = R3 W B,  D+ = D - B^T W B        (= (I - K H) P, cancellation-free).
+The state update of eq. 12, q^ = q- + Xi(q-) de^, is exactly (de^, 1) (x) q-: renormalised, it is
+the multiplicative (reset) update used here; b^ = b- + db^. q~ and -q~ are one attitude: the
+sign giving a non-negative scalar part of q~ (x) q-^-1 is used.
+
+Units: a quaternion-component variance s maps to an attitude-angle variance 4 s (dtheta = 2 de):
+seed P0 = 0.0025 is a 1-sigma error of 0.1 rad (5.7 deg) per axis, R = 1e-4 one of 0.02 rad
+(1.15 deg), Q_q = 1e-4 /s an angle random walk of 0.02 rad/sqrt(s). A gyro with white noise
+sigma_v per sample at period T corresponds to Q_q = sigma_v^2 T / 4.
+
+Everything per step is plain Python floats (3x3 blocks as flat row-major 9-tuples).
+"""
+from __future__ import annotations
+
+import math
+
+_SERIES_TH = 0.1  # below this th = |w| dt the (th - sin th) term uses its Taylor series
+
+
+def _diag3(x, name):
+    """Flat 3x3 diagonal from a scalar or a 3-sequence of variances (all >= 0)."""
+    v = (float(x),) * 3 if isinstance(x, (int, float)) else tuple(float(e) for e in x)
+    if len(v) != 3 or not all(e >= 0.0 and math.isfinite(e) for e in v):
+        raise ValueError(f"{name} must be a non-negative variance or three of them, got {x!r}")
+    return (v[0], 0.0, 0.0, 0.0, v[1], 0.0, 0.0, 0.0, v[2])
+
+
+def _mm(a, b):
+    """a @ b, flat 3x3."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
+    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
+            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
+            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
+
+
+def _tm(a, b):
+    """a^T @ b, flat 3x3."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
+    return (a0 * b0 + a3 * b3 + a6 * b6, a0 * b1 + a3 * b4 + a6 * b7, a0 * b2 + a3 * b5 + a6 * b8,
+            a1 * b0 + a4 * b3 + a7 * b6, a1 * b1 + a4 * b4 + a7 * b7, a1 * b2 + a4 * b5 + a7 * b8,
+            a2 * b0 + a5 * b3 + a8 * b6, a2 * b1 + a5 * b4 + a8 * b7, a2 * b2 + a5 * b5 + a8 * b8)
+
+
+def _sym_mt(a, b):
+    """Symmetric part of a @ b^T when it is known to be symmetric: upper triangle, mirrored."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
+    x01 = a0 * b3 + a1 * b4 + a2 * b5
+    x02 = a0 * b6 + a1 * b7 + a2 * b8
+    x12 = a3 * b6 + a4 * b7 + a5 * b8
+    return (a0 * b0 + a1 * b1 + a2 * b2, x01, x02,
+            x01, a3 * b3 + a4 * b4 + a5 * b5, x12,
+            x02, x12, a6 * b6 + a7 * b7 + a8 * b8)
+
+
+def _sym_gk(g, k, m):
+    """g @ k^T + k @ m^T, known symmetric: upper triangle, mirrored."""
+    g0, g1, g2, g3, g4, g5, g6, g7, g8 = g
+    k0, k1, k2, k3, k4, k5, k6, k7, k8 = k
+    m0, m1, m2, m3, m4, m5, m6, m7, m8 = m
+    x01 = g0 * k3 + g1 * k4 + g2 * k5 + k0 * m3 + k1 * m4 + k2 * m5
+    x02 = g0 * k6 + g1 * k7 + g2 * k8 + k0 * m6 + k1 * m7 + k2 * m8
+    x12 = g3 * k6 + g4 * k7 + g5 * k8 + k3 * m6 + k4 * m7 + k5 * m8
+    return (g0 * k0 + g1 * k1 + g2 * k2 + k0 * m0 + k1 * m1 + k2 * m2, x01, x02,
+            x01, g3 * k3 + g4 * k4 + g5 * k5 + k3 * m3 + k4 * m4 + k5 * m5, x12,
+            x02, x12, g6 * k6 + g7 * k7 + g8 * k8 + k6 * m6 + k7 * m7 + k8 * m8)
+
+
+def _inv_sym(s):
+    """Inverse of a symmetric positive-definite flat 3x3 by cofactors."""
+    s0, s1, s2, _, s4, s5, _, _, s8 = s
+    c0 = s4 * s8 - s5 * s5
+    c1 = s2 * s5 - s1 * s8
+    c2 = s1 * s5 - s2 * s4
+    c4 = s0 * s8 - s2 * s2
+    c5 = s1 * s2 - s0 * s5
+    c8 = s0 * s4 - s1 * s1
+    f = 1.0 / (s0 * c0 + s1 * c1 + s2 * c2)
+    return (c0 * f, c1 * f, c2 * f, c1 * f, c4 * f, c5 * f, c2 * f, c5 * f, c8 * f)
+
+
+def _sym(a):
+    """(a + a^T) / 2, flat 3x3."""
+    x01 = 0.5 * (a[1] + a[3])
+    x02 = 0.5 * (a[2] + a[6])
+    x12 = 0.5 * (a[5] + a[7])
+    return (a[0], x01, x02, x01, a[4], x12, x02, x12, a[8])
+
+
+class Mekf:
+    """Seed-001 attitude and gyro-bias filter; defaults are the seed's tuning (sec. 3.3).
+
+    q0: initial q_BI (scalar last); bias0: initial bias (rad/s). P0_q, Q_q, R: variances of a
+    quaternion component (Q_q per second); P0_b (rad/s)^2, Q_b (rad/s)^2/s. Each is a scalar
+    or three per-axis values.
+    """
+
+    def __init__(self, q0=(0.0, 0.0, 0.0, 1.0), bias0=(0.0, 0.0, 0.0), P0_q=0.0025, P0_b=0.001,
+                 Q_q=1e-4, Q_b=1e-10, R=1e-4):
+        n = math.sqrt(sum(x * x for x in q0))
+        if not (n > 0.0 and math.isfinite(n)):
+            raise ValueError(f"q0 must be a non-zero finite quaternion, got {q0!r}")
+        self._q = tuple(float(x) / n for x in q0)
+        self._b = tuple(float(x) for x in bias0)
+        self._A = _diag3(P0_q, "P0_q")
+        self._B = (0.0,) * 9
+        self._D = _diag3(P0_b, "P0_b")
+        qq = _diag3(Q_q, "Q_q")
+        qb = _diag3(Q_b, "Q_b")
+        self._qq = (qq[0], qq[4], qq[8])
+        self._qb = (qb[0], qb[4], qb[8])
+        self._R = _diag3(R, "R")
+        self._w_meas = (0.0, 0.0, 0.0)
+
+    # ------------------------------------------------------------------ propagation
+    def propagate(self, w_meas, dt: float) -> None:
+        """Advance q, b and P^r over dt with the gyro reading w_meas (rad/s) held (eqs. 10-19)."""
+        if not dt > 0.0:
+            raise ValueError(f"dt must be > 0, got {dt!r}")
+        self._w_meas = (float(w_meas[0]), float(w_meas[1]), float(w_meas[2]))
+        bx, by, bz = self._b
+        wx, wy, wz = self._w_meas[0] - bx, self._w_meas[1] - by, self._w_meas[2] - bz
+        wn2 = wx * wx + wy * wy + wz * wz
+        wn = math.sqrt(wn2)
+        th = wn * dt
+        half = 0.5 * th
+        k = math.sin(half) / wn if wn > 0.0 else 0.5 * dt
+        c = math.cos(half)
+        # increment phi = (k w, c); q- = phi (x) q^ = Phi_q(w) q^ (eq. 11)
+        p1, p2, p3 = k * wx, k * wy, k * wz
+        e1, e2, e3, eta = self._q
+        q = (c * e1 + eta * p1 - (p2 * e3 - p3 * e2),
+             c * e2 + eta * p2 - (p3 * e1 - p1 * e3),
+             c * e3 + eta * p3 - (p1 * e2 - p2 * e1),
+             c * eta - (p1 * e1 + p2 * e2 + p3 * e3))
+        n = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        self._q = (q[0] * n, q[1] * n, q[2] * n, q[3] * n)
+        # Lambda = C(phi) = exp(-[w x] dt)
+        cc = c * c
+        lam = (cc + p1 * p1 - p2 * p2 - p3 * p3, 2.0 * (p1 * p2 + c * p3), 2.0 * (p1 * p3 - c * p2),
+               2.0 * (p1 * p2 - c * p3), cc - p1 * p1 + p2 * p2 - p3 * p3, 2.0 * (p2 * p3 + c * p1),
+               2.0 * (p1 * p3 + c * p2), 2.0 * (p2 * p3 - c * p1), cc - p1 * p1 - p2 * p2 + p3 * p3)
+        # K* = -1/2 [(dt - beta |w|^2) I + beta w w^T - alpha [w x]] (eq. 19, closed form)
+        alpha = 2.0 * k * k  # (1 - cos th) / |w|^2
+        if th < _SERIES_TH:
+            t2 = th * th
+            beta = dt * dt * dt / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0))
+        else:
+            beta = (th - math.sin(th)) / (wn2 * wn)
+        d0 = dt - beta * wn2
+        bxy, bxz, byz = beta * wx * wy, beta * wx * wz, beta * wy * wz
+        ax, ay, az = alpha * wx, alpha * wy, alpha * wz
+        kst = (-0.5 * (d0 + beta * wx * wx), -0.5 * (bxy + az), -0.5 * (bxz - ay),
+               -0.5 * (bxy - az), -0.5 * (d0 + beta * wy * wy), -0.5 * (byz + ax),
+               -0.5 * (bxz + ay), -0.5 * (byz - ax), -0.5 * (d0 + beta * wz * wz))
+        # P- = Phi~ P^ Phi~^T + Qd (eq. 17), blockwise
+        g = _mm(lam, self._B)
+        m = _mm(kst, self._D)
+        m = tuple(x + y for x, y in zip(g, m))
+        a1 = _sym_mt(_mm(lam, self._A), lam)
+        a2 = _sym_gk(g, kst, m)
+        qq, qb = self._qq, self._qb
+        dt2 = dt * dt
+        qa = tuple(qq[i] * dt + qb[i] * dt2 * dt / 12.0 for i in range(3))
+        qc = tuple(-0.25 * qb[i] * dt2 for i in range(3))
+        a = [x + y for x, y in zip(a1, a2)]
+        a[0] += qa[0]; a[4] += qa[1]; a[8] += qa[2]
+        m = list(m)
+        m[0] += qc[0]; m[4] += qc[1]; m[8] += qc[2]
+        dd = list(self._D)
+        dd[0] += qb[0] * dt; dd[4] += qb[1] * dt; dd[8] += qb[2] * dt
+        self._A, self._B, self._D = tuple(a), tuple(m), tuple(dd)
+
+    # ------------------------------------------------------------------ measurement update
+    def update(self, q_meas, R=None) -> None:
+        """Process a measured q_BI (TRIAD/QUEST) (eqs. 12, 20). R: optional 3x3 covariance of
+        the error-quaternion vector part (rows; quaternion units) replacing the constant R."""
+        e1, e2, e3, eta = self._q
+        m1, m2, m3, m4 = q_meas
+        # z = Xi^T(q-) q~ = vector part of q~ (x) q-^-1; sign from its scalar part
+        z1 = eta * m1 - m4 * e1 + (m2 * e3 - m3 * e2)
+        z2 = eta * m2 - m4 * e2 + (m3 * e1 - m1 * e3)
+        z3 = eta * m3 - m4 * e3 + (m1 * e2 - m2 * e1)
+        if m4 * eta + m1 * e1 + m2 * e2 + m3 * e3 < 0.0:
+            z1, z2, z3 = -z1, -z2, -z3
+        r = self._R if R is None else _sym(tuple(float(x) for row in R for x in row))
+        a, b = self._A, self._B
+        w = _inv_sym(tuple(x + y for x, y in zip(a, r)))
+        wa = _mm(w, a)  # = (A W)^T, the attitude gain transposed
+        wb = _mm(w, b)  # = (B^T W)^T, the bias gain transposed
+        # de = (W A)^T z, db = (W B)^T z
+        d1 = wa[0] * z1 + wa[3] * z2 + wa[6] * z3
+        d2 = wa[1] * z1 + wa[4] * z2 + wa[7] * z3
+        d3 = wa[2] * z1 + wa[5] * z2 + wa[8] * z3
+        bx, by, bz = self._b
+        self._b = (bx + wb[0] * z1 + wb[3] * z2 + wb[6] * z3,
+                   by + wb[1] * z1 + wb[4] * z2 + wb[7] * z3,
+                   bz + wb[2] * z1 + wb[5] * z2 + wb[8] * z3)
+        # q^ = normalised (de, 1) (x) q- = q- + Xi(q-) de (eq. 12)
+        q = (e1 + eta * d1 + (e2 * d3 - e3 * d2),
+             e2 + eta * d2 + (e3 * d1 - e1 * d3),
+             e3 + eta * d3 + (e1 * d2 - e2 * d1),
+             eta - (e1 * d1 + e2 * d2 + e3 * d3))
+        n = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        self._q = (q[0] * n, q[1] * n, q[2] * n, q[3] * n)
+        d = self._D
+        bwb = _tm(b, wb)
+        self._A = _sym(_mm(r, wa))
+        self._B = _mm(r, wb)
+        self._D = _sym(tuple(x - y for x, y in zip(d, bwb)))
+
+    # ------------------------------------------------------------------ outputs
+    @property
+    def q(self):
+        """Estimated q_BI, unit norm, scalar last."""
+        return self._q
+
+    @property
+    def bias(self):
+        """Estimated gyro bias (rad/s)."""
+        return self._b
+
+    @property
+    def w(self):
+        """Rate estimate w~ - b^ (eq. 13): the last propagate's gyro reading minus the current bias."""
+        w, b = self._w_meas, self._b
+        return (w[0] - b[0], w[1] - b[1], w[2] - b[2])
+
+    @property
+    def P_reduced(self):
+        """P^r as 6 rows of 6 (quaternion-component and (rad/s) units), for tests and telemetry."""
+        a, b, d = self._A, self._B, self._D
+        top = [tuple(a[3 * i:3 * i + 3]) + tuple(b[3 * i:3 * i + 3]) for i in range(3)]
+        bot = [tuple(b[j * 3 + i] for j in range(3)) + tuple(d[3 * i:3 * i + 3]) for i in range(3)]
+        return tuple(top + bot)
+
+    def P_att_diag(self):
+        """Attitude-error variances (rad^2) about the body axes: 4 x the quaternion-vector ones."""
+        a = self._A
+        return (4.0 * a[0], 4.0 * a[4], 4.0 * a[8])
+
+    def P_bias_diag(self):
+        """Gyro-bias error variances ((rad/s)^2)."""
+        d = self._D
+        return (d[0], d[4], d[8])
+
+    def converged(self, sigma3_deg: float) -> bool:
+        """True when the 3-sigma attitude uncertainty of every axis is below sigma3_deg."""
+        return 3.0 * math.sqrt(max(self.P_att_diag())) < math.radians(sigma3_deg)
