@@ -224,9 +224,9 @@ def euler_from_dcm(seq: int, c: Mat) -> Vec:
     if i != k:  # Tait-Bryan, e.g. 1-2-3
         kk = k - 1
         sgn = 1.0 if (b - a) % 3 == 1 else -1.0  # +1 for cyclic (123, 231, 312)
-        s2 = sgn * c[kk][a]
-        t2 = math.asin(max(-1.0, min(1.0, s2)))
-        if abs(s2) < 1.0 - 1e-12:
+        c2 = math.hypot(c[kk][b], c[kk][kk])  # atan2 keeps t2 exact next to the singularity
+        t2 = math.atan2(sgn * c[kk][a], c2)
+        if c2 > 1e-15:
             t1 = math.atan2(-sgn * c[kk][b], c[kk][kk])
             t3 = math.atan2(-sgn * c[b][a], c[a][a])
         else:  # gimbal lock: only t1 +- t3 is defined; put it all in t1
@@ -236,9 +236,9 @@ def euler_from_dcm(seq: int, c: Mat) -> Vec:
     # proper, e.g. 1-2-1 or 3-1-3: the third axis index is the one not in the sequence
     o = 3 - a - b
     sgn = 1.0 if (b - a) % 3 == 1 else -1.0
-    c2 = c[a][a]
-    t2 = math.acos(max(-1.0, min(1.0, c2)))
-    if abs(c2) < 1.0 - 1e-12:
+    s2 = math.hypot(c[a][b], c[a][o])
+    t2 = math.atan2(s2, c[a][a])
+    if s2 > 1e-15:
         t1 = math.atan2(c[a][b], -sgn * c[a][o])
         t3 = math.atan2(c[b][a], sgn * c[o][a])
     else:
