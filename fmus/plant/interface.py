@@ -21,7 +21,7 @@ PLANT = Interface(
         param("wheel_h_max", (0.0118,) * 4, "N.m.s", "Maximum stored momentum of each wheel"),
         param("wheel_viscous", (0.0,) * 4, "N.m.s/rad", "Viscous friction coefficient of each wheel"),
         param("wheel_coulomb", (0.0,) * 4, "N.m", "Coulomb friction torque of each wheel"),
-        param("wheel_h0", (0.0,) * 4, "N.m.s", "Initial momentum of each wheel about its axis"),
+        param("wheel_h0", (0.0,) * 4, "N.m.s", "Initial absolute spin momentum Jw (Omega + a.w) of each wheel"),
         param("mtq_dipole_max", (0.07,) * 3, "A.m2", "Magnetorquer dipole limit per body axis"),
         # ---- orbit
         param("epoch_utc", "2026-03-20T00:00:00Z", "", "Epoch of the initial state, UTC, ISO 8601", "String"),
@@ -43,6 +43,8 @@ PLANT = Interface(
         param("aero_area", 0.06, "m2", "Aerodynamic reference area"),
         param("aero_cd", 2.2, "", "Drag coefficient"),
         param("aero_cp_B", (0.01, 0.0, 0.0), "m", "Centre of pressure relative to the centre of mass, body axes"),
+        param("aero_corotating", True, "", "Drag on the velocity relative to the atmosphere co-rotating "
+              "with the Earth (False: relative to inertial)", "Boolean"),
         # ---- initial attitude and rate
         param("att0_frame", 0, "", "Initial attitude relative to: 0 = orbit frame (seed 001: x zenith, "
               "z orbit normal), 1 = inertial, 2 = LVLH (seed 000: z nadir, y anti-normal)", "Integer"),
@@ -67,8 +69,8 @@ PLANT = Interface(
         out("sun_B", (0.0,) * 3, "", "Unit vector to the sun, body axes"),
         out("illumination", 1.0, "", "Fraction of the solar disc visible (0 umbra, 1 sunlight)"),
         out("w_wheel", (0.0,) * MAX_WHEELS, "rad/s", "Wheel speed relative to the body"),
-        out("h_wheel", (0.0,) * MAX_WHEELS, "N.m.s", "Wheel momentum about its spin axis"),
-        out("tau_wheel", (0.0,) * MAX_WHEELS, "N.m", "Motor torque delivered to each wheel"),
+        out("h_wheel", (0.0,) * MAX_WHEELS, "N.m.s", "Absolute spin momentum Jw (Omega + a.w) of each wheel"),
+        out("tau_wheel", (0.0,) * MAX_WHEELS, "N.m", "Motor torque delivered to each wheel (mean over the last step)"),
         out("m_B", (0.0,) * 3, "A.m2", "Magnetorquer dipole applied (command clipped), body axes"),
         out("tau_mtq_B", (0.0,) * 3, "N.m", "Magnetorquer torque, body axes"),
         out("tau_dist_B", (0.0,) * 3, "N.m", "Sum of disturbance torques, body axes"),
