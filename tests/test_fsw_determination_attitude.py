@@ -162,7 +162,7 @@ def test_quest_error_covariance_matches_the_qmethod_bound(sigmas_deg):
 
 def _triad_cov_s_basis(s1, s2, phi):
     """TRIAD error covariance (Shuster & Oh 1981), derived for this module's convention in the
-    triad frame s1 = b1, s2 = unit(b1 x b2), s3 = s1 x s2 (see README.d/determination.md)."""
+    triad frame s1 = b1, s2 = unit(b1 x b2), s3 = s1 x s2 (see fmus/adcs_fsw/README.md)."""
     c, s = math.cos(phi), math.sin(phi)
     return np.array([[(s2 ** 2 + c * c * s1 ** 2) / s ** 2, 0.0, -c / s * s1 ** 2],
                      [0.0, s1 ** 2, 0.0],

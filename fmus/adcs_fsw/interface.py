@@ -9,6 +9,8 @@ from ..common.interface import Interface, inp, out, param
 
 MAX_WHEELS = 4
 _WHEEL_AXES = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.57735026918962573,) * 3)
+_CSS_NORMALS = ((1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
+                (0.0, -1.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, -1.0))
 
 ADCS_FSW = Interface(
     "AdcsFsw",
@@ -29,21 +31,26 @@ ADCS_FSW = Interface(
         # ---- onboard reference models
         param("field_model", 0, "", "Onboard field model: 0 = IGRF, 1 = tilted dipole", "Integer"),
         param("igrf_degree", 8, "", "Onboard IGRF truncation degree (lower than the plant's truth)", "Integer"),
+        param("ref_model_period", 1.0, "s", "Period of the onboard field and sun evaluations (field extrapolated linearly in between; 0 = every cycle)"),
+        param("onboard_j2", True, "", "The onboard orbit propagator (GNSS fix to now) includes J2", "Boolean"),
         # ---- attitude determination
         param("attitude_method", 0, "", "Single-frame attitude: 0 = TRIAD, 1 = QUEST", "Integer"),
         param("triad_primary", 0, "", "Vector trusted more: 0 = sun, 1 = magnetic field", "Integer"),
         param("quest_sigma_sun_deg", 1.0, "deg", "Sun-vector accuracy used for the QUEST weights"),
         param("quest_sigma_mag_deg", 2.0, "deg", "Field-direction accuracy used for the QUEST weights"),
         param("css_min_current", 0.1, "", "Sum of sun-sensor currents below which the sun is not seen (eclipse)"),
+        param("css_normals_B", _CSS_NORMALS, "", "Unit normal of each of the six sun sensors, body axes (as the sensors FMU)"),
+        param("mag_min_field", 1e-6, "T", "Measured field magnitude below which the magnetometer counts as invalid"),
         param("mekf_R", 1e-4, "", "MEKF measurement variance of each quaternion component (seed 001)"),
         param("mekf_P0_q", 0.0025, "", "Initial attitude variance (quaternion component, seed 001)"),
         param("mekf_P0_b", 0.001, "rad2/s2", "Initial gyro-bias variance (seed 001)"),
         param("mekf_Q_q", 1e-4, "", "Attitude process noise per second (quaternion component, seed 001)"),
         param("mekf_Q_b", 1e-10, "rad2/s2", "Gyro-bias process noise per second (seed 001)"),
         param("mekf_converged_deg", 2.0, "deg", "3-sigma attitude uncertainty below which the filter counts as converged"),
+        param("mekf_diverge_deg", 30.0, "deg", "Innovation angle (measured vs predicted attitude) above which the filter counts as diverging"),
         param("fd_dtheta_deg", 0.6, "deg", "Rotation angle spanned by the safe-mode finite-difference rate (eq. 29)"),
         # ---- control laws
-        param("bdot_gain", 5.0, "A.m2.s/T", "B-dot gain kd in m = -kd dB/dt / |B| (eqs. 31-32)"),
+        param("bdot_gain", 5.0, "A.m2.s", "B-dot gain kd in m = -kd dB/dt / |B| (eqs. 31-32)"),
         param("mag_kp", 0.0008, "N.m/rad", "Magnetic PD proportional gain (eq. 30, seed value)"),
         param("mag_kd", 5.0, "N.m.s/rad", "Magnetic PD derivative gain (eq. 30, seed value as printed)"),
         param("mag_deadzone_deg", 5.0, "deg", "Attitude error dead zone of the magnetic PD"),
@@ -51,10 +58,15 @@ ADCS_FSW = Interface(
         param("pid_kp", 0.006, "N.m/rad", "Wheel PID proportional gain (eq. 25)"),
         param("pid_kd", 0.08, "N.m.s/rad", "Wheel PID derivative gain (eq. 25)"),
         param("pid_ki", 4e-5, "N.m/(rad.s)", "Wheel PID integral gain (eq. 25)"),
+        param("pid_int_torque_max", 6.25e-5, "N.m", "Anti-windup clamp of the integral term |ki sum(theta dt)| per axis (10 % of the wheel torque limit)"),
         param("dump_on", True, "", "Magnetic momentum dumping on", "Boolean"),
         param("dump_threshold", 0.3, "", "Fraction of wheel_h_max above which dumping acts"),
         param("dump_gain", 0.05, "1/s", "Dumping gain k in m = k (B x h) / |B|^2"),
         param("target_frame", 0, "", "Pointing target: 0 = orbit frame (seed 001), 2 = LVLH (seed 000)", "Integer"),
+        param("wheel_sat_fraction", 0.95, "", "Fraction of wheel_h_max at which a wheel counts as saturated (NOMINAL fault)"),
+        param("two_axis_kp_z", 5.74e-6, "N.m/rad", "TWO_AXIS: magnetic PD on body z, proportional gain (J_z wn^2, wn = 0.01 rad/s)"),
+        param("two_axis_kd_z", 1.148e-3, "N.m.s/rad", "TWO_AXIS: magnetic PD on body z, derivative gain (2 J_z wn)"),
+        param("two_axis_replan_deg", 2.0, "deg", "TWO_AXIS: settled error above which the x-y planner re-slews (small errors are left to the fine pointing and the magnetic z help)"),
         # ---- operating modes
         param("mode_initial", 0, "", "Mode at start (0 STANDBY, 1 ACQUISITION, 2 NOMINAL, 3 TWO_AXIS)", "Integer"),
         param("separation_delay", 10.0, "s", "Time in STANDBY before ACQUISITION"),

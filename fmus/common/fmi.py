@@ -38,7 +38,7 @@ UNITS: dict[str, dict[str, float]] = {
     "N.m/(rad.s)": {"kg": 1, "m": 2, "s": -3, "rad": -1},
     "N.m.s/rad/s": {"kg": 1, "m": 2, "s": -1, "rad": -1}, "N.m.s2": {"kg": 1, "m": 2},
     "A.m2": {"A": 1, "m": 2}, "A.m2/T": {"A": 2, "m": 2, "s": 2, "kg": -1},
-    "A.m2.s/T": {"A": 2, "m": 2, "s": 3, "kg": -1}, "A.m2/(N.m.s)": {"A": 1, "kg": -1, "s": 1},
+    "A.m2.s": {"A": 1, "m": 2, "s": 1}, "A.m2.s/T": {"A": 2, "m": 2, "s": 3, "kg": -1}, "A.m2/(N.m.s)": {"A": 1, "kg": -1, "s": 1},
     "T": {"kg": 1, "s": -2, "A": -1}, "nT": {"kg": 1, "s": -2, "A": -1, "factor": 1e-9},
     "T/s": {"kg": 1, "s": -3, "A": -1}, "T/(A.m2)": {"kg": 1, "m": -2, "s": -2, "A": -2}, "Hz": {"s": -1}, "1/s": {"s": -1},
     "arcsec": {"rad": 1, "factor": _DEG / 3600.0}, "W/m2": {"kg": 1, "s": -3},
@@ -69,7 +69,7 @@ def model_description(interface: Interface, model_identifier: str, guid: str, da
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "true",
         "canGetAndSetFMUstate": "true",
-        "canSerializeFMUstate": "false"})
+        "canSerializeFMUstate": "true"})
     units = SubElement(root, "UnitDefinitions")
     for name in interface.units():
         if name not in UNITS:
@@ -220,3 +220,13 @@ class AdcsSlave(Fmi2Slave):
     def _set_fmu_state(self, state):
         values, self.model, self._start_time = pickle.loads(state)
         self.values[:] = values
+
+    # The state is already bytes (a pickle), so serialising it is the identity; pythonfmu's
+    # defaults would JSON-encode a dict of variable values and lose the model's internals.
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return state
+
+    @staticmethod
+    def _fmu_state_from_bytes(state) -> bytes:
+        return bytes(state)

@@ -1,0 +1,203 @@
+"""Control laws of the flight software (seed 001 §4 and §6) and the wheel-torque allocation.
+
+Conventions: body torque u_B is the torque the controller wants on the spacecraft body;
+a wheel's motor torque tau_k (dh_k/dt = tau_k) acts on the body as -tau_k a_k, so the body
+torque of the wheel set is -A tau with A = [a_1 ... a_n] (3 x n). The magnetorquer torque
+on the body is m x B. Everything is plain floats and tuples (hot path, see rotation.py).
+
+Laws (equation numbers of seed 001):
+- B-dot, eqs. 31-32: Bdot ~ (B(t) - B(t - dt)) / dt, m = -kd Bdot / |B|. Bdot/|B| has the
+  unit 1/s, so kd is in A.m2.s (seed value 5).
+- Magnetic PD, eq. 30 with the PD of eq. 25: u = -kp theta - kd w, then the dipole whose
+  torque m x B is the part of u perpendicular to B, m = B x u / |B|^2 ((B x u) x B = |B|^2 u
+  - (u.B) B). The seed prints m = B x u / |B| (its torque is |B| u_perp): kept as an option.
+  Off inside a dead zone on the principal error angle (seed: 5 deg).
+- Wheel PID, eq. 25: u_k = -kp theta_k - ki sum_{i<=k} theta_i dt - kd w_k, with
+  conditional-integration anti-windup and a clamped integral.
+- Momentum dumping (not in the seed): m = k (h x B) / |B|^2 gives m x B = -k h_perp, a torque
+  that removes the stored wheel momentum h while the PID holds the attitude (the wheels take
+  up the magnetic torque, dh/dt = -k h_perp). Note the order h x B: B x h would pump momentum.
+Every dipole is limited per axis by scaling the whole vector (its direction is kept).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..common import rotation as rot
+
+ZERO3 = (0.0, 0.0, 0.0)
+
+
+def clip_vector(v, limits):
+    """v scaled by the largest factor <= 1 that puts every |v_i| within limits_i."""
+    s = 1.0
+    for x, lim in zip(v, limits):
+        ax = abs(x)
+        if ax > lim:
+            s = min(s, lim / ax)
+    return v if s == 1.0 else tuple(s * x for x in v)
+
+
+def bdot_dipole(B, B_prev, dt, gain, m_max):
+    """Eqs. 31-32: m = -kd (B - B_prev) / (dt |B|), clipped. B in T, dt in s, m in A.m2."""
+    nb = rot.norm(B)
+    if nb == 0.0 or dt <= 0.0:
+        return ZERO3
+    k = -gain / (dt * nb)
+    return clip_vector(((B[0] - B_prev[0]) * k, (B[1] - B_prev[1]) * k, (B[2] - B_prev[2]) * k), m_max)
+
+
+def torque_to_dipole(u, B, projection, m_max):
+    """Dipole producing the part of u perpendicular to B: B x u / |B|^2 (projection 0) or the
+    seed's B x u / |B| (projection 1), clipped."""
+    b2 = rot.dot(B, B)
+    if b2 == 0.0:
+        return ZERO3
+    d = b2 if projection == 0 else math.sqrt(b2)
+    c = rot.cross(B, u)
+    return clip_vector((c[0] / d, c[1] / d, c[2] / d), m_max)
+
+
+def mag_pd_dipole(theta, error_angle, w, B, kp, kd, deadzone, projection, m_max):
+    """Safe/acquisition pointing (eq. 30): u = -kp theta - kd w turned into a dipole; zero
+    while the principal error angle is inside the dead zone. Returns (m, u)."""
+    if error_angle < deadzone:
+        return ZERO3, ZERO3
+    u = (-kp * theta[0] - kd * w[0], -kp * theta[1] - kd * w[1], -kp * theta[2] - kd * w[2])
+    return torque_to_dipole(u, B, projection, m_max), u
+
+
+def dump_dipole(h_B, B, gain, m_max):
+    """m = k (h x B) / |B|^2: its torque m x B = -k h_perp unloads the wheels."""
+    b2 = rot.dot(B, B)
+    if b2 == 0.0:
+        return ZERO3
+    c = rot.cross(h_B, B)
+    k = gain / b2
+    return clip_vector((c[0] * k, c[1] * k, c[2] * k), m_max)
+
+
+class MomentumDumping:
+    """Hysteresis on the largest wheel-momentum fraction |h_k| / h_max_k: dumping starts above
+    `threshold` and stops below threshold / 2."""
+
+    def __init__(self, threshold: float):
+        self.on_level = threshold
+        self.off_level = 0.5 * threshold
+        self.active = False
+
+    def reset(self):
+        self.active = False
+
+    def update(self, fraction: float) -> bool:
+        if self.active:
+            self.active = fraction >= self.off_level
+        else:
+            self.active = fraction > self.on_level
+        return self.active
+
+
+class Pid:
+    """Eq. 25 per axis, u_k = -kp theta_k - ki I_k - kd w_k with I_k = I_(k-1) + theta_k dt.
+
+    Anti-windup: while the command saturates an actuator, an axis integrates only if that
+    reduces |I| (conditional integration); I is clamped to |ki I_j| <= u_int_max, so the
+    integral alone never asks for more than the actuator limit.
+    """
+
+    def __init__(self, kp: float, ki: float, kd: float, u_int_max: float):
+        self.kp, self.ki, self.kd = kp, ki, kd
+        self.i_max = u_int_max / ki if ki > 0.0 else 0.0
+        self.integral = ZERO3
+
+    def reset(self):
+        self.integral = ZERO3
+
+    def _law(self, theta, w, i):
+        kp, ki, kd = self.kp, self.ki, self.kd
+        return (-kp * theta[0] - ki * i[0] - kd * w[0],
+                -kp * theta[1] - ki * i[1] - kd * w[1],
+                -kp * theta[2] - ki * i[2] - kd * w[2])
+
+    def command(self, theta, w, dt, saturates=None):
+        """u_k for the error theta (rad) and rate w (rad/s); `saturates(u) -> bool` tells
+        whether the actuators can deliver u (None: never saturated)."""
+        old = self.integral
+        lim = self.i_max
+        new = tuple(max(-lim, min(lim, old[j] + theta[j] * dt)) for j in range(3))
+        u = self._law(theta, w, new)
+        if saturates is not None and saturates(u):
+            new = tuple(new[j] if abs(new[j]) < abs(old[j]) else old[j] for j in range(3))
+            u = self._law(theta, w, new)
+        self.integral = new
+        return u
+
+
+class WheelAllocator:
+    """Body torque -> wheel motor torques, tau = -pinv(A_active) u, scaled down as a whole so
+    that every |tau_k| <= tau_max_k (the delivered torque keeps the commanded direction).
+    With three orthogonal wheels on the body axes this is tau = -u projected on the axes."""
+
+    def __init__(self, axes, torque_max, n_wheels: int, n_slots: int):
+        self.axes = [tuple(a) for a in axes[:n_wheels]]
+        self.tmax = tuple(torque_max[:n_wheels])
+        self.n, self.slots = n_wheels, n_slots
+        self._cache: dict[tuple[bool, ...], tuple] = {}
+
+    def rows(self, active: tuple[bool, ...]):
+        """Rows of -pinv(A) for the active wheels (zero rows for the others), cached."""
+        rows = self._cache.get(active)
+        if rows is None:
+            idx = [k for k in range(self.n) if active[k]]
+            rows = [ZERO3] * self.n
+            if idx:
+                a = np.array([self.axes[k] for k in idx], dtype=float).T  # 3 x m
+                p = -np.linalg.pinv(a)  # m x 3
+                for r, k in enumerate(idx):
+                    rows[k] = tuple(float(x) for x in p[r])
+            rows = tuple(rows)
+            self._cache[active] = rows
+        return rows
+
+    def rank(self, active: tuple[bool, ...]) -> int:
+        idx = [k for k in range(self.n) if active[k]]
+        if not idx:
+            return 0
+        return int(np.linalg.matrix_rank(np.array([self.axes[k] for k in idx], dtype=float)))
+
+    def raw(self, u, active):
+        return tuple(rot.dot(r, u) for r in self.rows(active))
+
+    def saturates(self, u, active) -> bool:
+        return any(abs(t) > m for t, m in zip(self.raw(u, active), self.tmax))
+
+    def allocate(self, u, active):
+        """(tau for all slots, saturated flag)."""
+        tau = self.raw(u, active)
+        saturated = any(abs(t) > m for t, m in zip(tau, self.tmax))
+        if saturated:
+            tau = clip_vector(tau, self.tmax)
+        return tuple(tau) + (0.0,) * (self.slots - self.n), saturated
+
+    def body_torque(self, tau):
+        """Torque the wheel motor torques put on the body, -A tau."""
+        t = ZERO3
+        for a, x in zip(self.axes, tau):
+            t = (t[0] - a[0] * x, t[1] - a[1] * x, t[2] - a[2] * x)
+        return t
+
+
+def wheel_momentum(axes, wheel_J, w_wheel, n_wheels: int):
+    """(h_B = sum_k a_k J_k w_k, [h_k = J_k w_k]) from the tachometer speeds."""
+    hx = hy = hz = 0.0
+    hk = []
+    for k in range(n_wheels):
+        h = wheel_J[k] * w_wheel[k]
+        a = axes[k]
+        hx += a[0] * h
+        hy += a[1] * h
+        hz += a[2] * h
+        hk.append(h)
+    return (hx, hy, hz), hk

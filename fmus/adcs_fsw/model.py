@@ -1,0 +1,409 @@
+"""The ADCS flight-software model core: onboard reference models, attitude determination,
+operating modes and control, run as a discrete cycle every `fsw_period` seconds.
+
+Per cycle at t_k = t0 + k fsw_period (integer k; commands are held between cycles):
+ 1. orbit: the latest GNSS fix (r, v), propagated on board with RK4 on orbit.gravity_accel
+    from the cycle it arrived (between fixes and through an outage); frames C_OI, C_LI and the
+    orbit-frame rate w_OI_I = (r x v) / |r|^2;
+ 2. references: sun direction (sun.sun_direction_I) and field (geomagnetic.FieldModel) in I at
+    epoch_utc + t_k, evaluated every `ref_model_period`; the field is linearly extrapolated
+    from the last two evaluations in between (error ~ (2 n T)^2 |B|, 5e-6 |B| at T = 1 s);
+ 3. measurements: sun vector and eclipse from the six currents, field from the
+    magnetometer; single-frame attitude C_BI by TRIAD or QUEST when the sun is valid;
+ 4. modes (modes.py) from rates, filter state, faults and telecommands;
+ 5. the MEKF (mekf.py), started in the background once rates are low in ACQUISITION (or on
+    entry to a wheel mode), propagated every cycle with the previous cycle's gyro reading and
+    updated with the star-tracker quaternion when valid, else the single-frame quaternion
+    when the sun is valid (no update in eclipse);
+ 6. control of the mode: STANDBY none; ACQUISITION magnetic PD on the TRIAD attitude w.r.t.
+    the target frame with the finite-difference rate (eqs. 26-30) in sunlight, B-dot
+    (eqs. 31-32) otherwise; NOMINAL wheel PID (eq. 25) with momentum dumping; TWO_AXIS the
+    underactuated controller of two_axis.py on the x and y wheels.
+"""
+from __future__ import annotations
+
+import math
+
+from ..common import frames, geomagnetic, orbit, sun, timescales
+from ..common import rotation as rot
+from ..common.interface import InputError, ParameterError
+from . import attitude, control, modes, sun_sensing
+from .interface import MAX_WHEELS
+from .mekf import Mekf
+from .rate_fd import FiniteDifferenceRate
+from .two_axis import TwoAxisController, fine_pointing_z
+
+DEG = math.pi / 180.0
+RPM = 2.0 * math.pi / 60.0
+SECONDS_PER_DAY = 86400.0
+ZERO3 = (0.0, 0.0, 0.0)
+# a GNSS position closer to the centre than this is not a fix (sensor start-up zeros)
+MIN_FIX_RADIUS = 0.5 * orbit.R_EARTH
+_E_X, _E_Y = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
+
+
+def _check(params, name, ok, valid):
+    if not ok(params[name]):
+        raise ParameterError(name, params[name], valid)
+    return params[name]
+
+
+class FswModel:
+    def __init__(self, params: dict, t0: float, inputs: dict):
+        p = params
+        nonneg = lambda x: x >= 0.0  # noqa: E731
+        pos = lambda x: x > 0.0  # noqa: E731
+        try:
+            self.jd0 = timescales.jd_from_iso(p["epoch_utc"])
+        except ValueError:
+            raise ParameterError("epoch_utc", p["epoch_utc"],
+                                 "an ISO 8601 UTC time 'YYYY-MM-DDTHH:MM:SS[.fff]Z'") from None
+        self.P = P = _check(p, "fsw_period", lambda x: 0.0 < x <= 10.0, "0 < fsw_period <= 10 s")
+        # ---- spacecraft knowledge
+        J = p["J_B"]
+        if not (all(abs(J[i][j] - J[j][i]) <= 1e-12 * abs(J[i][i]) for i in range(3) for j in range(3))
+                and J[0][0] > 0.0 and J[0][0] * J[1][1] - J[0][1] ** 2 > 0.0
+                and _det3(J) > 0.0):
+            raise ParameterError("J_B", J, "a symmetric positive-definite matrix")
+        self.J = J
+        self.n_w = nw = _check(p, "n_wheels", lambda x: 0 <= x <= MAX_WHEELS, f"0 .. {MAX_WHEELS}")
+        axes = []
+        for k in range(nw):
+            a = p["wheel_axis_B"][k]
+            n = rot.norm(a)
+            if not n > 1e-6:
+                raise ParameterError("wheel_axis_B", p["wheel_axis_B"], f"non-zero axes for the {nw} fitted wheels")
+            axes.append(rot.scale(1.0 / n, a))
+        self.axes = axes
+        for name in ("wheel_J", "wheel_torque_max", "wheel_h_max", "mtq_dipole_max"):
+            n_used = 3 if name == "mtq_dipole_max" else nw
+            if not all(x > 0.0 for x in p[name][:n_used]):
+                raise ParameterError(name, p[name], "positive values")
+        self.wheel_J, self.h_max = p["wheel_J"], p["wheel_h_max"]
+        self.m_max = p["mtq_dipole_max"]
+        # ---- reference models and determination
+        _check(p, "field_model", lambda x: x in (0, 1), "0 (IGRF) or 1 (tilted dipole)")
+        _check(p, "igrf_degree", lambda x: 1 <= x <= geomagnetic.MAX_DEGREE, f"1 .. {geomagnetic.MAX_DEGREE}")
+        self.field = geomagnetic.FieldModel(p["field_model"], p["igrf_degree"])
+        self.n_ref = max(1, round(_check(p, "ref_model_period", nonneg, ">= 0 s") / P))
+        self.onboard_j2 = bool(p["onboard_j2"])
+        self.method = _check(p, "attitude_method", lambda x: x in (0, 1), "0 (TRIAD) or 1 (QUEST)")
+        self.sun_first = _check(p, "triad_primary", lambda x: x in (0, 1), "0 (sun) or 1 (magnetic field)") == 0
+        ws = 1.0 / (_check(p, "quest_sigma_sun_deg", pos, "> 0 deg") * DEG) ** 2
+        wm = 1.0 / (_check(p, "quest_sigma_mag_deg", pos, "> 0 deg") * DEG) ** 2
+        self.quest_w = (ws / (ws + wm), wm / (ws + wm))
+        self.css_min = _check(p, "css_min_current", nonneg, ">= 0")
+        self.css_normals = tuple(tuple(n) for n in p["css_normals_B"])
+        if not all(abs(rot.norm(n) - 1.0) < 1e-6 for n in self.css_normals):
+            raise ParameterError("css_normals_B", p["css_normals_B"], "six unit vectors")
+        for name in ("mekf_R", "mekf_P0_q", "mekf_P0_b"):
+            _check(p, name, pos, "> 0")
+        for name in ("mekf_Q_q", "mekf_Q_b"):
+            _check(p, name, nonneg, ">= 0")
+        self.mekf_args = (p["mekf_P0_q"], p["mekf_P0_b"], p["mekf_Q_q"], p["mekf_Q_b"], p["mekf_R"])
+        self.conv_deg = _check(p, "mekf_converged_deg", pos, "> 0 deg")
+        self.diverge = _check(p, "mekf_diverge_deg", lambda x: 0.0 < x <= 180.0, "0 < x <= 180 deg") * DEG
+        self.fd = FiniteDifferenceRate(_check(p, "fd_dtheta_deg", pos, "> 0 deg") * DEG)
+        self.mag_min = _check(p, "mag_min_field", nonneg, ">= 0 T")
+        # ---- control laws
+        for name in ("bdot_gain", "mag_kp", "mag_kd", "pid_kp", "pid_kd", "pid_ki", "dump_gain"):
+            _check(p, name, nonneg, ">= 0 (a gain)")
+        self.bdot_gain, self.mag_kp, self.mag_kd = p["bdot_gain"], p["mag_kp"], p["mag_kd"]
+        self.deadzone = _check(p, "mag_deadzone_deg", lambda x: 0.0 <= x < 180.0, "0 <= x < 180 deg") * DEG
+        self.projection = _check(p, "mag_projection", lambda x: x in (0, 1), "0 (B x u / |B|^2) or 1 (B x u / |B|)")
+        self.alloc = control.WheelAllocator(axes, p["wheel_torque_max"], nw, MAX_WHEELS)
+        self.pid = control.Pid(p["pid_kp"], p["pid_ki"], p["pid_kd"],
+                               _check(p, "pid_int_torque_max", nonneg, ">= 0 N.m"))
+        self.dump_on = bool(p["dump_on"])
+        self.dumping = control.MomentumDumping(_check(p, "dump_threshold", lambda x: 0.0 < x <= 1.0, "0 < x <= 1"))
+        self.dump_gain = p["dump_gain"]
+        self.target = _check(p, "target_frame", lambda x: x in (0, 2), "0 (orbit frame) or 2 (LVLH)")
+        self.sat_fraction = _check(p, "wheel_sat_fraction", lambda x: 0.0 < x <= 1.0, "0 < x <= 1")
+        self.kp_z = _check(p, "two_axis_kp_z", nonneg, ">= 0 (a gain)")
+        self.kd_z = _check(p, "two_axis_kd_z", nonneg, ">= 0 (a gain)")
+        self.two_axis = None  # needs principal body axes and the x and y wheels (1 and 2)
+        if nw >= 2 and all(J[i][j] == 0.0 for i in range(3) for j in range(3) if i != j):
+            rate_max = 0.8 * min(p["wheel_h_max"][0] / J[0][0], p["wheel_h_max"][1] / J[1][1])
+            self.two_axis = TwoAxisController(J, tuple(p["wheel_torque_max"][:2]), P, rate_max=rate_max,
+                                              bandwidth=min(1.5, 0.3 / P),
+                                              replan_deg=_check(p, "two_axis_replan_deg", pos, "> 0 deg"))
+        self.two_axis_fresh = True
+        # ---- modes
+        mode0 = _check(p, "mode_initial", lambda x: 0 <= x <= 3, "0 .. 3 (STANDBY, ACQUISITION, NOMINAL, TWO_AXIS)")
+        for name in ("separation_delay", "acq_persistence", "safe_persistence"):
+            _check(p, name, nonneg, ">= 0 s")
+        self.rate_thr = _check(p, "acq_rate_threshold_rpm", pos, "> 0 rpm") * RPM
+        self.safe_err = _check(p, "safe_error_deg", lambda x: 0.0 < x <= 180.0, "0 < x <= 180 deg") * DEG
+        self.logic = modes.ModeLogic(P, mode0, p["separation_delay"], p["acq_persistence"],
+                                     p["safe_persistence"])
+        self._wheel_cfg_cache: dict = {}
+        # ---- state
+        self.t0 = float(t0)
+        self.k = 0                    # index of the next cycle
+        self.r = self.v = None        # onboard orbit state at self.t_orbit
+        self.t_orbit = self.t0
+        self.last_fix = None
+        self.ref_k = []               # [(k, B_I)] of the last two field evaluations
+        self.sun_I = None
+        self.mekf = None
+        self.gyro_prev = None
+        self.B_prev = None
+        self.mode_prev = mode0
+        self._check_inputs(inputs)
+        self._take_fix(dict(inputs, gnss_valid=True), self.t0)   # the start values are a state
+        if self.r is None:
+            raise InputError("gnss_r_I", inputs["gnss_r_I"], f"a position farther than {MIN_FIX_RADIUS:.0f} m "
+                             "from the Earth's centre at initialisation (the onboard orbit needs a start)")
+        self._out = {
+            "tau_w_cmd": (0.0,) * MAX_WHEELS, "m_cmd_B": ZERO3, "mode": mode0,
+            "q_BI_est": rot.IDENTITY_Q, "w_BI_B_est": ZERO3, "gyro_bias_est": ZERO3,
+            "att_err_euler123": ZERO3, "P_att_diag": ZERO3, "P_bias_diag": ZERO3,
+            "sun_B_est": ZERO3, "sun_valid": False, "eclipse": False, "filter_converged": False,
+        }
+
+    # ------------------------------------------------------------------ contract
+    def outputs(self) -> dict:
+        return dict(self._out)
+
+    def step(self, t: float, h: float, inputs: dict) -> dict:
+        self._check_inputs(inputs)
+        P, t0 = self.P, self.t0
+        eps = 1e-9
+        k = max(self.k, math.ceil((t - t0) / P - eps))
+        k_end = math.ceil((t + h - t0) / P - eps)   # cycles at instants in [t, t + h)
+        while k < k_end:
+            self._cycle(k, t0 + k * P, inputs)
+            k += 1
+        self.k = k
+        return dict(self._out)
+
+    @staticmethod
+    def _check_inputs(u):
+        if not -1 <= u["mode_request"] <= 3:
+            raise InputError("mode_request", u["mode_request"], "-1 (automatic) or a mode 0 .. 3")
+
+    # ------------------------------------------------------------------ orbit and references
+    def _take_fix(self, u, tc):
+        """Restart the onboard orbit from a new GNSS fix; False when there is none."""
+        if not u["gnss_valid"]:
+            return False
+        fix = (u["gnss_r_I"], u["gnss_v_I"])
+        if fix == self.last_fix or rot.norm(fix[0]) < MIN_FIX_RADIUS:
+            return False
+        self.last_fix = fix
+        self.r, self.v, self.t_orbit = tuple(fix[0]), tuple(fix[1]), tc
+        return True
+
+    def _propagate_orbit(self, tc):
+        """RK4 on r'' = gravity_accel(r) from t_orbit to tc, in steps of at most fsw_period."""
+        n = math.ceil((tc - self.t_orbit) / self.P - 1e-9)
+        if n <= 0:
+            return
+        dt = (tc - self.t_orbit) / n
+        hd, sd = 0.5 * dt, dt / 6.0
+        (x, y, z), (vx, vy, vz) = self.r, self.v
+        j2, g = self.onboard_j2, orbit.gravity_accel
+        for _ in range(n):
+            a1 = g((x, y, z), j2)
+            v2x, v2y, v2z = vx + hd * a1[0], vy + hd * a1[1], vz + hd * a1[2]
+            a2 = g((x + hd * vx, y + hd * vy, z + hd * vz), j2)
+            v3x, v3y, v3z = vx + hd * a2[0], vy + hd * a2[1], vz + hd * a2[2]
+            a3 = g((x + hd * v2x, y + hd * v2y, z + hd * v2z), j2)
+            v4x, v4y, v4z = vx + dt * a3[0], vy + dt * a3[1], vz + dt * a3[2]
+            a4 = g((x + dt * v3x, y + dt * v3y, z + dt * v3z), j2)
+            x += sd * (vx + 2.0 * (v2x + v3x) + v4x)
+            y += sd * (vy + 2.0 * (v2y + v3y) + v4y)
+            z += sd * (vz + 2.0 * (v2z + v3z) + v4z)
+            vx += sd * (a1[0] + 2.0 * (a2[0] + a3[0]) + a4[0])
+            vy += sd * (a1[1] + 2.0 * (a2[1] + a3[1]) + a4[1])
+            vz += sd * (a1[2] + 2.0 * (a2[2] + a3[2]) + a4[2])
+        self.r, self.v, self.t_orbit = (x, y, z), (vx, vy, vz), tc
+
+    def _field_I(self, k, jd):
+        refs = self.ref_k
+        if not refs or k - refs[-1][0] >= self.n_ref or k < refs[-1][0]:
+            refs.append((k, self.field.field_I(self.r, jd)))
+            if len(refs) > 2:
+                del refs[0]
+            self.sun_I = sun.sun_direction_I(jd)
+            return refs[-1][1]
+        kb, bb = refs[-1]
+        if len(refs) == 1:
+            return bb
+        ka, ba = refs[0]
+        f = (k - kb) / (kb - ka)
+        return (bb[0] + f * (bb[0] - ba[0]), bb[1] + f * (bb[1] - ba[1]), bb[2] + f * (bb[2] - ba[2]))
+
+    # ------------------------------------------------------------------ determination
+    def _single_frame(self, s_B, B_B, s_I, B_I):
+        """C_BI from the sun and field pairs by TRIAD or QUEST; None if they are parallel."""
+        try:
+            if self.method == 0:
+                if self.sun_first:
+                    return attitude.triad(s_B, B_B, s_I, B_I)
+                return attitude.triad(B_B, s_B, B_I, s_I)
+            return rot.dcm(attitude.quest((s_B, B_B), (s_I, B_I), self.quest_w))
+        except ValueError:
+            return None
+
+    def _wheel_config(self, failed):
+        """(configuration for modes.py, active mask) for the wheel-failure telecommands."""
+        key = tuple(failed[:self.n_w])
+        cfg = self._wheel_cfg_cache.get(key)
+        if cfg is None:
+            active = tuple(not f for f in key)
+            if self.alloc.rank(active) == 3:
+                cfg = (modes.WHEELS_3AXIS, active)
+            else:
+                # x and y must both be in the span of the remaining axes
+                rows = self.alloc.rows(active)
+                def reach(e):  # noqa: E306 - body torque delivered for a request along e
+                    tau = tuple(rot.dot(r, e) for r in rows)
+                    return rot.dot(self.alloc.body_torque(tau), e) > 1.0 - 1e-9
+                xy = self.two_axis is not None and any(active) and reach(_E_X) and reach(_E_Y)
+                cfg = (modes.WHEELS_XY if xy else modes.WHEELS_NONE, active)
+            self._wheel_cfg_cache[key] = cfg
+        return cfg
+
+    # ------------------------------------------------------------------ one FSW cycle
+    def _cycle(self, k, tc, u):
+        P = self.P
+        qmul, qconj = rot.qmul, rot.qconj
+        # 1. onboard orbit and frames (quaternions: cheaper than 3x3 products in Python)
+        if not self._take_fix(u, tc):
+            self._propagate_orbit(tc)
+        r, v = self.r, self.v
+        C_OI = frames.orbit_frame(r, v)
+        q_OI = rot.quat_from_dcm(C_OI)
+        q_TI = q_OI if self.target == 0 else rot.quat_from_dcm(frames.lvlh_frame(r, v))
+        rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+        w_OI_I = rot.scale(1.0 / rr, rot.cross(r, v))     # rate of O (and L) w.r.t. I
+        # 2. references
+        B_I = self._field_I(k, self.jd0 + tc / SECONDS_PER_DAY)
+        # 3. measurements and single-frame attitude
+        css = u["css_I"]
+        s_B, sun_valid = sun_sensing.sun_vector(css, self.css_normals, self.css_min)
+        ecl = sun_sensing.eclipse(css, self.css_min)
+        B_B = u["mag_B_B"]
+        mag_valid = rot.norm(B_B) > self.mag_min
+        C_meas = self._single_frame(s_B, B_B, self.sun_I, B_I) if sun_valid and mag_valid else None
+        q_meas = rot.quat_from_dcm(C_meas) if C_meas is not None else None
+        gyro = u["gyro_w_B"]
+        # 4. MEKF: propagate with the previous reading, update when a measurement exists
+        mekf = self.mekf
+        innovation = 0.0
+        if mekf is not None:
+            if self.gyro_prev is not None:
+                mekf.propagate(self.gyro_prev, P)
+            q_upd = rot.qnormalize(u["st_q_BI"]) if u["st_valid"] else q_meas
+            if q_upd is not None:
+                innovation = rot.rotation_angle(qmul(q_upd, qconj(mekf.q)))
+                mekf.update(q_upd)
+        self.gyro_prev = gyro
+        bias = mekf.bias if mekf is not None else ZERO3
+        w_gyro = (gyro[0] - bias[0], gyro[1] - bias[1], gyro[2] - bias[2])
+        # finite-difference rate of the body w.r.t. the orbit frame (eqs. 26-29)
+        w_fd = None
+        if q_meas is not None:
+            w_fd = self.fd.update(tc, rot.dcm(qmul(q_meas, qconj(q_OI))))
+            if not self.fd.valid:
+                w_fd = None
+        else:
+            self.fd.reset()
+        # 5. modes
+        thr = self.rate_thr
+        rates_low = max(abs(w_gyro[0]), abs(w_gyro[1]), abs(w_gyro[2])) < thr and (
+            w_fd is None or max(abs(w_fd[0]), abs(w_fd[1]), abs(w_fd[2])) < thr)
+        wheels, active = self._wheel_config(u["wheel_failed_tc"])
+        q_att = mekf.q if mekf is not None else q_meas     # never a stale attitude
+        q_BT = qmul(q_att, qconj(q_TI)) if q_att is not None else None
+        h_B, h_k = control.wheel_momentum(self.axes, self.wheel_J, u["tach_w_wheel"], self.n_w)
+        frac = 0.0
+        for i in range(self.n_w):
+            if active[i]:
+                frac = max(frac, abs(h_k[i]) / self.h_max[i])
+        converged = mekf is not None and mekf.converged(self.conv_deg)
+        mode = self.logic.update(
+            u["mode_request"], rates_low, converged, wheels,
+            pointing_fault=q_BT is not None and rot.rotation_angle(q_BT) > self.safe_err,
+            wheel_saturation=frac >= self.sat_fraction,
+            filter_fault=innovation > self.diverge,
+            sensor_fault=not mag_valid)
+        entered = mode != self.mode_prev
+        if entered:
+            if "filter" in self.logic.last_faults:
+                self.mekf = mekf = None           # a diverged filter restarts from scratch
+            self.pid.reset()
+            self.dumping.reset()
+            self.two_axis_fresh = True
+        self.mode_prev = mode
+        if mekf is None and q_meas is not None and (mode in (modes.NOMINAL, modes.TWO_AXIS)
+                                                    or (mode == modes.ACQUISITION and rates_low)):
+            self.mekf = Mekf(q_meas, ZERO3, *self.mekf_args)   # first update on the next cycle
+        # 6. control
+        tau, m = (0.0,) * MAX_WHEELS, ZERO3
+        w_est = w_gyro
+        if mode == modes.ACQUISITION:
+            if q_meas is not None:
+                q_BT_meas = qmul(q_meas, qconj(q_TI))
+                w_BO = w_fd if w_fd is not None else ZERO3
+                m, _ = control.mag_pd_dipole(rot.euler_from_quat(123, q_BT_meas),
+                                             rot.rotation_angle(q_BT_meas), w_BO, B_B,
+                                             self.mag_kp, self.mag_kd, self.deadzone,
+                                             self.projection, self.m_max)
+                if w_fd is not None:
+                    w_est = rot.add(w_fd, rot.rotate(q_meas, w_OI_I))
+            elif mag_valid and self.B_prev is not None:
+                m = control.bdot_dipole(B_B, self.B_prev, P, self.bdot_gain, self.m_max)
+        elif mode in (modes.NOMINAL, modes.TWO_AXIS) and q_BT is not None:
+            # derivative term on the rate w.r.t. the target frame: zero when pointing steadily
+            w_BT = rot.sub(w_gyro, rot.rotate(q_att, w_OI_I))
+            if mode == modes.NOMINAL:
+                alloc = self.alloc
+                torque = self.pid.command(rot.euler_from_quat(123, q_BT), w_BT, P,
+                                          lambda x: alloc.saturates(x, active))
+                tau, _ = alloc.allocate(torque, active)
+                if self.dump_on and mag_valid and self.dumping.update(frac):
+                    m = control.dump_dipole(h_B, B_B, self.dump_gain, self.m_max)
+            else:
+                tau, m = self._two_axis(tc, q_BT, w_BT, B_B if mag_valid else None, active)
+        self.B_prev = B_B if mag_valid else None
+        # 7. outputs
+        o = self._out
+        if q_att is not None:
+            o["q_BI_est"] = q_att
+            o["att_err_euler123"] = rot.euler_from_quat(123, q_BT)
+        o["tau_w_cmd"] = tau
+        o["m_cmd_B"] = m
+        o["mode"] = mode
+        o["w_BI_B_est"] = w_est
+        o["gyro_bias_est"] = bias
+        if mekf is not None:
+            o["P_att_diag"] = mekf.P_att_diag()
+            o["P_bias_diag"] = mekf.P_bias_diag()
+        o["sun_B_est"] = s_B
+        o["sun_valid"] = sun_valid
+        o["eclipse"] = ecl
+        o["filter_converged"] = converged
+
+    def _two_axis(self, tc, q_BT, w_BT, B_B, active):
+        """Wheel torques and dipole of TWO_AXIS: x-y wheels from two_axis.py, z helped by the
+        magnetorquers (m = B x (0, 0, u_z) / |B|^2), whose x-y torque the wheels cancel."""
+        ctl = self.two_axis
+        if self.two_axis_fresh:
+            ctl.reset(tc, q_BT, w_BT)
+            self.two_axis_fresh = False
+        tx, ty = ctl.command(tc, q_BT, w_BT)
+        m = ZERO3
+        if B_B is not None:
+            u_z = fine_pointing_z(q_BT, w_BT, self.kp_z, self.kd_z)
+            m = control.torque_to_dipole((0.0, 0.0, u_z), B_B, 0, self.m_max)
+            leak = rot.cross(m, B_B)
+            tx, ty = tx - leak[0], ty - leak[1]
+        tau, _ = self.alloc.allocate((tx, ty, 0.0), active)
+        return tau, m
+
+
+def _det3(m) -> float:
+    (a, b, c), (d, e, f), (g, h, i) = m
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)

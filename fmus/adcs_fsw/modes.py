@@ -1,0 +1,112 @@
+"""Operating-mode state machine (seed 001 §1 and §6), counted in FSW cycles.
+
+Modes: 0 STANDBY (no control), 1 ACQUISITION = SAFE (magnetic only), 2 NOMINAL (MEKF, wheel
+PID, momentum dumping), 3 TWO_AXIS (wheels on body x and y only).
+
+Transitions (automatic logic, `request` = -1):
+  STANDBY     -> ACQUISITION  after separation_delay in STANDBY
+  ACQUISITION -> NOMINAL      rates low for acq_persistence AND filter converged
+                              (-> TWO_AXIS instead if only the x and y wheels remain)
+  NOMINAL/TWO_AXIS -> ACQUISITION  one fault (pointing error, wheel saturation, filter
+                              divergence, invalid sensors) held for safe_persistence, or no
+                              usable wheel configuration left
+  NOMINAL <-> TWO_AXIS        the wheel-failure telecommand leaves x and y only / is cleared
+A request >= 0 forces that mode. Persistence: a condition first seen at cycle k0 fires at
+cycle k0 + n, n = ceil(persistence / period), i.e. once it has held for `persistence`
+seconds; it restarts from zero whenever the condition is false on a cycle. Every transition
+restarts every counter, so a spacecraft sent back to SAFE waits the full persistence again.
+"""
+from __future__ import annotations
+
+import math
+
+STANDBY, ACQUISITION, NOMINAL, TWO_AXIS = 0, 1, 2, 3
+MODE_NAMES = ("STANDBY", "ACQUISITION", "NOMINAL", "TWO_AXIS")
+
+# Wheel configurations the model reports each cycle
+WHEELS_3AXIS, WHEELS_XY, WHEELS_NONE = 0, 1, 2
+
+
+def cycles(persistence: float, period: float) -> int:
+    """Number of cycles spanning `persistence` seconds (exact for multiples of period)."""
+    return max(0, math.ceil(persistence / period - 1e-9))
+
+
+class Persistence:
+    """Fires once a condition has held on consecutive cycles for n cycles after the first."""
+
+    __slots__ = ("n", "count")
+
+    def __init__(self, n: int):
+        self.n = n
+        self.count = 0
+
+    def reset(self):
+        self.count = 0
+
+    def update(self, condition: bool) -> bool:
+        self.count = self.count + 1 if condition else 0
+        return self.count > self.n
+
+
+class ModeLogic:
+    def __init__(self, period: float, mode_initial: int, separation_delay: float,
+                 acq_persistence: float, safe_persistence: float):
+        self.mode = mode_initial
+        self.n_sep = cycles(separation_delay, period)
+        self.rates_low = Persistence(cycles(acq_persistence, period))
+        n_safe = cycles(safe_persistence, period)
+        self.faults = {name: Persistence(n_safe) for name in
+                       ("pointing", "wheel_saturation", "filter", "sensors")}
+        self.cycles_in_mode = 0
+        self.last_reason = "initial"
+        self.last_faults: tuple[str, ...] = ()   # faults behind the latest transition
+
+    def _enter(self, mode: int, reason: str, faults: tuple[str, ...] = ()):
+        if mode != self.mode:
+            self.mode = mode
+            self.last_reason = reason
+            self.last_faults = faults
+        self.cycles_in_mode = 0
+        self.rates_low.reset()
+        for p in self.faults.values():
+            p.reset()
+
+    def update(self, request: int, rates_low: bool, filter_converged: bool, wheels: int,
+               pointing_fault: bool, wheel_saturation: bool, filter_fault: bool,
+               sensor_fault: bool) -> int:
+        """One cycle of the logic; returns the mode for this cycle."""
+        self._decide(request, rates_low, filter_converged, wheels, pointing_fault,
+                     wheel_saturation, filter_fault, sensor_fault)
+        self.cycles_in_mode += 1
+        return self.mode
+
+    def _decide(self, request, rates_low, filter_converged, wheels, pointing_fault,
+                wheel_saturation, filter_fault, sensor_fault):
+        if request >= 0:
+            if request != self.mode:
+                self._enter(request, "telecommand")
+            return
+        mode = self.mode
+        if mode == STANDBY:
+            if self.cycles_in_mode >= self.n_sep:
+                self._enter(ACQUISITION, "separation delay elapsed")
+        elif mode == ACQUISITION:
+            held = self.rates_low.update(rates_low)
+            if held and filter_converged and wheels != WHEELS_NONE:
+                self._enter(NOMINAL if wheels == WHEELS_3AXIS else TWO_AXIS,
+                            "rates low and filter converged")
+        elif wheels == WHEELS_NONE:  # NOMINAL or TWO_AXIS from here on
+            self._enter(ACQUISITION, "no usable wheel configuration")
+        elif (NOMINAL if wheels == WHEELS_3AXIS else TWO_AXIS) != mode:
+            self._enter(NOMINAL if wheels == WHEELS_3AXIS else TWO_AXIS, "wheel configuration changed")
+        else:
+            f = self.faults
+            # update every counter on every cycle (no short-circuit)
+            fired = [name for name, cond in (("pointing", pointing_fault),
+                                             ("wheel_saturation", wheel_saturation),
+                                             ("filter", filter_fault),
+                                             ("sensors", sensor_fault))
+                     if f[name].update(cond)]
+            if fired:
+                self._enter(ACQUISITION, "persistent fault: " + ", ".join(fired), tuple(fired))
