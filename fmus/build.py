@@ -115,7 +115,10 @@ def build_fmu(model_identifier: str, out_dir: Path = DEFAULT_OUT) -> Path:
                                "1970-01-01T00:00:00Z", slave_cls.fmu_version)
         md_bytes = parseString(tostring(md, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
         doc = _documentation(model_identifier, folder, slave_cls.interface).encode()
-        _rewrite(raw, target, {"modelDescription.xml": md_bytes, "documentation/index.html": doc})
+        # linux64: our loader (fmus/native) in front of pythonfmu's binary; win64 stays pythonfmu's
+        from fmus.native.loader import linux64_binaries
+        _rewrite(raw, target, {"modelDescription.xml": md_bytes, "documentation/index.html": doc,
+                               **linux64_binaries(model_identifier)})
     return target
 
 

@@ -111,6 +111,17 @@ def model_description(interface: Interface, model_identifier: str, guid: str, da
     return root
 
 
+def _runs(indices: list[int]) -> list[slice]:
+    """Sorted indices as the fewest slices of consecutive ones."""
+    runs = []
+    for i in sorted(indices):
+        if runs and runs[-1].stop == i:
+            runs[-1] = slice(runs[-1].start, i + 1)
+        else:
+            runs.append(slice(i, i + 1))
+    return runs
+
+
 class AdcsSlave(Fmi2Slave):
     """Base of the three FMU slaves. A subclass sets `interface` and `model_class` only.
 
@@ -133,8 +144,11 @@ class AdcsSlave(Fmi2Slave):
         self._inputs = itf.compile("input")
         self._outputs = itf.compile("output")
         self._real_inputs = [(n, s) for n, v, s in self._inputs if v.type == "Real"]
+        self._real_outputs = [(n, s) for n, v, s in self._outputs if v.type == "Real"]
+        self._output_runs = _runs([i for _, _, s in self._outputs for i in range(s.start, s.stop)])
         self._out_start = itf.vr_of[self._outputs[0][0]].start if self._outputs else 0
         self._start_time = 0.0
+        self._init_outputs_stale = False  # outputs to recompute before a get in initialisation mode
 
     # ---------------------------------------------------------------- model description
     def to_xml(self, model_options=None) -> Element:
@@ -155,35 +169,75 @@ class AdcsSlave(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._start_time = float(start_time)
 
+    def enter_initialization_mode(self):
+        self._init_outputs_stale = True
+
     def exit_initialization_mode(self):
         try:
-            v = self.values
-            params = {}
-            for name, var, sl in self._params:
-                flat = v[sl]
-                if var.type == "Real":
-                    for x in flat:
-                        if not math.isfinite(x):
-                            raise ParameterError(name, var.group(flat), "finite numbers")
-                params[name] = var.group(flat)
-            self.model = self.model_class(params, self._start_time, self._gather())
+            self.model = self._build_model()
             self._scatter(self.model.outputs())
+            self._check_outputs("at initialisation")
         except Exception as err:  # noqa: BLE001 - every error becomes an FMI status
             self._fail(err, "initialisation")
+        self._init_outputs_stale = False
+
+    def _build_model(self):
+        v = self.values
+        params = {}
+        for name, var, sl in self._params:
+            flat = v[sl]
+            if var.type == "Real":
+                for x in flat:
+                    if not math.isfinite(x):
+                        raise ParameterError(name, var.group(flat), "finite numbers")
+            params[name] = var.group(flat)
+        self._check_inputs()
+        return self.model_class(params, self._start_time, self._gather())
+
+    def _refresh_init_outputs(self):
+        """Outputs read in initialisation mode are those of the parameters and inputs set so
+        far (importers such as libcosim propagate them between components before
+        exitInitializationMode). A model that cannot be built yet keeps its start values:
+        exitInitializationMode reports the cause."""
+        self._init_outputs_stale = False
+        try:
+            self._scatter(self._build_model().outputs())
+        except Exception:  # noqa: BLE001 - reported at exitInitializationMode
+            pass
 
     def do_step(self, current_time, step_size):
         try:
             if self.model is None:
                 raise FmuError("doStep called before initialisation")
-            v = self.values
-            for name, sl in self._real_inputs:
-                for x in v[sl]:
-                    if not math.isfinite(x):
-                        raise InputError(name, x)
+            if not 0.0 < step_size < math.inf:
+                raise FmuError(f"communication step size {step_size!r} s must be a finite number > 0")
+            self._check_inputs()
             self._scatter(self.model.step(current_time, step_size, self._gather()))
+            self._check_outputs(f"after doStep at t = {current_time!r} s")
         except Exception as err:  # noqa: BLE001
             self._fail(err, f"doStep at t = {current_time!r} s")
         return True
+
+    def _check_inputs(self):
+        v = self.values
+        for name, sl in self._real_inputs:
+            for x in v[sl]:
+                if not math.isfinite(x):
+                    raise InputError(name, x)
+
+    def _check_outputs(self, where: str):
+        """No silent NaN: a model that overflowed or diverged fails with the first non-finite
+        output named. A sum over the outputs (Integer and Boolean ones are finite) is the fast
+        path, as NaN and inf propagate into it; only a non-finite sum, which finite but huge
+        values can also give, is checked element by element."""
+        v = self.values
+        if math.isfinite(sum(sum(v[sl]) for sl in self._output_runs)):
+            return
+        for name, sl in self._real_outputs:
+            for x in v[sl]:
+                if not math.isfinite(x):
+                    raise FmuError(f"output {name} = {x!r} is not finite {where}: the model overflowed or "
+                                   "diverged (check the parameters, the inputs and the step size)")
 
     def _gather(self) -> dict:
         v = self.values
@@ -201,6 +255,8 @@ class AdcsSlave(Fmi2Slave):
 
     # ---------------------------------------------------------------- fast variable access
     def get_real(self, vrs):
+        if self._init_outputs_stale:
+            self._refresh_init_outputs()
         v = self.values
         return [v[i] for i in vrs]
 
@@ -210,6 +266,8 @@ class AdcsSlave(Fmi2Slave):
         v = self.values
         for i, x in zip(vrs, values):
             v[i] = x
+        if self.model is None:
+            self._init_outputs_stale = True
 
     set_integer = set_boolean = set_string = set_real
 
