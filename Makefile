@@ -15,13 +15,16 @@ $(STAMP): pyproject.toml
 fmus: $(STAMP)
 	$(PY) -m fmus.build
 
-build: fmus
+ssp: fmus
+	$(PY) -m orchestration.ssp_package
+
+build: fmus ssp
 
 test: build
 	$(PY) -m pytest -q
 
 demo: build
-	$(PY) -m fmus.demo
+	$(PY) -m orchestration.cli run conasat-nominal --out out/conasat-nominal
 
 validate: build
 	$(PY) -m pytest -q -m slow

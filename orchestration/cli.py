@@ -1,0 +1,201 @@
+"""The `adcs-cosim` command line; it mirrors orchestration.api.
+
+    adcs-cosim run SCENARIO [--stop T] [--set component.variable=value ...] [--out DIR]
+    adcs-cosim list
+    adcs-cosim build
+    adcs-cosim inspect FILE.fmu|FILE.ssp
+
+Errors are one line on stderr and exit status 1 (2 for a malformed command line).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+from pathlib import Path
+
+from .errors import CosimError, ScenarioError
+from .ssp_package import SSP_FILE
+
+PROG = "adcs-cosim"
+
+
+def _parse_sets(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ScenarioError(f"--set {item!r}: expected component.variable=value")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def cmd_run(args) -> int:
+    from .api import run_scenario
+    result = run_scenario(args.scenario, stop_time=args.stop, overrides=_parse_sets(args.set),
+                          out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
+                          progress=not args.quiet, plots=not args.no_plots)
+    t = result.summary["timing"]
+    print(f"{result.scenario.name}: {result.summary['reached_time']:g} s simulated in "
+          f"{t['wall_s']:.1f} s ({t['real_time_factor']:.0f}x real time; "
+          f"{t['per_step_us']:.0f} us/step, master overhead {t['master_overhead_us']:.1f} us/step)")
+    print(f"results: {result.out_dir}")
+    if (result.out_dir / "report.html").exists():
+        print(f"report: {result.out_dir / 'report.html'}")
+    return 0
+
+
+def cmd_list(args) -> int:
+    from .scenario import list_scenarios
+    rows = [(s.name, s.parameter_set, f"{s.stop_time:g} s", _shorten(s.description, 72))
+            for s in list_scenarios()]
+    _table(["scenario", "set", "stop", "description"], rows)
+    return 0
+
+
+def _shorten(text: str, n: int) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= n else text[:n - 3].rstrip() + "..."
+
+
+def cmd_build(args) -> int:
+    from fmus.build import main as build_fmus
+
+    from . import ssp_package as sp
+    build_fmus(["--out", str(sp.FMU_DIR)])
+    try:
+        print(sp.build_ssp(sp.SSP_FILE, sp.FMU_DIR))
+    except sp.PackageError as err:
+        raise CosimError(str(err)) from None
+    return 0
+
+
+_INDEXED = re.compile(r"^(?P<base>.+)\[(?P<idx>[0-9,]+)\]$")
+
+
+def _span(base, idx):
+    if idx is None:
+        return base
+    if len(idx) == 1:
+        return f"{base}[{idx[0]}]"
+    dims = zip(*(tuple(int(k) for k in i.split(",")) for i in idx))
+    return f"{base}[{','.join(f'{min(d)}..{max(d)}' for d in dims)}]"
+
+
+def _compact(rows):
+    """Merge consecutive scalars of one vector whose other columns agree."""
+    groups = []  # [base or name, indices or None, other columns]
+    for name, *attrs in rows:
+        m = _INDEXED.match(name)
+        if m and groups and groups[-1][1] is not None and groups[-1][0] == m["base"] \
+                and groups[-1][2] == attrs:
+            groups[-1][1].append(m["idx"])
+            continue
+        groups.append([m["base"], [m["idx"]], attrs] if m else [name, None, attrs])
+    return [(_span(base, idx), *attrs) for base, idx, attrs in groups]
+
+
+def _fmu_rows(md):
+    return _compact([(v.name, v.causality, v.type, getattr(v, "unit", None) or "",
+                      v.description or "") for v in md.modelVariables])
+
+
+def cmd_inspect(args) -> int:
+    path = Path(args.file)
+    if not path.exists():
+        raise CosimError(f"{path} does not exist")
+    if path.suffix == ".fmu":
+        from fmpy import read_model_description
+        try:
+            md = read_model_description(str(path), validate=False)
+        except Exception as err:  # noqa: BLE001 - not an FMU, or a broken one
+            raise CosimError(f"{path}: cannot read the modelDescription: {err}") from None
+        kind = "co-simulation" if md.coSimulation else "no co-simulation interface"
+        print(f"{md.modelName}: FMI {md.fmiVersion} {kind}, GUID {md.guid}")
+        if md.description:
+            print(md.description)
+        _table(["variable", "causality", "type", "unit", "description"], _fmu_rows(md))
+        return 0
+    if path.suffix == ".ssp":
+        from .system import load_system
+        with load_system(path) as system:
+            for comp, info in system.components.items():
+                print(f"component {comp}: {info.source} ({info.model_identifier}, "
+                      f"{len(info.variables)} variables)")
+            print()
+            rows = [(c.start, c.start_var, c.end, c.end_var) for c in system.connections]
+            print(f"{len(rows)} connections:")
+            _table(["from", "output", "", "to", "input"], _compact_connections(rows))
+            print()
+            print("parameter sets: " + ", ".join(
+                f"{name} ({sum(len(r) for r in comps.values())} bindings)"
+                for name, comps in system.parameter_sets.items()))
+        return 0
+    raise CosimError(f"{path}: expected an .fmu or .ssp file")
+
+
+def _compact_connections(rows):
+    """Merge the scalar connections of one vector into one row."""
+    groups = []  # [from, output base, to, input base, indices]
+    for a, av, b, bv in rows:
+        ma, mb = _INDEXED.match(av), _INDEXED.match(bv)
+        if ma and mb and groups and groups[-1][4] is not None and groups[-1][:4] == \
+                [a, ma["base"], b, mb["base"]]:
+            groups[-1][4].append(ma["idx"])
+            continue
+        groups.append([a, ma["base"], b, mb["base"], [ma["idx"]]] if ma and mb else [a, av, b, bv, None])
+    return [(a, _span(av, idx), "->", b, _span(bv, idx)) for a, av, b, bv, idx in groups]
+
+
+def _table(header, rows):
+    rows = [tuple(str(c) for c in r) for r in rows]
+    widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(header)]
+    widths[-1] = 0  # the last column is not padded
+    line = "  ".join(h.ljust(w) for h, w in zip(header, widths)).rstrip()
+    print(line)
+    print("  ".join("-" * max(w, len(h)) for h, w in zip(header, widths)))
+    for r in rows:
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=PROG, description="Run and inspect the CubeSat ADCS co-simulation.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scenario and write signals, KPIs, plots and a report")
+    run.add_argument("scenario", help="scenario name (see `adcs-cosim list`) or a .toml file")
+    run.add_argument("--stop", type=float, help="stop time (s), instead of the scenario's")
+    run.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
+                     help="override a parameter or initial input (repeatable); a vector takes "
+                          "comma-separated values")
+    run.add_argument("--out", type=Path, help="output folder (default out/<scenario>)")
+    run.add_argument("--parameter-set", help="parameter set bound in the SSP, instead of the scenario's")
+    run.add_argument("--ssp", type=Path, default=SSP_FILE, help="the SSP archive (default build/ssp/CubeSatADCS.ssp)")
+    run.add_argument("--no-plots", action="store_true", help="skip the PNG plots and the report")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(func=cmd_run)
+    sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)
+    sub.add_parser("build", help="build the FMUs and the SSP package").set_defaults(func=cmd_build)
+    ins = sub.add_parser("inspect", help="show the interface of an FMU or an SSP as a table")
+    ins.add_argument("file", help="an .fmu or .ssp file")
+    ins.set_defaults(func=cmd_inspect)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except CosimError as err:
+        print(f"{PROG}: error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # output piped into `head`: not an error
+        sys.stdout = open(os.devnull, "w")
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,58 @@
+"""Recorded signals, streamed to CSV while the run goes, and read back as a structured array.
+
+The CSV is written row by row to `signals.csv.part` (flushed every `flush_rows` rows, so a
+long run holds one row in memory and a crash loses at most those rows) and renamed to
+`signals.csv` when closed. Reals are written with repr (shortest round-trip text), so reading
+the file back gives the recorded doubles bit for bit; Integers and Booleans as integers.
+"""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+_DTYPES = {"Real": np.float64, "Integer": np.int32, "Enumeration": np.int32, "Boolean": np.bool_}
+
+
+class CsvRecorder:
+    def __init__(self, path: Path, columns: list[str], flush_rows: int = 1000):
+        self.path = Path(path)
+        self.part = self.path.with_name(self.path.name + ".part")
+        self.columns = columns
+        self.rows = 0
+        self._flush_rows = flush_rows
+        self._f = open(self.part, "w", newline="")
+        self._f.write(",".join(["time", *columns]) + "\n")
+
+    def write(self, time: float, texts) -> None:
+        self._f.write(repr(time) + "," + ",".join(texts) + "\n")
+        self.rows += 1
+        if self.rows % self._flush_rows == 0:
+            self._f.flush()
+
+    def close(self) -> Path:
+        if not self._f.closed:
+            self._f.close()
+            self.part.replace(self.path)
+        return self.path
+
+
+def read_signals(path: Path, types: dict[str, str] | None = None) -> np.ndarray:
+    """The CSV as a structured array: field `time` and one field per column, typed by
+    `types` (column -> FMI type; Real when absent)."""
+    types = types or {}
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        rows = list(reader)
+    dtype = [(name, _DTYPES[types.get(name, "Real")]) for name in header]
+    out = np.empty(len(rows), dtype=dtype)
+    if rows:
+        cols = list(zip(*rows))
+        for (name, dt), col in zip(dtype, cols):
+            if dt is np.float64:
+                out[name] = np.array([float(x) for x in col])
+            else:
+                out[name] = np.array([int(x) for x in col]).astype(dt)
+    return out

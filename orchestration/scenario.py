@@ -1,0 +1,144 @@
+"""Scenario files (scenarios/*.toml, read with tomllib).
+
+    name = "conasat-nominal"
+    description = "..."
+    parameter_set = "CONASAT"          # a set bound in the SSP
+    stop_time = 18000.0                # s
+    start_time = 0.0                   # s, optional
+
+    [master]                           # optional
+    step = 0.1                         # communication step h, s
+    multiples = { sensors = 1, fsw = 1, plant = 1 }   # each component steps every m-th step, by m h
+
+    [parameters]                       # overrides of the parameter set, applied at initialisation
+    "fsw.mode_initial" = 2
+    "plant.att0_euler_deg" = [60.0, 30.0, 40.0]       # a whole vector (a matrix: list of rows)
+
+    [inputs]                           # initial values of scenario-driven (unconnected) inputs
+    "sensors.gnss_outage" = false
+
+    [[events]]                         # applied at the first communication point >= time
+    time = 6000.0
+    label = "wheel 3 fails"
+    set = { "plant.wheel_failed[3]" = true, "fsw.wheel_failed_tc[3]" = true }
+    duration = 600.0                   # optional: the inputs return to their earlier values
+
+    [record]
+    interval = 1.0                     # s, a multiple of the step
+    signals = ["plant.q_BO", "fsw.mode"]
+
+    [kpis.pointing]                    # the KPIs to evaluate, each with its options (kpi.py)
+    after = 1000.0
+"""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import ScenarioError
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO_DIR = ROOT / "scenarios"
+DEFAULT_STEP = 0.1
+SWEEP_ORDER = ("sensors", "fsw", "plant")
+
+_TOP_KEYS = {"name", "description", "parameter_set", "stop_time", "start_time", "master",
+             "parameters", "inputs", "events", "record", "kpis"}
+
+
+@dataclass
+class Event:
+    time: float
+    values: dict[str, object]
+    duration: float | None = None
+    label: str = ""
+
+
+@dataclass
+class Scenario:
+    name: str
+    description: str
+    parameter_set: str
+    stop_time: float
+    start_time: float = 0.0
+    step: float = DEFAULT_STEP
+    multiples: dict[str, int] = field(default_factory=lambda: {c: 1 for c in SWEEP_ORDER})
+    parameters: dict[str, object] = field(default_factory=dict)
+    inputs: dict[str, object] = field(default_factory=dict)
+    events: list[Event] = field(default_factory=list)
+    record_interval: float = 1.0
+    record_signals: list[str] = field(default_factory=list)
+    kpis: dict[str, dict] = field(default_factory=dict)
+    path: Path | None = None
+
+
+def scenario_paths() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
+
+
+def list_scenarios() -> list[Scenario]:
+    return [load_scenario(p) for p in scenario_paths().values()]
+
+
+def load_scenario(name_or_path) -> Scenario:
+    path = Path(name_or_path)
+    if path.suffix != ".toml":
+        paths = scenario_paths()
+        if str(name_or_path) not in paths:
+            raise ScenarioError(f"unknown scenario {name_or_path!r} (known: {', '.join(paths)})")
+        path = paths[str(name_or_path)]
+    if not path.exists():
+        raise ScenarioError(f"scenario file {path} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{path}: {err}") from None
+    return _parse(data, path)
+
+
+def _need(data, key, types, where):
+    if key not in data:
+        raise ScenarioError(f"{where}: missing {key!r}")
+    value = data[key]
+    if isinstance(value, bool) or not isinstance(value, types):
+        raise ScenarioError(f"{where}: {key} = {value!r} has the wrong type")
+    return value
+
+
+def _parse(data: dict, path: Path) -> Scenario:
+    where = str(path)
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        raise ScenarioError(f"{where}: unknown keys {sorted(unknown)}")
+    sc = Scenario(
+        name=_need(data, "name", str, where),
+        description=data.get("description", ""),
+        parameter_set=_need(data, "parameter_set", str, where),
+        stop_time=float(_need(data, "stop_time", (int, float), where)),
+        start_time=float(data.get("start_time", 0.0)),
+        path=path,
+    )
+    master = data.get("master", {})
+    sc.step = float(master.get("step", DEFAULT_STEP))
+    sc.multiples.update(master.get("multiples", {}))
+    for comp, m in sc.multiples.items():
+        if isinstance(m, bool) or not isinstance(m, int) or m < 1:
+            raise ScenarioError(f"{where}: multiple of {comp} must be a positive integer, got {m!r}")
+    sc.parameters = dict(data.get("parameters", {}))
+    sc.inputs = dict(data.get("inputs", {}))
+    for i, ev in enumerate(data.get("events", [])):
+        w = f"{where}: events[{i}]"
+        values = _need(ev, "set", dict, w)
+        duration = ev.get("duration")
+        sc.events.append(Event(float(_need(ev, "time", (int, float), w)), dict(values),
+                               float(duration) if duration is not None else None, ev.get("label", "")))
+    record = data.get("record", {})
+    sc.record_interval = float(record.get("interval", 1.0))
+    sc.record_signals = list(record.get("signals", []))
+    sc.kpis = {k: dict(v) for k, v in data.get("kpis", {}).items()}
+    if sc.stop_time <= sc.start_time:
+        raise ScenarioError(f"{where}: stop_time {sc.stop_time} is not after start_time {sc.start_time}")
+    if sc.step <= 0.0:
+        raise ScenarioError(f"{where}: step must be positive")
+    return sc

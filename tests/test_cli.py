@@ -1,0 +1,165 @@
+"""The adcs-cosim command line: its commands and its one-line error messages."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from orchestration import cli, ssp_gen
+from orchestration.ssp_package import FMU_DIR, build_ssp
+
+ROOT = Path(__file__).resolve().parent.parent
+HAVE_FMUS = all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS)
+needs_fmus = pytest.mark.skipif(not HAVE_FMUS, reason="build/fmus lacks an FMU: run `make build`")
+SCENARIOS = ["conasat-acquisition", "conasat-nominal", "conasat-wheel-failure", "goliat-case1",
+             "goliat-case2"]
+
+
+@pytest.fixture(scope="module")
+def ssp(tmp_path_factory):
+    return build_ssp(tmp_path_factory.mktemp("ssp") / "CubeSatADCS.ssp")
+
+
+def _run(capsys, *argv):
+    rc = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _one_line_error(rc, err, *words):
+    assert rc == 1
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("adcs-cosim: error: "), err
+    for w in words:
+        assert w in lines[0], (w, lines[0])
+
+
+def test_list(capsys):
+    rc, out, _ = _run(capsys, "list")
+    assert rc == 0
+    rows = [line.split()[0] for line in out.splitlines()[2:]]
+    assert rows == SCENARIOS
+    assert "Goliat" in out and "32400 s" in out
+
+
+def test_the_console_script_is_installed():
+    exe = Path(sys.executable).with_name("adcs-cosim")
+    res = subprocess.run([str(exe), "list"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0 and "conasat-nominal" in res.stdout
+    res = subprocess.run([str(exe), "run"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and "scenario" in res.stderr   # argparse usage error
+
+
+def test_unknown_scenario(capsys):
+    rc, _, err = _run(capsys, "run", "no-such-scenario")
+    _one_line_error(rc, err, "unknown scenario 'no-such-scenario'", "conasat-nominal")
+
+
+def test_malformed_set(capsys):
+    rc, _, err = _run(capsys, "run", "goliat-case1", "--set", "plant.n_wheels")
+    _one_line_error(rc, err, "expected component.variable=value")
+
+
+def test_inspect_errors(capsys, tmp_path):
+    rc, _, err = _run(capsys, "inspect", str(tmp_path / "missing.fmu"))
+    _one_line_error(rc, err, "does not exist")
+    (tmp_path / "notes.txt").write_text("x")
+    rc, _, err = _run(capsys, "inspect", str(tmp_path / "notes.txt"))
+    _one_line_error(rc, err, "expected an .fmu or .ssp file")
+    (tmp_path / "broken.fmu").write_text("not a zip")
+    rc, _, err = _run(capsys, "inspect", str(tmp_path / "broken.fmu"))
+    _one_line_error(rc, err, "cannot read the modelDescription")
+
+
+@needs_fmus
+def test_inspect_fmu(capsys):
+    rc, out, _ = _run(capsys, "inspect", str(FMU_DIR / "Plant.fmu"))
+    assert rc == 0
+    assert out.startswith("Plant: FMI 2.0 co-simulation")
+    rows = {line.split()[0]: line.split()[1:4] for line in out.splitlines()[3:] if line.strip()}
+    assert rows["w_BI_B[1..3]"] == ["output", "Real", "rad/s"]
+    assert rows["J_B[1..3,1..3]"] == ["parameter", "Real", "kg.m2"]
+    assert rows["wheel_failed[1..4]"][:2] == ["input", "Boolean"]
+
+
+@needs_fmus
+def test_inspect_ssp(capsys, ssp):
+    rc, out, _ = _run(capsys, "inspect", str(ssp))
+    assert rc == 0
+    assert "component plant: resources/Plant.fmu" in out
+    assert f"{sum(len(l.scalars()) for l in ssp_gen.links())} connections:" in out
+    assert any(line.split() == ["plant", "q_BI[1..4]", "->", "sensors", "q_BI[1..4]"]
+               for line in out.splitlines())
+    assert "parameter sets: CONASAT" in out and "Goliat" in out
+
+
+@needs_fmus
+@pytest.mark.parametrize("setting, words", [
+    ("fsw.no_such=1", ["unknown variable fsw.no_such", "AdcsFsw.fmu"]),
+    ("rocket.x=1", ["unknown component 'rocket'"]),
+    ("plant.n_wheels=2.5", ["plant.n_wheels is Integer", "2.5"]),
+    ("plant.j2_on=maybe", ["plant.j2_on is Boolean", "maybe"]),
+    ("plant.att0_euler_deg=1,2", ["has 3 elements; got 2"]),
+    ("plant.tau_w_cmd[1]=0.001", ["plant.tau_w_cmd[1] is fed by a connection"]),
+    ("plant.w_BI_B[1]=0", ["plant.w_BI_B[1] is an output"]),
+    ("plant.orbit_e=1.5", ["plant failed at t = 0 s", "fmi2ExitInitializationMode", "orbit_e = 1.5"]),
+])
+def test_bad_set(capsys, ssp, tmp_path, setting, words):
+    rc, _, err = _run(capsys, "run", "goliat-case1", "--ssp", str(ssp), "--out", str(tmp_path),
+                      "--set", setting, "--quiet")
+    _one_line_error(rc, err, *words)
+
+
+@needs_fmus
+def test_unknown_parameter_set(capsys, ssp, tmp_path):
+    rc, _, err = _run(capsys, "run", "goliat-case1", "--ssp", str(ssp), "--parameter-set", "Sputnik",
+                      "--out", str(tmp_path), "--quiet")
+    _one_line_error(rc, err, "unknown parameter set 'Sputnik'", "CONASAT, Goliat")
+
+
+@needs_fmus
+def test_run(capsys, ssp, tmp_path):
+    rc, out, err = _run(capsys, "run", "goliat-case1", "--ssp", str(ssp), "--stop", "2",
+                        "--set", "plant.att0_euler_deg=-10,20,5", "--set", "fsw.pid_kp=0.01",
+                        "--out", str(tmp_path), "--no-plots", "--quiet")
+    assert rc == 0, err
+    assert f"results: {tmp_path}" in out and "us/step" in out
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["complete"] and summary["stop_time"] == 2.0 and summary["parameter_set"] == "Goliat"
+    assert summary["overrides"]["fsw.pid_kp"] == 0.01
+    assert [summary["overrides"][f"plant.att0_euler_deg[{k}]"] for k in (1, 2, 3)] == [-10.0, 20.0, 5.0]
+    lines = (tmp_path / "signals.csv").read_text().splitlines()
+    assert len(lines) == 1 + 20 and lines[0].startswith("time,")
+
+
+@needs_fmus
+def test_fmu_failure_mid_run(capsys, ssp, tmp_path):
+    scenario = tmp_path / "bad-telecommand.toml"
+    scenario.write_text('\n'.join([
+        'name = "bad-telecommand"', 'parameter_set = "CONASAT"', "stop_time = 3.0",
+        '[parameters]', '"fsw.mode_initial" = 2',
+        "[[events]]", "time = 1.0", 'set = { "fsw.mode_request" = 7 }']))
+    out_dir = tmp_path / "out"
+    rc, _, err = _run(capsys, "run", str(scenario), "--ssp", str(ssp), "--out", str(out_dir), "--quiet")
+    _one_line_error(rc, err, "fsw failed at t = 1 s", "fmi2DoStep", "mode_request = 7")
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert summary["complete"] is False and summary["reached_time"] == 1.0
+    assert (out_dir / "report.html").exists()      # what was recorded is still reported
+
+
+def test_build(monkeypatch, tmp_path, capsys):
+    import fmus.build
+    from orchestration import ssp_package
+    monkeypatch.setattr(ssp_package, "FMU_DIR", tmp_path / "fmus")
+    monkeypatch.setattr(ssp_package, "SSP_FILE", tmp_path / "ssp" / "CubeSatADCS.ssp")
+    present = [n for n, folder in fmus.build.FMUS.items() if (ROOT / "fmus" / folder / "model.py").exists()]
+    rc, out, err = _run(capsys, "build")
+    if len(present) < 3:
+        _one_line_error(rc, err, "is missing: build the FMUs first")
+    else:
+        assert rc == 0, err
+        assert (tmp_path / "ssp" / "CubeSatADCS.ssp").exists()
+        assert sorted(p.name for p in (tmp_path / "fmus").iterdir()) == ["AdcsFsw.fmu", "Plant.fmu", "Sensors.fmu"]
