@@ -4,6 +4,7 @@
     adcs-cosim list
     adcs-cosim build
     adcs-cosim inspect FILE.fmu|FILE.ssp
+    adcs-cosim montecarlo SCENARIO [--runs N] [--workers K | --scheduler ADDRESS] [--out DIR]
 
 Errors are one line on stderr and exit status 1 (2 for a malformed command line).
 """
@@ -15,6 +16,7 @@ import re
 import sys
 from pathlib import Path
 
+from . import contract
 from .errors import CosimError, ScenarioError
 from .ssp_package import SSP_FILE
 
@@ -159,6 +161,32 @@ def _table(header, rows):
         print("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
 
 
+def add_montecarlo(sub) -> None:
+    """The `montecarlo` subcommand (orchestration.montecarlo, docs/montecarlo.md)."""
+    mc = sub.add_parser("montecarlo", help="run (or resume) the scenario's Monte Carlo campaign on Dask")
+    mc.add_argument("scenario", help="scenario name or .toml file with a [montecarlo] table")
+    mc.add_argument("--runs", type=int, help="number of runs (default: the scenario's montecarlo.runs)")
+    where = mc.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local worker processes (default: one per CPU)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    mc.add_argument("--out", type=Path, help="output folder (default out/<scenario>-montecarlo); "
+                                             "the same command again resumes")
+    mc.add_argument("--seed", type=int, help="campaign seed (default: the scenario's montecarlo.seed)")
+    mc.add_argument("--stop", type=float, help="stop time (s) of every run, instead of the campaign's")
+    mc.add_argument("--ssp", type=Path, default=SSP_FILE, help="the SSP archive (default build/ssp/CubeSatADCS.ssp)")
+    mc.add_argument("--retry-failed", action="store_true", help="run the recorded failed runs again")
+    mc.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    def cmd_montecarlo(args) -> int:
+        from .montecarlo import run_campaign, summary_text
+        print(summary_text(run_campaign(
+            args.scenario, args.runs, out_dir=args.out, seed=args.seed, stop_time=args.stop,
+            workers=args.workers, scheduler=args.scheduler, ssp=args.ssp,
+            retry_failed=args.retry_failed, progress=not args.quiet)))
+        return 0
+    mc.set_defaults(func=cmd_montecarlo)
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog=PROG, description="Run and inspect the CubeSat ADCS co-simulation.")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -179,6 +207,10 @@ def parser() -> argparse.ArgumentParser:
     ins = sub.add_parser("inspect", help="show the interface of an FMU or an SSP as a table")
     ins.add_argument("file", help="an .fmu or .ssp file")
     ins.set_defaults(func=cmd_inspect)
+    add_montecarlo(sub)
+    cc = sub.add_parser("check-contract", help="check that an FMU fits a component's socket before a swap")
+    contract.add_arguments(cc)
+    cc.set_defaults(func=contract.run)
     return ap
 
 
