@@ -103,7 +103,8 @@ class ContractReport:
 
     @property
     def ok(self) -> bool:
-        return not self.problems and not self.mismatches and bool(self.smoke and self.smoke.ok)
+        # without a smoke run (--no-smoke) the verdict rests on the connectors alone
+        return not self.problems and not self.mismatches and (self.smoke is None or self.smoke.ok)
 
     def format(self) -> str:
         lines = [f"{self.fmu} ({self.model_name or '?'}) in the {self.component} socket: "
