@@ -11,13 +11,16 @@ from __future__ import annotations
 
 import math
 
-from ..common.interface import InputError
+from ..common.interface import FmuError, InputError
 from . import checks
 
 NOMINAL, STUCK, ZERO, BIAS_JUMP, NOISE_INCREASE = 0, 1, 2, 3, 4
 FAULT_CODES = frozenset((NOMINAL, STUCK, ZERO, BIAS_JUMP, NOISE_INCREASE))
 FAULT_RANGE = "0 (nominal), 1 (stuck), 2 (zero output), 3 (bias jump) or 4 (noise increase)"
 _TOL = 1e-6  # in sample periods
+# Samples one doStep may span (skipping them costs ~20 ns each): beyond, the host asked for an
+# absurd step or period (h = 1e300, period = 1e-300) and gets an error instead of a hang.
+MAX_SAMPLES_PER_STEP = 10_000_000
 
 
 def check_fault(name: str, code) -> int:
@@ -43,7 +46,12 @@ class Sensor:
 
     def last_sample(self, t_end: float) -> int:
         """Take the instants before t_end: the index of the last one, or -1 if none is new."""
-        k_end = math.ceil((t_end - self.t0) / self.period - _TOL)
+        x = (t_end - self.t0) / self.period - _TOL
+        if x - self.next > MAX_SAMPLES_PER_STEP:
+            raise FmuError(f"communication step size must be at most {MAX_SAMPLES_PER_STEP} x "
+                           f"{self.prefix}_period = {self.period!r} s: the step ending at t = {t_end!r} s "
+                           f"spans {x - self.next:.3g} samples")
+        k_end = math.ceil(x)
         if k_end <= self.next:
             return -1
         self.next = k_end

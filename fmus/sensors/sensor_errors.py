@@ -31,5 +31,11 @@ def clip(x: float, limit: float) -> float:
 
 
 def quantise(x: float, q: float) -> float:
-    """Round to the nearest multiple of q (ties upwards); q = 0 leaves x unchanged."""
-    return q * math.floor(x / q + 0.5) if q > 0.0 else x
+    """Round to the nearest multiple of q (ties upwards); q = 0 leaves x unchanged, and so
+    does a q below the float resolution of x (|x / q| >= 2^52, where x / q may even overflow:
+    x is then within one ulp of a multiple of q)."""
+    if q > 0.0:
+        n = x / q
+        if abs(n) < 4503599627370496.0:
+            return q * math.floor(n + 0.5)
+    return x
