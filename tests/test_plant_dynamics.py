@@ -130,18 +130,45 @@ def test_full_gyrostat_against_scipy_reference(gg_on):
     assert att < 2e-10 and rate < 5e-11 and wheel < 1e-10
 
 
-def test_communication_step_changes_nothing_but_the_field_hold():
-    """Sub-steps are h / ceil(h / integrator_step): at 0.1, 0.2 and 1 s communication steps the
-    same 0.05 s RK4 sub-steps run, so without field-dependent torques the trajectories are
-    bit-identical; with the residual dipole on, the B_I hold (README) makes them differ slightly."""
-    def trajectories(params):
-        return [run(params, int(60 / h), h, names=("q_BI", "w_BI_B"), every=int(round(1 / h)))
-                for h in (0.1, 0.2, 1.0)]
-    a, b, c = trajectories(QUIET)
-    for other in (b, c):
-        assert np.array_equal(a["q_BI"], other["q_BI"]) and np.array_equal(a["w_BI_B"], other["w_BI_B"])
-    a, b, c = trajectories({})
-    d_b = max(angle_between(dcm(x), dcm(y)) for x, y in zip(a["q_BI"], b["q_BI"]))
-    d_c = max(angle_between(dcm(x), dcm(y)) for x, y in zip(a["q_BI"], c["q_BI"]))
-    print(f"field hold, 60 s tumbling: attitude change 0.1 -> 0.2 s steps {d_b:.1e} rad, -> 1 s {d_c:.1e} rad")
-    assert 0 < d_b < 1e-6 and d_b < d_c < 1e-5
+# Everything on: residual dipole and magnetorquers in the field, gravity gradient, drag, J2,
+# torqued wheels (one skewed) with viscous and Coulomb friction.
+BUSY = {"aero_on": True, "n_wheels": 4, "wheel_viscous": (1e-8, 0.0, 2e-8, 0.0),
+        "wheel_coulomb": (0.0, 1e-6, 0.0, 0.0), "wheel_h0": (0.001, 0.002, -0.001, 0.0)}
+BUSY_INPUTS = {"tau_w_cmd": (1e-4, -5e-5, 2e-5, 3e-5), "m_cmd_B": (0.02, -0.05, 0.01)}
+STEP_NAMES = ("q_BI", "w_BI_B", "r_I", "v_I", "B_B", "sun_B", "illumination", "w_wheel", "h_wheel",
+              "tau_dist_B", "tau_mtq_B", "H_I", "E_kin", "w_BO_B", "nadir_angle")
+
+
+@pytest.mark.parametrize("params, inputs", [(QUIET, None), ({}, None), (BUSY, BUSY_INPUTS)],
+                         ids=["torque-free", "defaults", "everything-on"])
+def test_communication_step_changes_nothing(params, inputs):
+    """Time runs on whole integrator_step sub-steps and the environment on its own env_period
+    grid, both counted from t0: at 0.1, 0.2 and 1 s communication steps (constant inputs) the
+    trajectories are bit-identical, with or without field-dependent torques and friction."""
+    runs = [run(params, int(round(60 / h)), h, names=STEP_NAMES, inputs=inputs, every=int(round(1 / h)))
+            for h in (0.1, 0.2, 1.0)]
+    for other in runs[1:]:
+        assert np.allclose(runs[0]["t"], other["t"], rtol=0, atol=1e-9)
+        for name in STEP_NAMES:
+            assert np.array_equal(runs[0][name], other[name]), name
+    if inputs:  # the run did exercise what it claims
+        assert np.abs(runs[0]["tau_dist_B"]).max() > 1e-8 and np.ptp(runs[0]["h_wheel"][:, 0]) > 1e-3
+
+
+def test_rk4_stage_torque_is_external_torque():
+    """rk4 writes external_torque out in place: from rest (H_B = 0, so w = 0 at every stage),
+    one tiny sub-step changes H_B by dt g to O(dt^2) for the same attitude and environment;
+    with products of inertia (the full matrix path) and the diagonal one."""
+    from fmus.plant import dynamics as dyn
+    rng = np.random.default_rng(7)
+    for J in (((0.0547, 0.0012, -0.0008), (0.0012, 0.0519, 0.0005), (-0.0008, 0.0005, 0.0574)), J_GOLIAT):
+        cfg = dyn.Config(J, J, [], True, True, (0.01, -0.02, 0.005))
+        for _ in range(20):
+            q = rng.normal(size=4)
+            q /= np.linalg.norm(q)
+            e = tuple(rng.normal(size=9) * np.repeat([3e-5, 3e-3, 1e-6], 3))   # B_I, g_I, f_I scales
+            m = tuple(rng.normal(size=3) * 0.05)
+            dt = 1e-7
+            y = dyn.rk4([*q, 0.0, 0.0, 0.0], dt, cfg, [], m, e, e, e)
+            g = dyn.external_torque(dyn.dcm_rows(*q), e, m, cfg)
+            assert np.allclose(np.array(y[4:7]) / dt, g, rtol=1e-12, atol=1e-12 * np.linalg.norm(g)), (y[4:7], g)

@@ -1,6 +1,6 @@
 """Environment and disturbance outputs of Plant.fmu: geomagnetic field at the output position
-(and ppigrf), field hold error, sun vector, eclipse fraction at beta = 0, and the disturbance
-torques against their formulas."""
+(and ppigrf), interpolation error of the environment grid, sun vector, eclipse fraction at
+beta = 0, and the disturbance torques against their formulas."""
 from __future__ import annotations
 
 import datetime as dt
@@ -47,18 +47,58 @@ def test_field_in_body_axes_is_the_model_field_at_the_output_position(kind, degr
         assert abs(np.linalg.norm(B_B) - ref) < 1e-9, (t, np.linalg.norm(B_B), ref)   # 1 nT
 
 
-def test_field_hold_error_is_small_against_magnetometer_noise():
-    """The dynamics hold B_I over a communication step. Over 0.1 s along the 630 km orbit,
-    |B_I(t + 0.1 s) - B_I(t)| stays far below the 100 nT magnetometer noise."""
-    rec = run({**QUIET, "integrator_step": 10.0}, 584, 10.0, names=("r_I", "v_I"), every=4)
+def _dcm_T(q):
+    """C(q)^T for an array of quaternions (n, 4), seed 001 eq. 3 (as test_plant_dynamics.dcm)."""
+    e, n = q[:, :3], q[:, 3]
+    ex = np.zeros((len(q), 3, 3))
+    ex[:, 0, 1], ex[:, 0, 2], ex[:, 1, 2] = -e[:, 2], e[:, 1], -e[:, 0]
+    ex -= ex.transpose(0, 2, 1)
+    C = ((n * n - (e * e).sum(1))[:, None, None] * np.eye(3) + 2 * e[:, :, None] * e[:, None, :]
+         - 2 * n[:, None, None] * ex)
+    return C.transpose(0, 2, 1)
+
+
+def _interpolation_errors(params, n_steps, h):
+    """Outputs against the exact models evaluated at each output instant t_k = k h and the
+    output position r_I: max |B_I - FieldModel(r_I, t)| (B_I = C_BI^T B_B), max angle of sun_B
+    to the sun direction, max |illumination - shadow.illumination|, and max |r_I - r_ref|
+    against an independent DOP853 orbit with J2."""
+    from fmus.common import shadow
+    from test_plant_orbit import _j2_reference
+    rec = run(params, n_steps, h, names=("q_BI", "r_I", "v_I", "B_B", "sun_B", "illumination"))
     field = geomagnetic.FieldModel(0, 13)
-    worst = 0.0
-    for t, r, v in zip(rec["t"], rec["r_I"], rec["v_I"]):
-        b0 = np.array(field.field_I(tuple(r), float(_jd(t))))
-        b1 = np.array(field.field_I(tuple(r + 0.1 * v), float(_jd(t + 0.1))))
-        worst = max(worst, np.linalg.norm(b1 - b0))
-    print(f"field hold: max |B_I(t + 0.1 s) - B_I(t)| over one orbit = {worst * 1e9:.2f} nT")
-    assert worst < 20e-9
+    jd = _jd(np.arange(n_steps + 1) * h).tolist()     # plain floats: numpy scalars are slow here
+    r = rec["r_I"]
+    CT = _dcm_T(rec["q_BI"])
+    B_exact = np.array([field.field_I(x, d) for x, d in zip(r.tolist(), jd)])
+    r_sun = np.array([sun.sun_position_I(d) for d in jd])
+    ill = np.array([shadow.illumination(x, s) for x, s in zip(r.tolist(), r_sun.tolist())])
+    to_sun = (r_sun - r) / np.linalg.norm(r_sun - r, axis=1)[:, None]
+    ref = _j2_reference(r[0], rec["v_I"][0], np.arange(n_steps + 1) * h)
+    return (np.linalg.norm(np.einsum("kij,kj->ki", CT, rec["B_B"]) - B_exact, axis=1).max(),
+            np.linalg.norm(np.einsum("kij,kj->ki", CT, rec["sun_B"]) - to_sun, axis=1).max(),
+            np.abs(rec["illumination"] - ill).max(), np.linalg.norm(r - ref, axis=1).max())
+
+
+def test_environment_interpolation_error_against_exact_evaluation():
+    """Orbit, field and sun are computed on the env_period grid and interpolated in between
+    (environment_grid.py). At env_period = 1 s on the 630 km orbit, against the exact models at
+    every sub-step (0.05 s outputs over 200 s) and at the interval midpoints, where the linear
+    interpolant of B_I is worst (0.5 s outputs over one orbit): B_I < 0.03 nT; sun direction
+    < 1e-11 rad (JD round-off: 4e-5 s); illumination < 1e-8; r within 2e-5 m of DOP853.
+    At env_period = 10 s the B_I error grows as T^2 (x 100) and the RK4 orbit error as T^4."""
+    sub = _interpolation_errors({}, 4000, 0.05)
+    # the grid does not depend on integrator_step (only B_I = C^T B_B is used): 0.5 s sub-steps
+    mid = _interpolation_errors({"integrator_step": 0.5}, 11677, 0.5)
+    coarse = _interpolation_errors({"env_period": 10.0, "integrator_step": 0.5}, 1168, 5.0)
+    for label, (d_B, d_sun, d_ill, d_r) in (("1 s, every sub-step", sub), ("1 s, midpoints", mid),
+                                           ("10 s, midpoints", coarse)):
+        print(f"env_period {label}: B_I {d_B * 1e9:.4f} nT, sun {d_sun:.1e} rad, illumination {d_ill:.1e}, "
+              f"r vs DOP853 {d_r:.1e} m")
+    for d_B, d_sun, d_ill, d_r in (sub, mid):
+        assert d_B < 0.03e-9 and d_sun < 1e-11 and d_ill < 1e-8 and d_r < 2e-5
+    assert 80 < coarse[0] / mid[0] < 120 and coarse[0] < 2.5e-9
+    assert coarse[3] > 100 * mid[3]
 
 
 def test_sun_vector_and_eclipse_fraction_at_beta_zero():
@@ -71,7 +111,8 @@ def test_sun_vector_and_eclipse_fraction_at_beta_zero():
     T = 2 * math.pi * math.sqrt(a**3 / MU)
     n = int(T // 2.0)
     rec = run({**QUIET, "orbit_a": a, "orbit_i_deg": 25.0, "orbit_raan_deg": math.degrees(raan),
-               "integrator_step": 2.0}, n, 2.0, names=("q_BI", "r_I", "v_I", "sun_B", "illumination"))
+               "integrator_step": 2.0, "env_period": 2.0}, n, 2.0,
+              names=("q_BI", "r_I", "v_I", "sun_B", "illumination"))
     normal = np.cross(rec["r_I"][0], rec["v_I"][0])
     beta = math.degrees(math.asin(normal @ s / np.linalg.norm(normal)))
     dark = np.mean(rec["illumination"][:-1] < 0.5)

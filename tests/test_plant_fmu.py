@@ -102,6 +102,8 @@ BAD_PARAMETERS = [
     ("epoch_utc", {"epoch_utc": "2050-01-01T00:00:00Z"}, "'2050-01-01T00:00:00Z'"),   # beyond IGRF
     ("integrator_step", {"integrator_step": 0.0}, "0"),
     ("integrator_step", {"integrator_step": -0.05}, "-0.05"),
+    ("env_period", {"env_period": 0.07}, "0.07"),                        # not a multiple of 0.05 s
+    ("env_period", {"env_period": 0.0}, "0"),
     ("att0_frame", {"att0_frame": 3}, "3"),
     ("wheel_h0", {"wheel_h0[1]": 0.02}, "0.02"),
     ("wheel_h_max", {"wheel_h_max[3]": 0.0}, "0"),
@@ -151,6 +153,26 @@ def test_non_finite_input_fails_the_step_and_the_host_survives(name, value):
     # the process goes on: a fresh instance runs normally
     rec = run({}, 3, 0.1, names=("q_BI",))
     assert np.all(np.isfinite(rec["q_BI"]))
+
+
+@pytest.mark.parametrize("h", [0.07, 0.025, 0.1 + 1e-6])
+def test_communication_step_not_a_whole_number_of_sub_steps_fails_naming_both(h):
+    fmu = FmuRunner("Plant")
+    try:
+        fmu.step(0.1)
+        with pytest.raises(FMICallException) as err:
+            fmu.step(h)
+        assert err.value.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+        assert any(f"communication step size = {h:.9g} is invalid" in m and "integrator_step = 0.05 s" in m
+                   for m in fmu.messages), fmu.messages
+    finally:
+        fmu.__exit__()
+
+
+def test_communication_steps_of_whole_sub_steps_pass_float_rounding():
+    """0.3 / 0.05 = 5.999999999999999 in floats: a whole number of sub-steps all the same."""
+    rec = run({}, 10, 0.3, names=("q_BI",))
+    assert np.allclose(rec["t"][-1], 3.0) and np.all(np.isfinite(rec["q_BI"]))
 
 
 def test_two_instances_share_no_state():

@@ -83,10 +83,10 @@ def _j2_reference(r0, v0, t):
 
 
 def test_j2_nodal_regression():
-    """One day at 10 s steps (integrator_step 10 s): the fitted RAAN rate of the osculating
-    orbit matches the secular J2 rate -3/2 n J2 (R/p)^2 cos i within 1 %, and the trajectory
-    matches a DOP853 reference with the same J2 field."""
-    rec = run({**STILL, **CONASAT, "integrator_step": 10.0}, 8640, 10.0, names=("r_I", "v_I"))
+    """One day at 10 s steps (env_period = 10 s, the orbit's RK4 step): the fitted RAAN rate of
+    the osculating orbit matches the secular J2 rate -3/2 n J2 (R/p)^2 cos i within 1 %, and the
+    trajectory matches a DOP853 reference with the same J2 field."""
+    rec = run({**STILL, **CONASAT, "integrator_step": 10.0, "env_period": 10.0}, 8640, 10.0, names=("r_I", "v_I"))
     h = np.cross(rec["r_I"], rec["v_I"])
     raan = np.unwrap(np.arctan2(h[:, 0], -h[:, 1]))
     rate = np.polyfit(rec["t"], raan, 1)[0]
@@ -100,6 +100,7 @@ def test_j2_nodal_regression():
     assert abs(rate / analytic - 1) < 0.01
     assert err < 1.0
     # and J2 off keeps the node fixed
-    rec2 = run({**STILL, **CONASAT, "integrator_step": 10.0, "j2_on": False}, 600, 10.0, names=("r_I", "v_I"))
+    rec2 = run({**STILL, **CONASAT, "integrator_step": 10.0, "env_period": 10.0, "j2_on": False}, 600, 10.0,
+               names=("r_I", "v_I"))
     h2 = np.cross(rec2["r_I"], rec2["v_I"])
     assert np.ptp(np.arctan2(h2[:, 0], -h2[:, 1])) < 1e-12

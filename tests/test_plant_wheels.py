@@ -135,7 +135,7 @@ def test_viscous_plus_coulomb():
 
 def test_magnetorquer_clipping_and_torque():
     """m_B = clip(m_cmd, +-0.07); tau_mtq = m_B x B_B; over one 0.1 s step from rest the
-    momentum change is the torque integral with B_I held at its step-start value."""
+    momentum change is the torque integral, B_I being linear in time between grid points."""
     m_cmd = (0.1, -0.03, -0.5)
     rec = run({**AT_REST, "n_wheels": 0}, 1, 0.1, names=("m_B", "tau_mtq_B", "B_B", "H_I", "q_BI"),
               inputs={"m_cmd_B": m_cmd})
@@ -143,8 +143,9 @@ def test_magnetorquer_clipping_and_torque():
     assert np.array_equal(rec["m_B"][1], m)
     assert np.allclose(rec["tau_mtq_B"][1], np.cross(m, rec["B_B"][1]), rtol=1e-15, atol=0)
     from test_plant_dynamics import dcm
-    C0 = dcm(rec["q_BI"][0])
-    dH = C0.T @ np.cross(m, rec["B_B"][0]) * 0.1      # the body barely turns in 0.1 s
+    # trapezoidal rule: exact for the linear B_I; the body barely turns in 0.1 s
+    tau_I = [dcm(q).T @ np.cross(m, B_B) for q, B_B in zip(rec["q_BI"], rec["B_B"])]
+    dH = 0.5 * (tau_I[0] + tau_I[1]) * 0.1
     assert np.allclose(rec["H_I"][1] - rec["H_I"][0], dH, rtol=1e-6, atol=0)
 
 

@@ -54,7 +54,9 @@ PLANT = Interface(
         param("q0", (0.0, 0.0, 0.0, 1.0), "", "Initial quaternion (scalar last) when att0_euler_seq = 0"),
         param("w0_BI_B_rpm", (0.6, 0.3, 0.9), "rpm", "Initial body rate relative to inertial, body axes"),
         # ---- numerics and evaluation
-        param("integrator_step", 0.05, "s", "Largest RK4 sub-step inside a communication step"),
+        param("integrator_step", 0.05, "s", "RK4 sub-step; every communication step must be a whole multiple of it"),
+        param("env_period", 1.0, "s", "Period of the environment grid (orbit, field, sun, shadow, density), "
+              "interpolated in between; a whole multiple of integrator_step"),
         param("nadir_axis_B", (-1.0, 0.0, 0.0), "", "Body axis whose angle to nadir is output"),
         # ---- inputs
         inp("tau_w_cmd", (0.0,) * MAX_WHEELS, "N.m", "Motor torque command on each wheel (dh_w/dt = tau; the body feels -tau)"),

@@ -1,30 +1,36 @@
 """The plant's model core: parameters -> state; step(t, h, inputs) -> outputs (no FMI here).
 
-Equations: dynamics.py (attitude, wheels, orbit, torques) and wheels.py (wheel torque laws);
-frames, orbit, field and sun come from fmus.common. See README.md for the full statement.
+Equations: dynamics.py (attitude, wheels, torques), wheels.py (wheel torque laws),
+environment_grid.py (orbit, field, sun and shadow on a fixed grid, interpolated); frames,
+orbit, field and sun models come from fmus.common. See README.md for the full statement.
 
-Per communication step [t, t + h] (inputs held):
-  * the step is cut into n = ceil(h / integrator_step) equal RK4 sub-steps;
-  * wheel motor torques and Coulomb friction are set at the start of each sub-step;
-  * B_I, the sun, the illumination and the air density are evaluated once, at the step's
-    end (for the outputs) and held, in inertial axes, over the next step; attitude-dependent
-    torques rotate the held B_I with the attitude of each RK4 stage.
+Time is counted in whole RK4 sub-steps from t0: t = t0 + N dt, dt = integrator_step. A
+communication step h must be a whole number n of sub-steps; inputs are held over it. The
+environment lives on its own grid of period env_period = m dt, computed ahead of the attitude.
+Nothing depends on how the master groups the sub-steps into communication steps, so any
+communication step that is a multiple of dt gives the same trajectory, bit for bit.
+Per sub-step:
+  * wheel motor torques and Coulomb friction are set at its start;
+  * the attitude takes one RK4 step, with the field, gravity-gradient and drag terms
+    interpolated from the grid at the stage times (start, middle, end).
 """
 from __future__ import annotations
 
 import math
 
-from ..common import atmosphere, frames, geomagnetic, orbit, shadow, sun, timescales
+from ..common import frames, geomagnetic, orbit, shadow, timescales
 from ..common import rotation as rot
-from ..common.interface import FmuError, ParameterError
+from ..common.interface import FmuError, InputError, ParameterError
 from . import dynamics as dyn
 from . import wheels as whl
+from .environment_grid import EnvironmentGrid
 from .interface import MAX_WHEELS
 
 _DEG = math.pi / 180.0
 _RPM = 2.0 * math.pi / 60.0
 _FRAMES = (0, 1, 2)  # orbit frame, inertial, LVLH
-_FLATTENING = 1.0 / 298.257223563  # WGS-84
+_MULTIPLE = 1e-9     # relative tolerance on "h is a whole number of sub-steps" (float rounding)
+MAX_SUBSTEPS = 1_000_000  # per doStep: a bound on the work one call may do
 # LVLH relative to the orbit frame is a fixed relabelling (frames.py): x_L = y_O, y_L = -z_O,
 # z_L = -x_O; q_BL = q_BO (x) q_OL.
 _Q_OL = rot.qconj(rot.quat_from_dcm(((0.0, 1.0, 0.0), (0.0, 0.0, -1.0), (-1.0, 0.0, 0.0))))
@@ -56,125 +62,151 @@ class PlantModel:
         for name in ("aero_area", "aero_cd"):
             if p[name] < 0.0:
                 raise ParameterError(name, p[name], ">= 0")
-        if not p["integrator_step"] > 0.0:
-            raise ParameterError("integrator_step", p["integrator_step"], "> 0 s")
-        self.dt_max = p["integrator_step"]
+        dt = p["integrator_step"]
+        if not dt > 0.0:
+            raise ParameterError("integrator_step", dt, "> 0 s")
+        m = _whole_multiple(p["env_period"], dt)
+        if m is None:
+            raise ParameterError("env_period", p["env_period"],
+                                 f"a whole multiple (1, 2, ...) of integrator_step = {dt:g} s")
+        self.dt, self.m = dt, m
         if rot.norm(p["nadir_axis_B"]) == 0.0:
             raise ParameterError("nadir_axis_B", p["nadir_axis_B"], "a non-zero vector")
         self.nadir_axis = rot.unit(p["nadir_axis_B"])
 
-        self.jd0 = _epoch(p["epoch_utc"])
+        jd0 = _epoch(p["epoch_utc"])
         r0, v0 = _initial_orbit(p)
-        self.field = _field_model(p["field_model"], p["igrf_degree"])
+        field = _field_model(p["field_model"], p["igrf_degree"])
         q_BI = _initial_attitude(p, r0, v0)
 
         self.m_res = tuple(p["m_residual_B"]) if p["residual_dipole_on"] else (0.0, 0.0, 0.0)
-        self.aero_k = 0.5 * p["aero_cd"] * p["aero_area"] if p["aero_on"] else 0.0
+        aero_k = 0.5 * p["aero_cd"] * p["aero_area"] if p["aero_on"] else 0.0
+        self.j2_on = bool(p["j2_on"])
         self.cfg = dyn.Config(J, Jp, list(zip(axes, self.wJ, p["wheel_viscous"][:n])),
-                              bool(p["gravity_gradient_on"]), bool(p["aero_on"]),
-                              bool(p["aero_corotating"]), p["aero_cp_B"], bool(p["j2_on"]))
+                              bool(p["gravity_gradient_on"]), bool(aero_k), p["aero_cp_B"])
+        self.grid = EnvironmentGrid(r0, v0, jd0, m * dt, m, field, self.j2_on, self.cfg.gg_on, aero_k,
+                                    bool(p["aero_corotating"]))
         # impulse response of each rotor for the Coulomb stick (wheels.stick)
         Jpi = rot.inv3(Jp)
-        self.stick = tuple((rot.mv(Jpi, a), 1.0 / (1.0 / jw + rot.dot(a, rot.mv(Jpi, a))))
-                           for a, jw in zip(axes, self.wJ))
+        self.stick = tuple(1.0 / (1.0 / jw + rot.dot(a, rot.mv(Jpi, a))) for a, jw in zip(axes, self.wJ))
         self.has_coulomb = any(self.coulomb)
+        self.has_friction = self.has_coulomb or self.cfg.viscous
 
         w0 = tuple(x * _RPM for x in p["w0_BI_B_rpm"])
-        self.y = [*q_BI, *w0, *r0, *v0, *(float(x) for x in p["wheel_h0"][:n])]
+        self.y = dyn.initial_state(q_BI, w0, [float(x) for x in p["wheel_h0"][:n]], self.cfg)
         self.t0 = self.t = float(t0)
+        self.N = 0                    # sub-steps done: t = t0 + N dt
+        self.e = self.grid.p0.env     # the torques' environment at t
         self.n = n
         self.tau_avg = tuple(whl.motor_torque(inputs["tau_w_cmd"][i], inputs["wheel_failed"][i], self.tau_max[i],
-                                              self.y[dyn.N_BASE + i], self.h_max[i], self.dt_max) for i in range(n))
-        self._environment()
+                                              self.y[dyn.N_BASE + i], self.h_max[i], dt) for i in range(n))
         self.m_B = self._dipole(inputs["m_cmd_B"])
 
     # ---------------------------------------------------------------- stepping
     def step(self, t: float, h: float, inputs: dict) -> dict:
         if abs(t - self.t) > 1e-9 * max(1.0, abs(t)):
             raise FmuError(f"doStep at t = {t!r} s but the plant's state is at t = {self.t!r} s")
-        if not h > 0.0:
-            raise FmuError(f"communication step size {h!r} s must be > 0")
-        n_sub = max(1, math.ceil(h / self.dt_max - 1e-9))
-        dt = h / n_sub
+        dt = self.dt
+        n_sub = _whole_multiple(h, dt)
+        if n_sub is None or n_sub > MAX_SUBSTEPS:
+            raise InputError("communication step size", h, f"a whole multiple (1 to {MAX_SUBSTEPS}) of the "
+                             f"RK4 sub-step integrator_step = {dt:g} s")
         self.m_B = m_B = self._dipole(inputs["m_cmd_B"])
         mr = self.m_res
         m_tot = (m_B[0] + mr[0], m_B[1] + mr[1], m_B[2] + mr[2])
-        cfg, n = self.cfg, self.n
+        cfg, n, grid, m = self.cfg, self.n, self.grid, self.m
+        y, N, e = self.y, self.N, self.e
+        wheels = tuple(zip(range(dyn.N_BASE, dyn.N_BASE + n), inputs["tau_w_cmd"], inputs["wheel_failed"],
+                           self.tau_max, self.h_max))
+        tau = [whl.motor_torque(c, f, tm, y[k], hm, dt) for k, c, f, tm, hm in wheels]
+        # Without friction a rotor's momentum changes by its motor torque alone; when no limit is
+        # reached within the step, motor_torque gives the same torque at every sub-step.
+        constant = not self.has_friction and all(abs(y[k] + n_sub * dt * x) < hm * (1.0 - 1e-9)
+                                                 for (k, _, _, _, hm), x in zip(wheels, tau))
         acc = [0.0] * n
-        y = self.y
-        cmd, failed = inputs["tau_w_cmd"], inputs["wheel_failed"]
-        limits = tuple(zip(range(dyn.N_BASE, dyn.N_BASE + n), cmd, failed, self.tau_max, self.h_max))
         for _ in range(n_sub):
-            tau_m = [whl.motor_torque(c, f, tm, y[k], hm, dt) for k, c, f, tm, hm in limits]
-            if self.has_coulomb:
-                om0 = [dyn.wheel_speed(y, cfg, i) for i in range(n)]
-                tau_w = [tm + whl.coulomb_torque(o, tm, c) for tm, o, c in zip(tau_m, om0, self.coulomb)]
+            j = N - grid.k * m
+            if j == m:
+                grid.advance()
+                j = 0
+            if constant:
+                tau_w = tau
             else:
-                tau_w = tau_m
-            y = dyn.rk4(y, dt, cfg, dyn.Held(self.B_I, m_tot, self.rho_k, tau_w))
+                tau = [whl.motor_torque(c, f, tm, y[k], hm, dt) for k, c, f, tm, hm in wheels]
+                acc = [a + x for a, x in zip(acc, tau)]
+                if self.has_coulomb:  # friction sign frozen at the sub-step's start
+                    om0 = dyn.wheel_speeds(y, dyn.body_rate(y, cfg), cfg)
+                    tau_w = [x + whl.coulomb_torque(o, x, c) for x, o, c in zip(tau, om0, self.coulomb)]
+                else:
+                    tau_w = tau
+            e1, e2 = grid.env(2 * j + 1), grid.env(2 * j + 2)
+            y = dyn.rk4(y, dt, cfg, tau_w, m_tot, e, e1, e2)
+            e = e2
+            N += 1
             if self.has_coulomb:
-                for i in range(n):
-                    c = self.coulomb[i]
-                    if c:
-                        om1 = dyn.wheel_speed(y, cfg, i)
-                        if whl.sticks(om0[i], om1, tau_m[i], c):
-                            whl.stick(y, i, dyn.N_BASE, om1, *self.stick[i])
-            for i in range(n):
-                acc[i] += tau_m[i]
-        self.y = y
-        self.tau_avg = tuple(a / n_sub for a in acc)
-        self.t = t + h
-        self._environment()
+                self._stick(y, om0, tau)
+        if not math.isfinite(sum(y)):  # diverged (e.g. a stiff friction or absurd rate): say so
+            raise FmuError(f"the attitude integration diverged in the step from t = {t!r} s: reduce "
+                           "integrator_step, the wheel friction or the initial rate")
+        self.y, self.N, self.e = y, N, e
+        self.tau_avg = tuple(tau) if constant else tuple(a / n_sub for a in acc)
+        self.t = self.t0 + N * dt
         return self.outputs()
 
-    def _dipole(self, m_cmd):
-        return tuple(max(-mx, min(mx, m)) for m, mx in zip(m_cmd, self.mtq_max))
+    def _stick(self, y, om0, tau_m):
+        """Stop the rotors that Coulomb friction brought to rest during the sub-step."""
+        om1 = dyn.wheel_speeds(y, dyn.body_rate(y, self.cfg), self.cfg)
+        for i, c in enumerate(self.coulomb):
+            if c and whl.sticks(om0[i], om1[i], tau_m[i], c):
+                whl.stick(y, i, dyn.N_BASE, om1[i], self.stick[i])
 
-    def _environment(self):
-        """Field, sun, shadow and density at the current time and position (held over the
-        next step)."""
-        jd = self.jd0 + (self.t - self.t0) / timescales.SECONDS_PER_DAY
-        r = tuple(self.y[7:10])
-        try:
-            self.B_I = self.field.field_I(r, jd)
-        except ValueError as err:  # the run has left the field model's time range
-            raise FmuError(f"geomagnetic field at t = {self.t!r} s: {err}") from None
-        r_sun = sun.sun_position_I(jd)
-        self.sun_I = rot.unit(rot.sub(r_sun, r))
-        self.illum = shadow.illumination(r, r_sun)
-        self.rho_k = self.aero_k * atmosphere.density(_altitude(r)) if self.aero_k else 0.0
+    def _dipole(self, m_cmd):
+        (x, y, z), (mx, my, mz) = m_cmd, self.mtq_max
+        return (max(-mx, min(mx, x)), max(-my, min(my, y)), max(-mz, min(mz, z)))
 
     # ---------------------------------------------------------------- outputs
     def outputs(self) -> dict:
         y, cfg, n = self.y, self.cfg, self.n
-        q = tuple(y[0:4])
-        w = tuple(y[4:7])
-        r = tuple(y[7:10])
-        v = tuple(y[10:13])
-        C = rot.dcm(q)
-        B_B = rot.mv(C, self.B_I)
+        r, v, B_I, r_sun = self.grid.state(2 * (self.N - self.grid.k * self.m))
+        q = (y[0], y[1], y[2], y[3])
+        w = dyn.body_rate(y, cfg)
+        c = dyn.dcm_rows(*q)
+        B_B = dyn.to_body(c, B_I)
         pad = (0.0,) * (MAX_WHEELS - n)
-        H_B = dyn.momentum_B(y, cfg)
-        q_BO = rot.qpositive(rot.qmul(q, rot.qconj(rot.quat_from_dcm(frames.orbit_frame(r, v)))))
-        q_BL = rot.qpositive(rot.qmul(q_BO, _Q_OL))
-        w_OI_O = _orbit_frame_rate(r, v, cfg.j2_on)
-        nadir_B = rot.scale(-1.0, rot.mv(C, rot.unit(r)))
+        # C_BO = C_BI C_OI^T: row i holds C_BI's row i in O axes; C_BL = C_BO C_LO^T
+        # relabels its columns (x_L = y_O, y_L = -z_O, z_L = -x_O)
+        x_O, y_O, z_O = frames.orbit_frame(r, v)
+        o = (*x_O, *y_O, *z_O)
+        bo = (*dyn.to_body(o, c[0:3]), *dyn.to_body(o, c[3:6]), *dyn.to_body(o, c[6:9]))
+        a1, a2, a3, b1, b2, b3, c1, c2, c3 = bo
+        C_BO = ((a1, a2, a3), (b1, b2, b3), (c1, c2, c3))
+        q_BO = rot.quat_from_dcm(C_BO)
+        zenith_B = dyn.to_body(c, x_O)
         a = self.nadir_axis
+        m_B = self.m_B
         return {
             "q_BI": q, "w_BI_B": w, "r_I": r, "v_I": v, "B_B": B_B,
-            "sun_B": rot.mv(C, self.sun_I), "illumination": self.illum,
-            "w_wheel": tuple(dyn.wheel_speed(y, cfg, i) for i in range(n)) + pad,
-            "h_wheel": tuple(y[dyn.N_BASE:dyn.N_BASE + n]) + pad,
+            "sun_B": dyn.to_body(c, rot.unit(rot.sub(r_sun, r))), "illumination": shadow.illumination(r, r_sun),
+            "w_wheel": (*dyn.wheel_speeds(y, w, cfg), *pad), "h_wheel": (*y[dyn.N_BASE:], *pad),
             "tau_wheel": self.tau_avg + pad,
-            "m_B": self.m_B, "tau_mtq_B": rot.cross(self.m_B, B_B),
-            "tau_dist_B": dyn.external_torque(tuple(x for row in C for x in row), r, v, cfg,
-                                              self.B_I, self.m_res, self.rho_k),
-            "H_I": rot.mtv(C, H_B), "E_kin": dyn.kinetic_energy(y, cfg),
-            "q_BO": q_BO, "euler123_BO": rot.euler_from_quat(123, q_BO),
-            "w_BO_B": rot.sub(w, rot.rotate(q_BO, w_OI_O)),
-            "q_BL": q_BL, "euler121_BL": rot.euler_from_quat(121, q_BL),
-            "nadir_angle": math.atan2(rot.norm(rot.cross(a, nadir_B)), rot.dot(a, nadir_B)),
+            "m_B": m_B, "tau_mtq_B": rot.cross(m_B, B_B),
+            "tau_dist_B": dyn.external_torque(c, self.e, self.m_res, cfg),
+            "H_I": dyn.to_inertial(c, y[4:7]), "E_kin": dyn.kinetic_energy(y, w, cfg),
+            "q_BO": q_BO, "euler123_BO": rot.euler_from_dcm(123, C_BO),
+            "w_BO_B": rot.sub(w, dyn.to_body(bo, _orbit_frame_rate(r, v, self.j2_on))),
+            "q_BL": rot.qpositive(rot.qmul(q_BO, _Q_OL)),
+            "euler121_BL": rot.euler_from_dcm(121, ((a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1))),
+            # nadir = -x_O
+            "nadir_angle": math.atan2(rot.norm(rot.cross(a, zenith_B)), -rot.dot(a, zenith_B)),
         }
+
+
+def _whole_multiple(x: float, unit: float):
+    """n >= 1 with x = n unit (to the relative tolerance _MULTIPLE), else None."""
+    if not x > 0.0 or not math.isfinite(x):
+        return None
+    n = round(x / unit)
+    return n if n >= 1 and abs(x - n * unit) <= _MULTIPLE * x else None
 
 
 def _wheel_axes(p):
@@ -251,15 +283,6 @@ def _orbit_frame_rate(r, v, j2_on):
     return (rn * rot.dot(acc, h) / (hn * hn), 0.0, hn / (rn * rn))
 
 
-def _altitude(r) -> float:
-    """Height above the WGS-84 ellipsoid, to first order in the flattening f: |r| - R (1 - f
-    sin^2 phi) with phi the geocentric latitude (error of order f^2 R ~ 100 m, i.e. ~0.1 % in
-    the density at 600 km, far below the exponential model's own error)."""
-    rn = rot.norm(r)
-    s = r[2] / rn
-    return rn - orbit.R_EARTH * (1.0 - _FLATTENING * s * s)
-
-
 def _inertia(J):
     J = tuple(tuple(float(x) for x in row) for row in J)
     scale = max(abs(J[i][j]) for i in range(3) for j in range(3))
@@ -267,14 +290,26 @@ def _inertia(J):
         raise ParameterError("J_B", J, "a symmetric matrix (J_B[i,j] = J_B[j,i])")
     if not _positive_definite(J):
         raise ParameterError("J_B", J, "a positive-definite matrix (all leading minors > 0)")
+    # a rigid body's principal moments obey the triangle inequality J1 <= J2 + J3, i.e. the
+    # second-moment matrix M = tr(J)/2 I - J = integral of r r^T dm is positive semi-definite
+    tr = J[0][0] + J[1][1] + J[2][2]
+    M = tuple(tuple((0.5 * tr if i == j else 0.0) - J[i][j] for j in range(3)) for i in range(3))
+    tol = 1e-9 * tr
+    minors2 = [M[i][i] * M[j][j] - M[i][j] * M[j][i] for i, j in ((0, 1), (0, 2), (1, 2))]
+    if min(M[i][i] for i in range(3)) < -tol or min(minors2) < -tol * tr or _det3(M) < -tol * tr * tr:
+        raise ParameterError("J_B", J, "a rigid body's inertia: each principal moment <= the sum of the other two")
     return J
+
+
+def _det3(M) -> float:
+    return (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1])
+            - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0])
+            + M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]))
 
 
 def _positive_definite(J) -> bool:
     """Sylvester's criterion on a symmetric 3x3 matrix."""
     m1 = J[0][0]
     m2 = J[0][0] * J[1][1] - J[0][1] * J[1][0]
-    m3 = (J[0][0] * (J[1][1] * J[2][2] - J[1][2] * J[2][1])
-          - J[0][1] * (J[1][0] * J[2][2] - J[1][2] * J[2][0])
-          + J[0][2] * (J[1][0] * J[2][1] - J[1][1] * J[2][0]))
+    m3 = _det3(J)
     return m1 > 0.0 and m2 > 0.0 and m3 > 0.0

@@ -10,7 +10,7 @@ limits act on it:
     |tau_motor| <= tau_c. When Omega changes sign during a sub-step and the motor cannot break
     it loose, the rotor is stopped (Omega = 0) at the end of the sub-step by an impulsive
     exchange of momentum with the body (`stick`), which keeps the total momentum H exact.
-  * viscous friction -c Omega is evaluated inside the RK4 derivative (dynamics.derivative).
+  * viscous friction -c Omega is evaluated inside the RK4 derivative (dynamics.rk4).
 """
 from __future__ import annotations
 
@@ -48,13 +48,10 @@ def sticks(omega_start: float, omega_end: float, tau_motor: float, tau_c: float)
     return abs(omega_start) <= OMEGA_REST or (omega_start > 0.0) != (omega_end > 0.0)
 
 
-def stick(y, i: int, n_base: int, omega: float, Jpi_a, s: float):
-    """Bring rotor i to rest relative to the body, conserving H_B = J_p w + sum a h.
+def stick(y, i: int, n_base: int, omega: float, s: float):
+    """Bring rotor i to rest relative to the body by an internal impulse, which leaves the
+    total momentum H_B (state y[4:7]) unchanged.
 
-    An impulse dh on the rotor changes w by -J_p^-1 a dh; Omega' = Omega + dh (1/Jw +
-    a^T J_p^-1 a) = 0 gives dh = -s Omega with s = 1 / (1/Jw + a^T J_p^-1 a)."""
-    dh = -s * omega
-    y[n_base + i] += dh
-    y[4] -= Jpi_a[0] * dh
-    y[5] -= Jpi_a[1] * dh
-    y[6] -= Jpi_a[2] * dh
+    An impulse dh on the rotor changes w = J_p^-1 (H_B - sum a h) by -J_p^-1 a dh; Omega' =
+    Omega + dh (1/Jw + a^T J_p^-1 a) = 0 gives dh = -s Omega with s = 1 / (1/Jw + a^T J_p^-1 a)."""
+    y[n_base + i] -= s * omega
