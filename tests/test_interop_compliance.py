@@ -159,13 +159,6 @@ def _after(name, steps):
 @pytest.mark.parametrize("name", FMUS)
 def test_variable_communication_step_size(name):
     """canHandleVariableCommunicationStepSize: steps 0.1, 0.3, 0.2, 0.4 reach t = 1 s with the
-    outputs of ten 0.1 s steps. Sensors and flight software sample on their own instants, so
-    the bits agree. The plant takes other RK4 sub-steps (and may hold slow environment terms
-    over a step), so it is held to 5e-8 relative (a build that held the field over each
-    communication step differed by 7e-9 on the body rate)."""
-    fixed = _after(name, [0.1] * 10)
-    varied = _after(name, [0.1, 0.3, 0.2, 0.4])
-    if name == "Plant":
-        assert varied == pytest.approx(fixed, rel=5e-8, abs=1e-12)
-    else:
-        assert varied == fixed
+    outputs of ten 0.1 s steps, bit for bit: sensors and flight software sample on their own
+    instants, the plant integrates and samples its environment on a fixed internal grid."""
+    assert _after(name, [0.1, 0.3, 0.2, 0.4]) == _after(name, [0.1] * 10)

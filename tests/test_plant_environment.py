@@ -12,11 +12,17 @@ import pytest
 
 from fmus.common import frames, geomagnetic, sun, timescales
 from test_plant_dynamics import dcm
-from test_plant_support import QUIET, run
+from test_plant_support import QUIET
+from test_plant_support import run as _run
 
 MU = 3.986004418e14
 RE = 6378137.0
 EPOCH = "2026-03-20T00:00:00Z"
+
+
+def run(params: dict, *args, **kw) -> dict:
+    """The plant at this file's epoch (the expectations below are computed for it)."""
+    return _run({"epoch_utc": EPOCH, **params}, *args, **kw)
 JD0 = timescales.jd_from_iso(EPOCH)
 J_CONASAT = np.diag([0.0547, 0.0519, 0.0574])
 

@@ -15,7 +15,7 @@ J2 = 1.0826261738522e-3
 STILL = {**QUIET, "w0_BI_B_rpm": (0.0, 0.0, 0.0), "n_wheels": 0}   # attitude irrelevant here
 GOLIAT = {"orbit_a": 7153140.0, "orbit_e": 0.0594, "orbit_i_deg": 71.0,
           "orbit_raan_deg": 40.0, "orbit_argp_deg": 60.0, "orbit_nu_deg": 10.0}
-CONASAT = {"orbit_a": RE + 630e3, "orbit_e": 0.0, "orbit_i_deg": 25.0}
+CONASAT = {"orbit_a": RE + 630e3, "orbit_e": 0.0, "orbit_i_deg": 25.0, "orbit_raan_deg": 0.0}
 
 
 def kepler_position(a, e, i, raan, argp, nu0, t):

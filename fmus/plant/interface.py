@@ -24,11 +24,11 @@ PLANT = Interface(
         param("wheel_h0", (0.0,) * 4, "N.m.s", "Initial absolute spin momentum Jw (Omega + a.w) of each wheel"),
         param("mtq_dipole_max", (0.07,) * 3, "A.m2", "Magnetorquer dipole limit per body axis"),
         # ---- orbit
-        param("epoch_utc", "2026-03-20T00:00:00Z", "", "Epoch of the initial state, UTC, ISO 8601", "String"),
+        param("epoch_utc", "2026-04-15T00:00:00Z", "", "Epoch of the initial state, UTC, ISO 8601", "String"),
         param("orbit_a", R_EARTH + 630e3, "m", "Semi-major axis"),
         param("orbit_e", 0.0, "", "Eccentricity, 0 <= e < 1"),
         param("orbit_i_deg", 25.0, "deg", "Inclination"),
-        param("orbit_raan_deg", 0.0, "deg", "Right ascension of the ascending node"),
+        param("orbit_raan_deg", 0.71, "deg", "Right ascension of the ascending node (0.71 with the default epoch: eclipses begin near 2240, 8065 and 13890 s as in seed 001)"),
         param("orbit_argp_deg", 0.0, "deg", "Argument of perigee"),
         param("orbit_nu_deg", 0.0, "deg", "True anomaly at the epoch"),
         param("j2_on", True, "", "Include the J2 perturbation in the orbit", "Boolean"),
