@@ -120,13 +120,46 @@ def test_mag_pd_law_deadzone_and_clipping():
     B = (20e-6, -10e-6, 30e-6)
     theta, w = (0.2, -0.1, 0.3), (0.01, 0.0, -0.02)
     kp, kd, dz = 0.0008, 5.0, math.radians(5.0)
-    m, u = control.mag_pd_dipole(theta, 0.4, w, B, kp, kd, dz, 0, (1e9,) * 3)
-    np.testing.assert_allclose(u, -kp * np.array(theta) - kd * np.array(w), rtol=1e-15)
+    u = -kp * np.array(theta) - kd * np.array(w)
+    m, m_pd = control.mag_pd_dipole(theta, 0.4, w, B, kp, kd, dz, 0, (1e9,) * 3)
     np.testing.assert_allclose(m, np.cross(B, u) / np.dot(B, B), rtol=1e-12)
-    # inside the 5 deg dead zone the control is off
+    assert m_pd == m                                          # unclipped PD dipole, no bias
+    # inside the 5 deg dead zone the PD is off (only the bias remains)
     assert control.mag_pd_dipole(theta, math.radians(4.99), w, B, kp, kd, dz, 0, M_MAX)[0] == (0.0, 0.0, 0.0)
-    mc, _ = control.mag_pd_dipole(theta, 0.4, w, B, kp, kd, dz, 0, M_MAX)
+    bias = (0.01, -0.02, 0.005)
+    assert control.mag_pd_dipole(theta, math.radians(4.99), w, B, kp, kd, dz, 0, M_MAX, bias=bias)[0] == bias
+    mc, m_pd = control.mag_pd_dipole(theta, 0.4, w, B, kp, kd, dz, 0, M_MAX)
     _clip_ok(mc, M_MAX, m)
+    assert m_pd == pytest.approx(m, rel=1e-15)                # the integral sees the unclipped dipole
+    # per-axis clipping (seed 001: -m_max < m_i < m_max): every component's sign kept
+    ma, _ = control.mag_pd_dipole(theta, 0.4, w, B, kp, kd, dz, 0, M_MAX, per_axis=True)
+    assert ma == tuple(max(-0.07, min(0.07, x)) for x in m)
+
+
+def test_bdot_per_axis_clipping_is_bang_bang_and_loses_more_energy():
+    """Saturated, the per-axis clip gives m_i = -m_max sign(Bdot_i): -m.Bdot (the kinetic
+    energy loss rate, w.(m x B) with Bdot = B x w) is, axis by axis, at least the scaled
+    vector's (min(k |Bdot_i|, m_max) >= s k |Bdot_i| with s = min(1, m_max / (k |Bdot|_inf)))."""
+    rng = np.random.default_rng(4)
+    for _ in range(100):
+        B, w = rng.uniform(-4e-5, 4e-5, 3), rng.uniform(-0.5, 0.5, 3)
+        B_prev = B - 0.1 * np.cross(B, w)
+        ms = np.array(control.bdot_dipole(tuple(B), tuple(B_prev), 0.1, 5.0, M_MAX))
+        ma = np.array(control.bdot_dipole(tuple(B), tuple(B_prev), 0.1, 5.0, M_MAX, per_axis=True))
+        bdot = (B - B_prev) / 0.1
+        k = 5.0 / np.linalg.norm(B)
+        sat = np.abs(k * bdot) > 0.07
+        np.testing.assert_array_equal(ma[sat], -0.07 * np.sign(bdot[sat]))
+        np.testing.assert_allclose(ma[~sat], -k * bdot[~sat], rtol=1e-9)
+        assert -ma @ bdot >= -ms @ bdot * (1 - 1e-12) > 0.0
+
+
+def test_dipole_integral_law_and_clamp():
+    di = control.DipoleIntegral(1e-3, (0.035, 0.035, 0.035))
+    assert di.update((0.01, -0.02, 0.0), 0.1) == pytest.approx((1e-6, -2e-6, 0.0), rel=1e-15)
+    for _ in range(100000):
+        di.update((1.0, -1.0, 0.0), 0.1)
+    assert di.b == (0.035, -0.035, 0.0)
 
 
 # ---------------------------------------------------------------- PID, eq. 25

@@ -75,12 +75,32 @@ def test_dumping_unloads_wheels_while_pointing_holds():
 
 
 def test_two_axis_after_z_wheel_failure_points_the_spacecraft():
-    """wheel_failed_tc[3] from t = 0: TWO_AXIS on the x and y wheels plus magnetic z help,
-    from an 18 deg error at rest in the orbit frame: below 0.5 deg from 40 s on (small errors
-    left to the fine pointing and the coils: two_axis_replan_deg = 2), the failed z wheel
-    never commanded."""
+    """wheel_failed_tc[3] from t = 0: TWO_AXIS on the x and y wheels (PD) plus the magnetic
+    PD on z, from an 18 deg error at rest in the orbit frame. The x-y part goes at the wheel
+    PD's pace, the 5 deg z part at the coils' (the z torque is u_z (1 - b_z^2)): below 0.5 deg
+    from 200 s on; the failed z wheel never commanded. (The earlier slew planner reached
+    0.5 deg at 40 s here, but without stored momentum only: see the next test.)"""
     q0 = rot.quat_from_euler(123, tuple(math.radians(a) for a in (10.0, -15.0, 5.0)))
-    hist, rows = _run(300.0, q0, (0.0, 0.0, 0.0011 / RPM), {"mode_initial": 2, "wheel_failed_tc[3]": True})
+    hist, rows = _run(400.0, q0, (0.0, 0.0, 0.0011 / RPM), {"mode_initial": 2, "wheel_failed_tc[3]": True})
     assert {h[2] for h in hist} == {3}
     assert all(r[8] == 0.0 for r in rows)
-    assert max(h[1] for h in hist if h[0] >= 40.0) < 0.5      # measured 0.27 deg
+    assert max(h[1] for h in hist if h[0] >= 40.0) < 3.5       # measured 3.10 deg
+    assert max(h[1] for h in hist if h[0] >= 200.0) < 0.5      # measured 0.44 deg
+    assert hist[-1][1] < 0.2                                   # measured 0.09 deg at 400 s
+
+
+def test_two_axis_holds_nadir_with_stored_momentum_and_residual_dipole():
+    """The conasat-wheel-failure situation: the failed z wheel keeps 2.2 mN.m.s, the residual
+    dipole (seed 001) disturbs. That momentum lies along the orbit normal and is compatible
+    with steady pointing; the x-y wheels hold x and y, the coils z and the x-y dumping:
+    within 1 deg for 1500 s. Without the z help (gains 0) the z axis drifts away (> 90 deg)."""
+    common = dict(h0=(0.0, 0.0, 2.2e-3), m_res=M_RES)
+    hist, rows = _run(1500.0, rot.IDENTITY_Q, (0.0, 0.0, 0.0011 / RPM),
+                      {"mode_initial": 2, "wheel_failed_tc[3]": True}, **common)
+    assert {h[2] for h in hist} == {3}
+    assert all(r[8] == 0.0 for r in rows)
+    assert max(h[1] for h in hist) < 1.0                       # measured 0.70 deg
+    hist, _ = _run(1500.0, rot.IDENTITY_Q, (0.0, 0.0, 0.0011 / RPM),
+                   {"mode_initial": 2, "wheel_failed_tc[3]": True, "two_axis_kp_z": 0.0, "two_axis_kd_z": 0.0},
+                   **common)
+    assert hist[-1][1] > 90.0                                  # measured 123 deg

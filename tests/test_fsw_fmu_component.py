@@ -78,8 +78,8 @@ def test_commands_held_between_cycles():
         b, b_prev = field(0.1 * j), field(0.1 * (j - 5))
         nb = rot.norm(b)
         m = tuple(-5.0 * (b[i] - b_prev[i]) / 0.5 / nb for i in range(3))   # eqs. 31-32
-        s = min(1.0, min(0.07 / abs(x) for x in m))
-        assert seq[j] == pytest.approx(tuple(s * x for x in m), rel=1e-12)
+        # mag_clip 1 (default): each axis clipped to +-0.07 A.m2 on its own
+        assert seq[j] == pytest.approx(tuple(max(-0.07, min(0.07, x)) for x in m), rel=1e-12)
 
 
 def test_one_long_step_equals_many_short_ones():
@@ -141,7 +141,13 @@ BAD_PARAMS = [
     ({"mag_projection": 2}, "mag_projection", "2", "0 (B x u / |B|^2) or 1"),
     ({"mag_deadzone_deg": -1.0}, "mag_deadzone_deg", "-1", "0 <= x < 180 deg"),
     ({"acq_rate_threshold_rpm": 0.0}, "acq_rate_threshold_rpm", "0", "> 0 rpm"),
-    ({"safe_persistence": -1.0}, "safe_persistence", "-1", ">= 0 s"),
+    ({"safe_persistence": -1.0}, "safe_persistence", "-1", "0 to 1e9 s"),
+    ({"mtq_dipole_max[2]": 0.0}, "mtq_dipole_max", "(0.07, 0, 0.07)", "three positive values, or three zeros"),
+    ({"mag_clip": 2}, "mag_clip", "2", "0 (scale the dipole) or 1 (clip each axis)"),
+    ({"mag_ki_dipole": -1e-4}, "mag_ki_dipole", "-0.0001", ">= 0"),
+    ({"acq_bdot_rate_rpm": -1.0}, "acq_bdot_rate_rpm", "-1", ">= 0 rpm"),
+    ({"two_axis_safe_error_deg": 0.0}, "two_axis_safe_error_deg", "0", "0 < x <= 180 deg"),
+    ({"two_axis_safe_persistence": -1.0}, "two_axis_safe_persistence", "-1", "0 to 1e9 s"),
     ({"mekf_R": 0.0}, "mekf_R", "0", "> 0"),
     ({"css_normals_B[1,1]": 0.5}, "css_normals_B", "((0.5, 0, 0)", "six unit vectors"),
 ]

@@ -104,3 +104,18 @@ def test_mode_request_overrides():
     rows = _run({"mode_initial": 2}, 10.0, extra=lambda t: {"mode_request": 0 if t >= 5.0 else -1})
     assert [(round(t, 6), m) for t, m in _transitions(rows)] == [(5.0, 0)]
     assert all(r[3] == (0.0,) * 4 and r[4] == (0.0,) * 3 for r in rows if r[0] >= 5.0)
+
+
+def test_no_magnetorquers_fitted_means_no_dipole_ever():
+    """mtq_dipole_max = 0 (Goliat): accepted; ACQUISITION commands no dipole (no B-dot, no
+    magnetic PD), TWO_AXIS runs the slew planner on the x and y wheels without z help."""
+    none = {"mtq_dipole_max": (0.0, 0.0, 0.0)}
+    q10 = rot.quat_from_axis_angle((0.0, 0.0, 1.0), 10.0 * DEG)
+    rows = _run({"mode_initial": 1, "acq_persistence": 1e4, **none}, 20.0, lambda t: q10)
+    assert {r[1] for r in rows} == {1} and all(r[4] == (0.0, 0.0, 0.0) for r in rows)
+    rows = _run({"mode_initial": 3, "wheel_failed_tc[3]": True, **none}, 20.0, lambda t: q10)
+    assert {r[1] for r in rows} == {3} and all(r[4] == (0.0, 0.0, 0.0) for r in rows)
+    assert any(r[3][0] != 0.0 for r in rows) and all(r[3][2] == 0.0 for r in rows)
+    # with the coils (default), the same TWO_AXIS case commands a z dipole
+    rows = _run({"mode_initial": 3, "wheel_failed_tc[3]": True}, 20.0, lambda t: q10)
+    assert any(r[4] != (0.0, 0.0, 0.0) for r in rows)

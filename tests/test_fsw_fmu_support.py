@@ -47,7 +47,9 @@ class FswFmu(FmuRunner):
     def __init__(self, params=None, inputs=None, **kw):
         self.failed = 0
         try:
-            super().__init__("AdcsFsw", flat(params or {}), inputs=flat(inputs or {}), **kw)
+            # the truth world's epoch (the FSW default is CONASAT's, 2026-04-15)
+            super().__init__("AdcsFsw", flat({"epoch_utc": EPOCH, **(params or {})}),
+                             inputs=flat(inputs or {}), **kw)
         except FMICallException as err:
             self.failed = err.status
             raise

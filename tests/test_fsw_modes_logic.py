@@ -119,3 +119,20 @@ def test_wheel_configuration_changes():
     assert _run(lg, 1, wheels=md.WHEELS_XY) == [md.TWO_AXIS]
     assert _run(lg, 1, wheels=md.WHEELS_3AXIS) == [md.NOMINAL]
     assert _run(lg, 1, wheels=md.WHEELS_NONE) == [md.ACQUISITION]
+
+
+def test_two_axis_pointing_fault_has_its_own_persistence():
+    """TWO_AXIS: the pointing fault fires after two_axis_persistence (here 600 s), the other
+    faults after safe_persistence (120 s); NOMINAL keeps safe_persistence for pointing."""
+    lg = md.ModeLogic(P, md.TWO_AXIS, 10.0, 300.0, 120.0, 600.0)
+    modes = _run(lg, 6001, wheels=md.WHEELS_XY, pointing_fault=True)
+    assert modes[:6000] == [md.TWO_AXIS] * 6000 and modes[6000] == md.ACQUISITION
+    assert lg.last_faults == ("pointing",)
+    lg = md.ModeLogic(P, md.TWO_AXIS, 10.0, 300.0, 120.0, 600.0)
+    modes = _run(lg, 1201, wheels=md.WHEELS_XY, wheel_saturation=True)
+    assert modes.index(md.ACQUISITION) == 1200
+    lg = md.ModeLogic(P, md.NOMINAL, 10.0, 300.0, 120.0, 600.0)
+    assert _run(lg, 1201, pointing_fault=True).index(md.ACQUISITION) == 1200
+    # default: the same persistence as NOMINAL
+    lg = md.ModeLogic(P, md.TWO_AXIS, 10.0, 300.0, 120.0)
+    assert _run(lg, 1201, wheels=md.WHEELS_XY, pointing_fault=True).index(md.ACQUISITION) == 1200

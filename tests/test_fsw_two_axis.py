@@ -448,3 +448,32 @@ def test_conasat_magnetic_z_assist_removes_a_yaw_error():
     err = np.degrees(np.array(err))
     assert err[10000:, 0].max() < 0.5  # assisted: removed after ~1000 s
     assert err[:, 1].min() > 9.9  # without the z assist the yaw error stays (neutral axis)
+
+
+def test_magnetic_assist_dipole_z_first_dumping_normal_to_z():
+    """magnetic_assist_dipole: the torque m x B is exactly the z demand projected normal to B
+    plus the dumping demand projected on v = b x e_z (so dumping leaves z alone), both while
+    within the limits; saturated, z keeps its direction and dumping gets what is left."""
+    rng = np.random.default_rng(7)
+    lim = (0.07, 0.07, 0.07)
+    for _ in range(200):
+        B = tuple(rng.uniform(-4e-5, 4e-5, 3))
+        b = rot.unit(B)
+        u_z, d = rng.uniform(-3e-7, 3e-7), tuple(rng.uniform(-3e-7, 3e-7, 2))
+        m = ta.magnetic_assist_dipole(u_z, d, B, (1e9,) * 3)         # unlimited
+        T = rot.cross(m, B)
+        v = rot.unit((b[1], -b[0], 0.0))
+        d_v = d[0] * v[0] + d[1] * v[1]
+        expect = tuple(u_z * ((0.0, 0.0, 1.0)[i] - b[2] * b[i]) + d_v * v[i] for i in range(3))
+        assert T == pytest.approx(expect, rel=1e-9, abs=1e-20)
+        assert T[2] == pytest.approx(u_z * (1.0 - b[2] ** 2), rel=1e-9, abs=1e-20)
+        ml = ta.magnetic_assist_dipole(u_z, d, B, lim)
+        assert max(abs(x) for x in ml) <= 0.07 * (1 + 1e-12)
+    # saturated z: direction kept, dumping squeezed out on the saturated axis
+    B = (1e-5, 2e-5, 3e-5)
+    mz = ta.magnetic_assist_dipole(1e-5, (0.0, 0.0), B, lim)
+    m = ta.magnetic_assist_dipole(1e-5, (1e-5, -1e-5), B, lim)
+    assert max(abs(x) for x in mz) == pytest.approx(0.07)
+    assert rot.cross(m, B)[2] == pytest.approx(rot.cross(mz, B)[2], rel=1e-12)
+    assert max(abs(x) for x in m) <= 0.07 * (1 + 1e-12)
+    assert ta.magnetic_assist_dipole(1e-6, (1e-6, 1e-6), (0.0, 0.0, 0.0), lim) == (0.0, 0.0, 0.0)

@@ -17,7 +17,10 @@ Laws (equation numbers of seed 001):
 - Momentum dumping (not in the seed): m = k (h x B) / |B|^2 gives m x B = -k h_perp, a torque
   that removes the stored wheel momentum h while the PID holds the attitude (the wheels take
   up the magnetic torque, dh/dt = -k h_perp). Note the order h x B: B x h would pump momentum.
-Every dipole is limited per axis by scaling the whole vector (its direction is kept).
+Every dipole is limited per axis by scaling the whole vector (its direction is kept); B-dot
+and the magnetic PD may instead clip each axis on its own (seed 001: -m_max < m_i < m_max),
+which keeps every component's sign, so -m.Bdot (the rate of kinetic-energy loss of B-dot) is
+larger: saturated, it is the bang-bang B-dot, the largest loss the per-axis limits allow.
 """
 from __future__ import annotations
 
@@ -40,33 +43,69 @@ def clip_vector(v, limits):
     return v if s == 1.0 else tuple(s * x for x in v)
 
 
-def bdot_dipole(B, B_prev, dt, gain, m_max):
-    """Eqs. 31-32: m = -kd (B - B_prev) / (dt |B|), clipped. B in T, dt in s, m in A.m2."""
+def clip_axes(v, limits):
+    """Each component of v clipped to +-limits_i on its own (the direction may change)."""
+    return tuple(lim if x > lim else -lim if x < -lim else x for x, lim in zip(v, limits))
+
+
+def bdot_dipole(B, B_prev, dt, gain, m_max, per_axis=False):
+    """Eqs. 31-32: m = -kd (B - B_prev) / (dt |B|), clipped (per axis if per_axis, else
+    scaled). B in T, dt in s, m in A.m2."""
     nb = rot.norm(B)
     if nb == 0.0 or dt <= 0.0:
         return ZERO3
     k = -gain / (dt * nb)
-    return clip_vector(((B[0] - B_prev[0]) * k, (B[1] - B_prev[1]) * k, (B[2] - B_prev[2]) * k), m_max)
+    m = ((B[0] - B_prev[0]) * k, (B[1] - B_prev[1]) * k, (B[2] - B_prev[2]) * k)
+    return clip_axes(m, m_max) if per_axis else clip_vector(m, m_max)
 
 
-def torque_to_dipole(u, B, projection, m_max):
+def torque_to_dipole(u, B, projection, m_max, per_axis=False):
     """Dipole producing the part of u perpendicular to B: B x u / |B|^2 (projection 0) or the
-    seed's B x u / |B| (projection 1), clipped."""
+    seed's B x u / |B| (projection 1), clipped (per axis if per_axis, else scaled)."""
     b2 = rot.dot(B, B)
     if b2 == 0.0:
         return ZERO3
     d = b2 if projection == 0 else math.sqrt(b2)
     c = rot.cross(B, u)
-    return clip_vector((c[0] / d, c[1] / d, c[2] / d), m_max)
+    m = (c[0] / d, c[1] / d, c[2] / d)
+    return clip_axes(m, m_max) if per_axis else clip_vector(m, m_max)
 
 
-def mag_pd_dipole(theta, error_angle, w, B, kp, kd, deadzone, projection, m_max):
-    """Safe/acquisition pointing (eq. 30): u = -kp theta - kd w turned into a dipole; zero
-    while the principal error angle is inside the dead zone. Returns (m, u)."""
+def mag_pd_dipole(theta, error_angle, w, B, kp, kd, deadzone, projection, m_max, per_axis=False,
+                  bias=ZERO3):
+    """Safe/acquisition pointing (eq. 30): u = -kp theta - kd w turned into a dipole, plus a
+    constant dipole `bias` (the integral compensating the residual dipole, DipoleIntegral),
+    clipped; u is zero while the principal error angle is inside the dead zone. Returns
+    (m, unclipped PD dipole)."""
     if error_angle < deadzone:
-        return ZERO3, ZERO3
-    u = (-kp * theta[0] - kd * w[0], -kp * theta[1] - kd * w[1], -kp * theta[2] - kd * w[2])
-    return torque_to_dipole(u, B, projection, m_max), u
+        u = ZERO3
+    else:
+        u = (-kp * theta[0] - kd * w[0], -kp * theta[1] - kd * w[1], -kp * theta[2] - kd * w[2])
+    m_pd = torque_to_dipole(u, B, projection, _NO_LIMIT)
+    m = (m_pd[0] + bias[0], m_pd[1] + bias[1], m_pd[2] + bias[2])
+    return (clip_axes(m, m_max) if per_axis else clip_vector(m, m_max)), m_pd
+
+
+_NO_LIMIT = (math.inf,) * 3
+
+
+class DipoleIntegral:
+    """Integral action of the magnetic PD in dipole space: b <- b + k dt m_pd, each axis
+    clamped to +-limit. A residual dipole m_res (constant in body axes) makes the torque
+    m_res x B, which a PD alone holds only with a standing error (kp theta ~ |m_res| |B|);
+    the PD dipole needed to cancel it is -m_res projected normal to B, and as B turns in the
+    body over an orbit those projections span 3-D, so b converges to -m_res and the PD
+    error to zero (rate k, 1/s)."""
+
+    def __init__(self, gain: float, limits):
+        self.k = gain
+        self.lim = tuple(limits)
+        self.b = ZERO3
+
+    def update(self, m_pd, dt):
+        k = self.k * dt
+        self.b = tuple(max(-l, min(l, x + k * y)) for x, y, l in zip(self.b, m_pd, self.lim))
+        return self.b
 
 
 def dump_dipole(h_B, B, gain, m_max):

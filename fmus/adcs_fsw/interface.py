@@ -18,7 +18,7 @@ ADCS_FSW = Interface(
     "B-dot, magnetic PD pointing, wheel PID with momentum dumping, two-axis control of an "
     "underactuated spacecraft, and the operating-mode state machine",
     [
-        param("epoch_utc", "2026-03-20T00:00:00Z", "", "Epoch of simulation time 0, UTC, ISO 8601", "String"),
+        param("epoch_utc", "2026-04-15T00:00:00Z", "", "Epoch of simulation time 0, UTC, ISO 8601", "String"),
         param("fsw_period", 0.1, "s", "Control and estimation cycle"),
         # ---- spacecraft knowledge
         param("J_B", ((0.0547, 0.0, 0.0), (0.0, 0.0519, 0.0), (0.0, 0.0, 0.0574)), "kg.m2", "Inertia known on board, body axes"),
@@ -27,7 +27,7 @@ ADCS_FSW = Interface(
         param("wheel_J", (1.88e-5,) * 4, "kg.m2", "Spin inertia of each wheel rotor"),
         param("wheel_torque_max", (0.625e-3,) * 4, "N.m", "Torque limit of each wheel"),
         param("wheel_h_max", (0.0118,) * 4, "N.m.s", "Momentum limit of each wheel"),
-        param("mtq_dipole_max", (0.07,) * 3, "A.m2", "Magnetorquer dipole limit per axis"),
+        param("mtq_dipole_max", (0.07,) * 3, "A.m2", "Magnetorquer dipole limit per axis (all zero: no magnetorquers fitted)"),
         # ---- onboard reference models
         param("field_model", 0, "", "Onboard field model: 0 = IGRF, 1 = tilted dipole", "Integer"),
         param("igrf_degree", 8, "", "Onboard IGRF truncation degree (lower than the plant's truth)", "Integer"),
@@ -55,6 +55,9 @@ ADCS_FSW = Interface(
         param("mag_kd", 5.0, "N.m.s/rad", "Magnetic PD derivative gain (eq. 30, seed value as printed)"),
         param("mag_deadzone_deg", 5.0, "deg", "Attitude error dead zone of the magnetic PD"),
         param("mag_projection", 0, "", "Dipole from torque: 0 = m = B x u / |B|^2, 1 = seed's B x u / |B|", "Integer"),
+        param("mag_clip", 1, "", "Dipole limit in B-dot and magnetic PD: 1 = clip each axis (seed 001: -m_max < m_i < m_max; detumbles faster), 0 = scale the vector (direction kept)", "Integer"),
+        param("mag_ki_dipole", 0.0, "1/s", "Magnetic PD: integral gain in dipole space (b += k dt m_pd, |b_i| <= m_max/2), cancels the residual dipole; 0 = off (seed 001)"),
+        param("acq_bdot_rate_rpm", 0.0, "rpm", "ACQUISITION: B-dot also in sunlight while a finite-difference rate exceeds this (back above twice it); 0 = magnetic PD whenever the attitude is known (seed 001)"),
         param("pid_kp", 0.006, "N.m/rad", "Wheel PID proportional gain (eq. 25)"),
         param("pid_kd", 0.08, "N.m.s/rad", "Wheel PID derivative gain (eq. 25)"),
         param("pid_ki", 4e-5, "N.m/(rad.s)", "Wheel PID integral gain (eq. 25)"),
@@ -64,9 +67,9 @@ ADCS_FSW = Interface(
         param("dump_gain", 0.05, "1/s", "Dumping gain k in m = k (B x h) / |B|^2"),
         param("target_frame", 0, "", "Pointing target: 0 = orbit frame (seed 001), 2 = LVLH (seed 000)", "Integer"),
         param("wheel_sat_fraction", 0.95, "", "Fraction of wheel_h_max at which a wheel counts as saturated (NOMINAL fault)"),
-        param("two_axis_kp_z", 5.74e-6, "N.m/rad", "TWO_AXIS: magnetic PD on body z, proportional gain (J_z wn^2, wn = 0.01 rad/s)"),
-        param("two_axis_kd_z", 1.148e-3, "N.m.s/rad", "TWO_AXIS: magnetic PD on body z, derivative gain (2 J_z wn)"),
-        param("two_axis_replan_deg", 2.0, "deg", "TWO_AXIS: settled error above which the x-y planner re-slews (small errors are left to the fine pointing and the magnetic z help)"),
+        param("two_axis_kp_z", 3.5875e-5, "N.m/rad", "TWO_AXIS: magnetic PD on body z, proportional gain (J_z wn^2, wn = 0.025 rad/s; the coils deliver 20-60 % of it as B turns)"),
+        param("two_axis_kd_z", 2.87e-3, "N.m.s/rad", "TWO_AXIS: magnetic PD on body z, derivative gain (2 J_z wn)"),
+        param("two_axis_replan_deg", 2.0, "deg", "TWO_AXIS without magnetorquers: settled error above which the x-y planner re-slews"),
         # ---- operating modes
         param("mode_initial", 0, "", "Mode at start (0 STANDBY, 1 ACQUISITION, 2 NOMINAL, 3 TWO_AXIS)", "Integer"),
         param("separation_delay", 10.0, "s", "Time in STANDBY before ACQUISITION"),
@@ -74,6 +77,8 @@ ADCS_FSW = Interface(
         param("acq_persistence", 300.0, "s", "Time the rate and filter conditions must hold before NOMINAL"),
         param("safe_error_deg", 30.0, "deg", "Pointing error that, held for safe_persistence, sends NOMINAL to SAFE"),
         param("safe_persistence", 120.0, "s", "Persistence of a NOMINAL fault before SAFE"),
+        param("two_axis_safe_error_deg", 60.0, "deg", "TWO_AXIS: pointing error that, held for two_axis_safe_persistence, sends TWO_AXIS to SAFE"),
+        param("two_axis_safe_persistence", 3000.0, "s", "TWO_AXIS: persistence of the pointing fault before SAFE (other faults: safe_persistence)"),
         # ---- inputs: measurements
         inp("gyro_w_B", (0.0,) * 3, "rad/s", "Measured body rate"),
         inp("mag_B_B", (0.0,) * 3, "T", "Measured geomagnetic field, body axes"),

@@ -18,7 +18,8 @@ Per cycle at t_k = t0 + k fsw_period (integer k; commands are held between cycle
  6. control of the mode: STANDBY none; ACQUISITION magnetic PD on the TRIAD attitude w.r.t.
     the target frame with the finite-difference rate (eqs. 26-30) in sunlight, B-dot
     (eqs. 31-32) otherwise; NOMINAL wheel PID (eq. 25) with momentum dumping; TWO_AXIS the
-    underactuated controller of two_axis.py on the x and y wheels.
+    wheels on x and y with magnetic help on z (two_axis.magnetic_assist_dipole), or, without
+    magnetorquers, the slew planner of two_axis.py.
 """
 from __future__ import annotations
 
@@ -26,12 +27,12 @@ import math
 
 from ..common import frames, geomagnetic, orbit, sun, timescales
 from ..common import rotation as rot
-from ..common.interface import InputError, ParameterError
+from ..common.interface import FmuError, InputError, ParameterError
 from . import attitude, control, modes, sun_sensing
 from .interface import MAX_WHEELS
 from .mekf import Mekf
 from .rate_fd import FiniteDifferenceRate
-from .two_axis import TwoAxisController, fine_pointing_z
+from .two_axis import TwoAxisController, fine_pointing_xy, fine_pointing_z, magnetic_assist_dipole
 
 DEG = math.pi / 180.0
 RPM = 2.0 * math.pi / 60.0
@@ -39,7 +40,12 @@ SECONDS_PER_DAY = 86400.0
 ZERO3 = (0.0, 0.0, 0.0)
 # a GNSS position closer to the centre than this is not a fix (sensor start-up zeros)
 MIN_FIX_RADIUS = 0.5 * orbit.R_EARTH
+MAX_FIX_RADIUS = 1e9      # m, beyond the Moon's orbit
+MAX_FIX_SPEED = 2e4       # m/s, above the escape speed at the Earth's surface (11.2 km/s)
 _E_X, _E_Y = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
+# Cycles one doStep may run (10 to 30 s of computing): beyond, the host asked for an absurd
+# step (h = 1e300) and gets an error instead of a hang.
+MAX_CYCLES_PER_STEP = 100_000
 
 
 def _check(params, name, ok, valid):
@@ -75,22 +81,26 @@ class FswModel:
                 raise ParameterError("wheel_axis_B", p["wheel_axis_B"], f"non-zero axes for the {nw} fitted wheels")
             axes.append(rot.scale(1.0 / n, a))
         self.axes = axes
-        for name in ("wheel_J", "wheel_torque_max", "wheel_h_max", "mtq_dipole_max"):
-            n_used = 3 if name == "mtq_dipole_max" else nw
-            if not all(x > 0.0 for x in p[name][:n_used]):
+        for name in ("wheel_J", "wheel_torque_max", "wheel_h_max"):
+            if not all(x > 0.0 for x in p[name][:nw]):
                 raise ParameterError(name, p[name], "positive values")
         self.wheel_J, self.h_max = p["wheel_J"], p["wheel_h_max"]
-        self.m_max = p["mtq_dipole_max"]
+        self.m_max = m_max = tuple(p["mtq_dipole_max"])
+        if not (all(x > 0.0 for x in m_max) or all(x == 0.0 for x in m_max)):
+            raise ParameterError("mtq_dipole_max", m_max, "three positive values, or three zeros "
+                                 "(no magnetorquers fitted)")
+        self.mtq = m_max[0] > 0.0
         # ---- reference models and determination
         _check(p, "field_model", lambda x: x in (0, 1), "0 (IGRF) or 1 (tilted dipole)")
         _check(p, "igrf_degree", lambda x: 1 <= x <= geomagnetic.MAX_DEGREE, f"1 .. {geomagnetic.MAX_DEGREE}")
         self.field = geomagnetic.FieldModel(p["field_model"], p["igrf_degree"])
-        self.n_ref = max(1, round(_check(p, "ref_model_period", nonneg, ">= 0 s") / P))
+        self.n_ref = max(1, round(_check(p, "ref_model_period", lambda x: 0.0 <= x <= 86400.0, "0 to 86400 s") / P))
         self.onboard_j2 = bool(p["onboard_j2"])
         self.method = _check(p, "attitude_method", lambda x: x in (0, 1), "0 (TRIAD) or 1 (QUEST)")
         self.sun_first = _check(p, "triad_primary", lambda x: x in (0, 1), "0 (sun) or 1 (magnetic field)") == 0
-        ws = 1.0 / (_check(p, "quest_sigma_sun_deg", pos, "> 0 deg") * DEG) ** 2
-        wm = 1.0 / (_check(p, "quest_sigma_mag_deg", pos, "> 0 deg") * DEG) ** 2
+        sigma_ok = lambda x: 1e-6 <= x <= 180.0  # noqa: E731 - 1/sigma^2 neither overflows nor underflows
+        ws = 1.0 / (_check(p, "quest_sigma_sun_deg", sigma_ok, "1e-6 to 180 deg") * DEG) ** 2
+        wm = 1.0 / (_check(p, "quest_sigma_mag_deg", sigma_ok, "1e-6 to 180 deg") * DEG) ** 2
         self.quest_w = (ws / (ws + wm), wm / (ws + wm))
         self.css_min = _check(p, "css_min_current", nonneg, ">= 0")
         self.css_normals = tuple(tuple(n) for n in p["css_normals_B"])
@@ -111,6 +121,12 @@ class FswModel:
         self.bdot_gain, self.mag_kp, self.mag_kd = p["bdot_gain"], p["mag_kp"], p["mag_kd"]
         self.deadzone = _check(p, "mag_deadzone_deg", lambda x: 0.0 <= x < 180.0, "0 <= x < 180 deg") * DEG
         self.projection = _check(p, "mag_projection", lambda x: x in (0, 1), "0 (B x u / |B|^2) or 1 (B x u / |B|)")
+        self.clip_axes = _check(p, "mag_clip", lambda x: x in (0, 1), "0 (scale the dipole) or 1 (clip each axis)") == 1
+        # B-dot also in sunlight while the finite-difference rate is high (hysteresis 1 : 2)
+        self.bdot_rate = _check(p, "acq_bdot_rate_rpm", nonneg, ">= 0 rpm (0: never in sunlight)") * RPM
+        self.acq_bdot = self.bdot_rate > 0.0
+        self.dipole_int = control.DipoleIntegral(_check(p, "mag_ki_dipole", nonneg, ">= 0 1/s (a gain)"),
+                                                 tuple(0.5 * x for x in self.m_max))
         self.alloc = control.WheelAllocator(axes, p["wheel_torque_max"], nw, MAX_WHEELS)
         self.pid = control.Pid(p["pid_kp"], p["pid_ki"], p["pid_kd"],
                                _check(p, "pid_int_torque_max", nonneg, ">= 0 N.m"))
@@ -121,8 +137,13 @@ class FswModel:
         self.sat_fraction = _check(p, "wheel_sat_fraction", lambda x: 0.0 < x <= 1.0, "0 < x <= 1")
         self.kp_z = _check(p, "two_axis_kp_z", nonneg, ">= 0 (a gain)")
         self.kd_z = _check(p, "two_axis_kd_z", nonneg, ">= 0 (a gain)")
+        self.xy_kp = (p["pid_kp"],) * 2
+        self.xy_kd = (p["pid_kd"],) * 2
+        self.xy_tmax = tuple(p["wheel_torque_max"][:2])
         self.two_axis = None  # needs principal body axes and the x and y wheels (1 and 2)
-        if nw >= 2 and all(J[i][j] == 0.0 for i in range(3) for j in range(3) if i != j):
+        # x-y fine pointing with magnetic z help when magnetorquers are fitted, else the planner
+        self.xy_ok = nw >= 2 and all(J[i][j] == 0.0 for i in range(3) for j in range(3) if i != j)
+        if self.xy_ok and not self.mtq:
             rate_max = 0.8 * min(p["wheel_h_max"][0] / J[0][0], p["wheel_h_max"][1] / J[1][1])
             self.two_axis = TwoAxisController(J, tuple(p["wheel_torque_max"][:2]), P, rate_max=rate_max,
                                               bandwidth=min(1.5, 0.3 / P),
@@ -130,12 +151,15 @@ class FswModel:
         self.two_axis_fresh = True
         # ---- modes
         mode0 = _check(p, "mode_initial", lambda x: 0 <= x <= 3, "0 .. 3 (STANDBY, ACQUISITION, NOMINAL, TWO_AXIS)")
-        for name in ("separation_delay", "acq_persistence", "safe_persistence"):
-            _check(p, name, nonneg, ">= 0 s")
+        for name in ("separation_delay", "acq_persistence", "safe_persistence"):  # counted in cycles
+            _check(p, name, lambda x: 0.0 <= x <= 1e9, "0 to 1e9 s")
         self.rate_thr = _check(p, "acq_rate_threshold_rpm", pos, "> 0 rpm") * RPM
         self.safe_err = _check(p, "safe_error_deg", lambda x: 0.0 < x <= 180.0, "0 < x <= 180 deg") * DEG
+        self.safe_err_2ax = _check(p, "two_axis_safe_error_deg", lambda x: 0.0 < x <= 180.0,
+                                   "0 < x <= 180 deg") * DEG
+        _check(p, "two_axis_safe_persistence", lambda x: 0.0 <= x <= 1e9, "0 to 1e9 s")
         self.logic = modes.ModeLogic(P, mode0, p["separation_delay"], p["acq_persistence"],
-                                     p["safe_persistence"])
+                                     p["safe_persistence"], p["two_axis_safe_persistence"])
         self._wheel_cfg_cache: dict = {}
         # ---- state
         self.t0 = float(t0)
@@ -169,8 +193,12 @@ class FswModel:
         self._check_inputs(inputs)
         P, t0 = self.P, self.t0
         eps = 1e-9
+        x_end = (t + h - t0) / P - eps
+        if x_end - self.k > MAX_CYCLES_PER_STEP:
+            raise FmuError(f"communication step size {h!r} s must be at most {MAX_CYCLES_PER_STEP} x "
+                           f"fsw_period = {P!r} s (cycles one doStep may run)")
         k = max(self.k, math.ceil((t - t0) / P - eps))
-        k_end = math.ceil((t + h - t0) / P - eps)   # cycles at instants in [t, t + h)
+        k_end = math.ceil(x_end)   # cycles at instants in [t, t + h)
         while k < k_end:
             self._cycle(k, t0 + k * P, inputs)
             k += 1
@@ -190,6 +218,14 @@ class FswModel:
         fix = (u["gnss_r_I"], u["gnss_v_I"])
         if fix == self.last_fix or rot.norm(fix[0]) < MIN_FIX_RADIUS:
             return False
+        # a fix far outside any Earth orbit would overflow the onboard orbit and frames
+        if rot.norm(fix[0]) > MAX_FIX_RADIUS:
+            raise InputError("gnss_r_I", fix[0], f"a position within {MAX_FIX_RADIUS:g} m of the Earth's centre")
+        if rot.norm(fix[1]) > MAX_FIX_SPEED:
+            raise InputError("gnss_v_I", fix[1], f"a velocity below {MAX_FIX_SPEED:g} m/s")
+        if rot.norm(rot.cross(fix[0], fix[1])) <= 1e-9 * rot.norm(fix[0]) * rot.norm(fix[1]):
+            raise InputError("gnss_v_I", fix[1], "a velocity not parallel to gnss_r_I (the orbit frame "
+                             "needs the orbit normal r x v)")
         self.last_fix = fix
         self.r, self.v, self.t_orbit = tuple(fix[0]), tuple(fix[1]), tc
         return True
@@ -260,7 +296,7 @@ class FswModel:
                 def reach(e):  # noqa: E306 - body torque delivered for a request along e
                     tau = tuple(rot.dot(r, e) for r in rows)
                     return rot.dot(self.alloc.body_torque(tau), e) > 1.0 - 1e-9
-                xy = self.two_axis is not None and any(active) and reach(_E_X) and reach(_E_Y)
+                xy = self.xy_ok and any(active) and reach(_E_X) and reach(_E_Y)
                 cfg = (modes.WHEELS_XY if xy else modes.WHEELS_NONE, active)
             self._wheel_cfg_cache[key] = cfg
         return cfg
@@ -286,6 +322,7 @@ class FswModel:
         ecl = sun_sensing.eclipse(css, self.css_min)
         B_B = u["mag_B_B"]
         mag_valid = rot.norm(B_B) > self.mag_min
+        use_mtq = mag_valid and self.mtq
         C_meas = self._single_frame(s_B, B_B, self.sun_I, B_I) if sun_valid and mag_valid else None
         q_meas = rot.quat_from_dcm(C_meas) if C_meas is not None else None
         gyro = u["gyro_w_B"]
@@ -325,7 +362,8 @@ class FswModel:
         converged = mekf is not None and mekf.converged(self.conv_deg)
         mode = self.logic.update(
             u["mode_request"], rates_low, converged, wheels,
-            pointing_fault=q_BT is not None and rot.rotation_angle(q_BT) > self.safe_err,
+            pointing_fault=q_BT is not None and rot.rotation_angle(q_BT) > (
+                self.safe_err_2ax if self.logic.mode == modes.TWO_AXIS else self.safe_err),
             wheel_saturation=frac >= self.sat_fraction,
             filter_fault=innovation > self.diverge,
             sensor_fault=not mag_valid)
@@ -336,6 +374,7 @@ class FswModel:
             self.pid.reset()
             self.dumping.reset()
             self.two_axis_fresh = True
+            self.acq_bdot = self.bdot_rate > 0.0
         self.mode_prev = mode
         if mekf is None and q_meas is not None and (mode in (modes.NOMINAL, modes.TWO_AXIS)
                                                     or (mode == modes.ACQUISITION and rates_low)):
@@ -343,18 +382,24 @@ class FswModel:
         # 6. control
         tau, m = (0.0,) * MAX_WHEELS, ZERO3
         w_est = w_gyro
-        if mode == modes.ACQUISITION:
-            if q_meas is not None:
+        if mode == modes.ACQUISITION and use_mtq:
+            if w_fd is not None and self.bdot_rate > 0.0:
+                w_max = max(abs(w_fd[0]), abs(w_fd[1]), abs(w_fd[2]))
+                self.acq_bdot = w_max > (self.bdot_rate if self.acq_bdot else 2.0 * self.bdot_rate)
+            if w_fd is not None:
+                w_est = rot.add(w_fd, rot.rotate(q_meas, w_OI_I))
+            if q_meas is not None and not self.acq_bdot:
                 q_BT_meas = qmul(q_meas, qconj(q_TI))
                 w_BO = w_fd if w_fd is not None else ZERO3
-                m, _ = control.mag_pd_dipole(rot.euler_from_quat(123, q_BT_meas),
-                                             rot.rotation_angle(q_BT_meas), w_BO, B_B,
-                                             self.mag_kp, self.mag_kd, self.deadzone,
-                                             self.projection, self.m_max)
+                m, m_pd = control.mag_pd_dipole(rot.euler_from_quat(123, q_BT_meas),
+                                                rot.rotation_angle(q_BT_meas), w_BO, B_B,
+                                                self.mag_kp, self.mag_kd, self.deadzone,
+                                                self.projection, self.m_max, self.clip_axes,
+                                                self.dipole_int.b)
                 if w_fd is not None:
-                    w_est = rot.add(w_fd, rot.rotate(q_meas, w_OI_I))
-            elif mag_valid and self.B_prev is not None:
-                m = control.bdot_dipole(B_B, self.B_prev, P, self.bdot_gain, self.m_max)
+                    self.dipole_int.update(m_pd, P)
+            elif self.B_prev is not None:
+                m = control.bdot_dipole(B_B, self.B_prev, P, self.bdot_gain, self.m_max, self.clip_axes)
         elif mode in (modes.NOMINAL, modes.TWO_AXIS) and q_BT is not None:
             # derivative term on the rate w.r.t. the target frame: zero when pointing steadily
             w_BT = rot.sub(w_gyro, rot.rotate(q_att, w_OI_I))
@@ -363,10 +408,10 @@ class FswModel:
                 torque = self.pid.command(rot.euler_from_quat(123, q_BT), w_BT, P,
                                           lambda x: alloc.saturates(x, active))
                 tau, _ = alloc.allocate(torque, active)
-                if self.dump_on and mag_valid and self.dumping.update(frac):
+                if self.dump_on and use_mtq and self.dumping.update(frac):
                     m = control.dump_dipole(h_B, B_B, self.dump_gain, self.m_max)
             else:
-                tau, m = self._two_axis(tc, q_BT, w_BT, B_B if mag_valid else None, active)
+                tau, m = self._two_axis(tc, q_BT, w_BT, B_B if use_mtq else None, active, h_k)
         self.B_prev = B_B if mag_valid else None
         # 7. outputs
         o = self._out
@@ -386,20 +431,40 @@ class FswModel:
         o["eclipse"] = ecl
         o["filter_converged"] = converged
 
-    def _two_axis(self, tc, q_BT, w_BT, B_B, active):
-        """Wheel torques and dipole of TWO_AXIS: x-y wheels from two_axis.py, z helped by the
-        magnetorquers (m = B x (0, 0, u_z) / |B|^2), whose x-y torque the wheels cancel."""
-        ctl = self.two_axis
-        if self.two_axis_fresh:
-            ctl.reset(tc, q_BT, w_BT)
-            self.two_axis_fresh = False
-        tx, ty = ctl.command(tc, q_BT, w_BT)
-        m = ZERO3
-        if B_B is not None:
-            u_z = fine_pointing_z(q_BT, w_BT, self.kp_z, self.kd_z)
-            m = control.torque_to_dipole((0.0, 0.0, u_z), B_B, 0, self.m_max)
-            leak = rot.cross(m, B_B)
-            tx, ty = tx - leak[0], ty - leak[1]
+    def _two_axis(self, tc, q_BT, w_BT, B_B, active, h_k):
+        """Wheel torques and dipole of TWO_AXIS (B_B None: no usable magnetorquer).
+
+        With magnetorquers: PD on x and y (wheels, the NOMINAL gains), PD on z made by the
+        coils, and the x-y wheel momentum dumped through the coils along the one direction
+        normal to B and z (magnetic_assist_dipole); the wheels cancel the dipole's x-y
+        torque, so that torque goes into their momentum, not into the attitude. Steady
+        pointing with stored momentum needs exactly this: a momentum component along the
+        orbit normal (the failed wheel's, say) is inertially fixed and compatible with it,
+        while the x-y wheels carry the rest as it turns in the body at the orbit rate.
+        Without magnetorquers: the slew planner of two_axis.py (Goliat)."""
+        if self.mtq:
+            tx, ty = fine_pointing_xy(q_BT, w_BT, self.xy_kp, self.xy_kd, self.xy_tmax)
+            m = ZERO3
+            if B_B is not None:
+                u_z = fine_pointing_z(q_BT, w_BT, self.kp_z, self.kd_z)
+                d = ZERO3
+                if self.dump_on:
+                    hx = hy = 0.0
+                    for k in range(self.n_w):
+                        if active[k]:
+                            hx += self.axes[k][0] * h_k[k]
+                            hy += self.axes[k][1] * h_k[k]
+                    d = (-self.dump_gain * hx, -self.dump_gain * hy)
+                m = magnetic_assist_dipole(u_z, d, B_B, self.m_max)
+                leak = rot.cross(m, B_B)
+                tx, ty = tx - leak[0], ty - leak[1]
+        else:
+            ctl = self.two_axis
+            if self.two_axis_fresh:
+                ctl.reset(tc, q_BT, w_BT)
+                self.two_axis_fresh = False
+            tx, ty = ctl.command(tc, q_BT, w_BT)
+            m = ZERO3
         tau, _ = self.alloc.allocate((tx, ty, 0.0), active)
         return tau, m
 

@@ -9,7 +9,10 @@ Transitions (automatic logic, `request` = -1):
                               (-> TWO_AXIS instead if only the x and y wheels remain)
   NOMINAL/TWO_AXIS -> ACQUISITION  one fault (pointing error, wheel saturation, filter
                               divergence, invalid sensors) held for safe_persistence, or no
-                              usable wheel configuration left
+                              usable wheel configuration left; in TWO_AXIS the pointing fault
+                              has its own persistence (two_axis_persistence, and the model a
+                              larger threshold): the underactuated z axis recovers slowly, and
+                              SAFE (magnetic only) could not do better than TWO_AXIS
   NOMINAL <-> TWO_AXIS        the wheel-failure telecommand leaves x and y only / is cleared
 A request >= 0 forces that mode. Persistence: a condition first seen at cycle k0 fires at
 cycle k0 + n, n = ceil(persistence / period), i.e. once it has held for `persistence`
@@ -51,13 +54,16 @@ class Persistence:
 
 class ModeLogic:
     def __init__(self, period: float, mode_initial: int, separation_delay: float,
-                 acq_persistence: float, safe_persistence: float):
+                 acq_persistence: float, safe_persistence: float,
+                 two_axis_persistence: float | None = None):
         self.mode = mode_initial
         self.n_sep = cycles(separation_delay, period)
         self.rates_low = Persistence(cycles(acq_persistence, period))
         n_safe = cycles(safe_persistence, period)
         self.faults = {name: Persistence(n_safe) for name in
                        ("pointing", "wheel_saturation", "filter", "sensors")}
+        self.two_axis_pointing = Persistence(cycles(safe_persistence if two_axis_persistence is None
+                                                    else two_axis_persistence, period))
         self.cycles_in_mode = 0
         self.last_reason = "initial"
         self.last_faults: tuple[str, ...] = ()   # faults behind the latest transition
@@ -71,6 +77,7 @@ class ModeLogic:
         self.rates_low.reset()
         for p in self.faults.values():
             p.reset()
+        self.two_axis_pointing.reset()
 
     def update(self, request: int, rates_low: bool, filter_converged: bool, wheels: int,
                pointing_fault: bool, wheel_saturation: bool, filter_fault: bool,
@@ -101,7 +108,7 @@ class ModeLogic:
         elif (NOMINAL if wheels == WHEELS_3AXIS else TWO_AXIS) != mode:
             self._enter(NOMINAL if wheels == WHEELS_3AXIS else TWO_AXIS, "wheel configuration changed")
         else:
-            f = self.faults
+            f = dict(self.faults, pointing=self.two_axis_pointing) if mode == TWO_AXIS else self.faults
             # update every counter on every cycle (no short-circuit)
             fired = [name for name, cond in (("pointing", pointing_fault),
                                              ("wheel_saturation", wheel_saturation),

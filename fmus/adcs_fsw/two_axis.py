@@ -119,6 +119,45 @@ def magnetic_z_leak_xy(u_z: float, B_B):
     return (k * B_B[0], k * B_B[1])
 
 
+def magnetic_assist_dipole(u_z: float, d_xy, B_B, m_max):
+    """Dipole for the magnetically assisted third axis (wheels on x and y only), z first.
+
+    Torque m x B is any vector normal to B (m = B x T / |B|^2 gives exactly T for T . B = 0).
+    With b = B/|B|: the z demand u_z is projected on that plane, T_z = u_z (e_z - b_z b)
+    (its z part u_z (1 - b_z^2): z is controllable on average as B turns); the x-y demand
+    d_xy (wheel-momentum dumping, made by the wheels' cancelling the magnetic x-y torque) is
+    projected on v = b x e_z = (b_y, -b_x, 0), the one direction normal to both B and z, so
+    dumping never disturbs z. Limits: the z dipole is scaled into m_max (direction kept),
+    then the largest share alpha <= 1 of the dumping dipole that still fits is added.
+    Returns the dipole (A.m2); its torque is rotation.cross(m, B_B)."""
+    bx, by, bz = B_B
+    b2 = bx * bx + by * by + bz * bz
+    if b2 == 0.0:
+        return (0.0, 0.0, 0.0)
+    # z part: m_z = B x (0, 0, u_z) / |B|^2
+    k = u_z / b2
+    m1 = (by * k, -bx * k, 0.0)
+    s = 1.0
+    for x, lim in zip(m1, m_max):
+        if abs(x) * s > lim:
+            s = lim / abs(x)
+    m1 = (m1[0] * s, m1[1] * s, 0.0)
+    # dumping part: T_d = (d . v) v / |v|^2 with v = (b_y, -b_x, 0) |B|; m_d = B x T_d / |B|^2
+    v2 = bx * bx + by * by
+    if v2 <= 1e-12 * b2:
+        return m1
+    c = (d_xy[0] * by - d_xy[1] * bx) / (v2 * b2)       # T_d = c (b_y, -b_x, 0) |B|^2 / |B|^2
+    m2 = (bz * bx * c, bz * by * c, -v2 * c)           # B x (c B_y, -c B_x, 0) / |B|^2
+    alpha = 1.0
+    for a, d, lim in zip(m1, m2, m_max):
+        if d > 0.0:
+            alpha = min(alpha, (lim - a) / d)
+        elif d < 0.0:
+            alpha = min(alpha, (-lim - a) / d)
+    alpha = max(alpha, 0.0)
+    return (m1[0] + alpha * m2[0], m1[1] + alpha * m2[1], m1[2] + alpha * m2[2])
+
+
 class TwoAxisController:
     """Slew planner + tracking PD + fine pointing for wheels on body x and y.
 
