@@ -12,15 +12,19 @@ FmuCallError (after the files are written) unless `raise_on_error=False`.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
+import signal
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import kpi as kpis_mod
+from . import preflight, swap
 from .errors import CosimError, FmuCallError, ScenarioError
 from .events import schedule
 from .master import Master
@@ -57,28 +61,77 @@ def _ssv_value(sv, text):
     return parse_text(sv.name, sv, text) if sv.type != "String" else text
 
 
-def start_values(system, scenario: Scenario, overrides: dict):
+def start_values(system, scenario: Scenario, overrides: dict, warnings: list | None = None):
     """(start values, set by name): the parameter set, then the scenario's parameters and
-    initial inputs, then the overrides (later wins); each a [(component, scalar, value)]."""
+    initial inputs, then the overrides (later wins); each a [(component, scalar, value)].
+    Values for variables a component's FMU lacks (a replaced one, orchestration.swap) are
+    skipped, one line each appended to `warnings`."""
+    warnings = [] if warnings is None else warnings
+    where = _where(scenario)
     if scenario.parameter_set not in system.parameter_sets:
-        raise ScenarioError(f"unknown parameter set {scenario.parameter_set!r} (the SSP binds "
-                            f"{', '.join(system.parameter_sets)})")
+        raise ScenarioError(f"{where}: unknown parameter set {scenario.parameter_set!r} "
+                            f"({system.ssp_path} binds {', '.join(system.parameter_sets)})")
     values: dict[tuple[str, str], object] = {}
     for comp, rows in system.parameter_sets[scenario.parameter_set].items():
         variables = system.components[comp].variables
         for name, _type, text in rows:
             if name in variables:  # a shared set: each component takes the names it declares
-                values[(comp, name)] = _ssv_value(variables[name], text)
+                with _located(f"{system.ssp_path}: parameter set {scenario.parameter_set}"):
+                    values[(comp, name)] = _ssv_value(variables[name], text)
+        lacking = [name for name, _type, _text in rows if name not in variables]
+        if lacking:
+            warnings.append(swap.skipped_set_values(system, scenario.parameter_set, comp, lacking))
     connected = system.connected_inputs()
     named = {}
-    for table, causalities in ((scenario.parameters, ("parameter",)), (scenario.inputs, ("input",)),
-                               (overrides, ("parameter", "input"))):
+    for table, causalities, label in (
+            (scenario.parameters, ("parameter",), lambda q, v: f"{where}: [parameters] {q}"),
+            (scenario.inputs, ("input",), lambda q, v: f"{where}: [inputs] {q}"),
+            (overrides, ("parameter", "input"), lambda q, v: f"--set {q}={v}")):
         for qualified, value in table.items():
-            for comp, name, v in resolve(system, qualified, value, causalities):
-                if (comp, name) in connected:
-                    raise ScenarioError(f"{comp}.{name} is fed by a connection: it cannot be set")
-                values[(comp, name)] = named[(comp, name)] = v
+            if swap.lacks(system, qualified):
+                warnings.append(swap.skipped_value(system, qualified, label(qualified, value)))
+                continue
+            with _located(label(qualified, value)):
+                for comp, name, v in resolve(system, qualified, value, causalities):
+                    if (comp, name) in connected:
+                        raise ScenarioError(f"{comp}.{name} is fed by a connection: it cannot be set")
+                    values[(comp, name)] = named[(comp, name)] = v
     return [(c, n, v) for (c, n), v in values.items()], [(c, n, v) for (c, n), v in named.items()]
+
+
+def _plan(system, sc: Scenario, values, named):
+    """(recorded signals, record every n steps, event actions), after checking the clocks."""
+    pset = {(c, r[0]) for c, rows in system.parameter_sets[sc.parameter_set].items() for r in rows}
+    named_keys = {(c, n) for c, n, _ in named}
+    preflight.check_clocks(system, values, sc.step, sc.multiples, lambda c, n: (
+        "set by the scenario or --set" if (c, n) in named_keys else
+        f"parameter set {sc.parameter_set}" if (c, n) in pset else "the FMU's default"))
+    record = _record_list(system, sc)
+    every = sc.record_interval / sc.step
+    if abs(every - round(every)) > 1e-9 or round(every) < 1:
+        raise ScenarioError(f"record interval {sc.record_interval:g} s is not a multiple of "
+                            f"the step {sc.step:g} s")
+    initial = {(c, n): v for c, n, v in values}
+    for comp, info in system.components.items():
+        for name, sv in info.variables.items():
+            if sv.causality == "input" and (comp, name) not in initial and sv.start is not None:
+                initial[(comp, name)] = _ssv_value(sv, sv.start)
+    with _located("[[events]]"):
+        actions = schedule(sc.events, system, sc.start_time, sc.step, initial)
+    return record, int(round(every)), actions
+
+
+def _where(scenario: Scenario) -> str:
+    return str(scenario.path) if scenario.path is not None else f"scenario {scenario.name}"
+
+
+@contextlib.contextmanager
+def _located(prefix: str):
+    """Prefix a ScenarioError with where the bad value was written (file, table, --set)."""
+    try:
+        yield
+    except ScenarioError as err:
+        raise ScenarioError(f"{prefix}: {err}") from None
 
 
 def _record_list(system, scenario: Scenario) -> list[tuple[str, str]]:
@@ -135,39 +188,49 @@ def _finite(obj):
 
 def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | None = None,
                  out_dir=None, parameter_set: str | None = None, ssp: Path = SSP_FILE,
-                 progress: bool = False, plots: bool = True, raise_on_error: bool = True) -> RunResult:
+                 progress: bool = False, plots: bool = True, raise_on_error: bool = True,
+                 stop_when=None, engine: str = "fmi", replace: dict | None = None) -> RunResult:
+    """Run one scenario (see the module docstring). `stop_when(master) -> bool`, checked every
+    100 steps, ends the run early as a complete run (summary `stopped_early_at`), e.g. once a
+    campaign's success condition holds. `engine`: "fmi" (the FMUs through fmpy) or
+    "inprocess" (the FMUs' own Python slaves called directly: bit-identical, no FMI layer).
+    `replace`: component -> FMU file swapped in for ours after a contract check
+    (orchestration.swap), over the scenario's [replace] table; skipped values are listed in
+    summary["warnings"]."""
     sc = dataclasses.replace(scenario) if isinstance(scenario, Scenario) else load_scenario(scenario)
+    where = _where(sc)
     if stop_time is not None:
         sc.stop_time = float(stop_time)
+        if not sc.stop_time > sc.start_time:
+            raise ScenarioError(f"--stop {sc.stop_time:g}: the stop time is not after the start "
+                                f"time {sc.start_time:g} s of {where}")
     if parameter_set is not None:
         sc.parameter_set = parameter_set
     overrides = dict(overrides or {})
     out = Path(out_dir) if out_dir is not None else OUT_DIR / sc.name
-    out.mkdir(parents=True, exist_ok=True)
+    # everything is checked before the output folder is touched: a bad input leaves no files
     with load_system(ssp) as system:
-        values, named = start_values(system, sc, overrides)
-        record = _record_list(system, sc)
-        every = sc.record_interval / sc.step
-        if abs(every - round(every)) > 1e-9 or round(every) < 1:
-            raise ScenarioError(f"record interval {sc.record_interval:g} s is not a multiple of "
-                                f"the step {sc.step:g} s")
-        initial = {(c, n): v for c, n, v in values}
-        for comp, info in system.components.items():
-            for name, sv in info.variables.items():
-                if sv.causality == "input" and (comp, name) not in initial and sv.start is not None:
-                    initial[(comp, name)] = _ssv_value(sv, sv.start)
-        actions = schedule(sc.events, system, sc.start_time, sc.step, initial)
-        master = Master(system, step=sc.step, start_time=sc.start_time, stop_time=sc.stop_time,
-                        multiples=sc.multiples, order=SWEEP_ORDER, start_values=values,
-                        actions=actions, record=record, record_every=int(round(every)))
+        swap.apply(system, {**sc.replace, **(replace or {})})
+        warnings: list[str] = []
+        values, named = start_values(system, sc, overrides, warnings)   # its errors name their table
+        with _located(where):
+            record, every, actions = _plan(system, sc, values, named)
+            master = Master(system, step=sc.step, start_time=sc.start_time, stop_time=sc.stop_time,
+                            multiples=sc.multiples, order=SWEEP_ORDER, start_values=values,
+                            actions=actions, record=record, record_every=every, engine=engine,
+                            algorithm=sc.algorithm)
+        _start_output(out, sc)
         recorder = master.recorder = CsvRecorder(out / "signals.csv", [f"{c}.{n}" for c, n in record])
-        error = interrupted = None
+        error = interrupted = stopped_at = None
         context = {}
         bar = ProgressBar(sc) if progress else None
         try:
-            master.initialize()
-            context = {k: master.value(*k.split(".", 1)) for k in _context_names(system)}
-            master.run(progress=bar)
+            with _sigint_between_steps() as sigint:
+                master.initialize()
+                context = {k: master.value(*k.split(".", 1)) for k in _context_names(system)}
+                master.run(progress=_interruptible(sigint, _stop_hook(master, bar, stop_when)))
+        except EarlyStop as stop:
+            stopped_at = stop.time
         except FmuCallError as err:
             error = err
         except KeyboardInterrupt as err:  # keep and report what was done, then stop
@@ -184,9 +247,15 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     message = str(error) if error else (f"interrupted at t = {master.time:g} s" if interrupted else None)
     summary = {
         "scenario": sc.name, "description": sc.description, "parameter_set": sc.parameter_set,
+        "engine": engine, "algorithm": sc.algorithm,
+        "replaced": {c: {"fmu": system.components[c].source, "model": r.model_name,
+                         "guid": system.components[c].model_description.guid}
+                     for c, r in system.replaced.items()},
+        "warnings": warnings,
         "complete": complete, "error": message,
         "error_log": error.messages if error else [],
         "start_time": sc.start_time, "stop_time": sc.stop_time, "reached_time": master.time,
+        "stopped_early_at": stopped_at,
         "step": sc.step, "multiples": sc.multiples, "record_interval": sc.record_interval,
         "overrides": {f"{c}.{n}": v for c, n, v in named},
         "events": [{"time": t_req, "applied_at": t_app, "label": label}
@@ -248,3 +317,65 @@ class ProgressBar:
 
     def close(self):
         self.bar.close()
+
+
+# ---------------------------------------------------------------------------- early stop
+class EarlyStop(Exception):
+    """Raised by the progress hook when `stop_when` holds; ends the run as complete."""
+
+    def __init__(self, time: float):
+        super().__init__(f"stopped early at t = {time:g} s")
+        self.time = time
+
+
+def _stop_hook(master, bar, stop_when):
+    if stop_when is None:
+        return bar
+
+    def hook(t: float):
+        if bar is not None:
+            bar(t)
+        if stop_when(master):
+            raise EarlyStop(t)
+    return hook
+
+
+# ---------------------------------------------------------------------------- crash safety
+def _start_output(out: Path, sc: Scenario) -> None:
+    """Mark the folder as holding a run that has not finished, before anything else is
+    written: if the process is killed, summary.json says so, and no signals.csv or report of an
+    earlier run is left next to it. The final summary replaces this one."""
+    out.mkdir(parents=True, exist_ok=True)
+    for stale in ("signals.csv", "report.html"):
+        (out / stale).unlink(missing_ok=True)
+    _write_json(out / "summary.json", {
+        "scenario": sc.name, "complete": False, "reached_time": None,
+        "error": "the run has not finished: it is running, or it was killed"})
+
+
+@contextlib.contextmanager
+def _sigint_between_steps():
+    """Ctrl-C noted in a flag and acted on between steps. pythonfmu runs each FMU's Python in
+    this interpreter, so a KeyboardInterrupt raised inside a doStep would come back as that
+    FMU's fmi2Fatal (a false "sensors failed"). Only where Python's own handler is installed
+    (main thread, SIGINT not ignored or taken by the caller)."""
+    flag: list[bool] = []
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield flag
+        return
+    old = signal.signal(signal.SIGINT, lambda *_: flag.append(True))
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def _interruptible(flag: list, hook):
+    """The progress hook, raising KeyboardInterrupt once Ctrl-C was pressed (every 100 steps)."""
+    def check(t: float):
+        if hook is not None:
+            hook(t)
+        if flag:
+            raise KeyboardInterrupt
+    return check

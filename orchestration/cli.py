@@ -1,6 +1,7 @@
 """The `adcs-cosim` command line; it mirrors orchestration.api.
 
     adcs-cosim run SCENARIO [--stop T] [--set component.variable=value ...] [--out DIR]
+                            [--engine fmi|inprocess] [--replace component=FILE.fmu ...]
     adcs-cosim list
     adcs-cosim build
     adcs-cosim inspect FILE.fmu|FILE.ssp
@@ -33,11 +34,24 @@ def _parse_sets(items: list[str]) -> dict[str, str]:
     return out
 
 
+def _parse_replace(items: list[str]) -> dict[str, Path]:
+    out = {}
+    for item in items:
+        comp, sep, fmu = item.partition("=")
+        if not sep or not comp.strip() or not fmu.strip():
+            raise ScenarioError(f"--replace {item!r}: expected component=FILE.fmu")
+        out[comp.strip()] = Path(fmu.strip()).expanduser()
+    return out
+
+
 def cmd_run(args) -> int:
     from .api import run_scenario
     result = run_scenario(args.scenario, stop_time=args.stop, overrides=_parse_sets(args.set),
                           out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
-                          progress=not args.quiet, plots=not args.no_plots)
+                          progress=not args.quiet, plots=not args.no_plots, engine=args.engine,
+                          replace=_parse_replace(args.replace))
+    for line in result.summary["warnings"]:
+        print(f"{PROG}: warning: {line}", file=sys.stderr)
     t = result.summary["timing"]
     print(f"{result.scenario.name}: {result.summary['reached_time']:g} s simulated in "
           f"{t['wall_s']:.1f} s ({t['real_time_factor']:.0f}x real time; "
@@ -46,6 +60,11 @@ def cmd_run(args) -> int:
     if (result.out_dir / "report.html").exists():
         print(f"report: {result.out_dir / 'report.html'}")
     return 0
+
+
+def cmd_validate(args) -> int:
+    from .validation import validate
+    return validate(args)
 
 
 def cmd_list(args) -> int:
@@ -199,10 +218,20 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="output folder (default out/<scenario>)")
     run.add_argument("--parameter-set", help="parameter set bound in the SSP, instead of the scenario's")
     run.add_argument("--ssp", type=Path, default=SSP_FILE, help="the SSP archive (default build/ssp/CubeSatADCS.ssp)")
+    run.add_argument("--engine", choices=("fmi", "inprocess"), default="fmi",
+                     help="fmi: the FMUs through fmpy (default); inprocess: the FMUs' own Python "
+                          "slaves called directly, bit-identical results without the FMI layer")
+    run.add_argument("--replace", action="append", default=[], metavar="COMPONENT=FILE.fmu",
+                     help="run with another FMU in a component's socket (repeatable; checked "
+                          "with check-contract first; values it has no variable for are skipped "
+                          "with a warning)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots and the report")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)
+    from .validation import add_arguments
+    add_arguments(sub.add_parser("validate", help="run the paper validation and write "
+                                 "docs/validation.md")).set_defaults(func=cmd_validate)
     sub.add_parser("build", help="build the FMUs and the SSP package").set_defaults(func=cmd_build)
     ins = sub.add_parser("inspect", help="show the interface of an FMU or an SSP as a table")
     ins.add_argument("file", help="an .fmu or .ssp file")
@@ -227,6 +256,9 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # output piped into `head`: not an error
         sys.stdout = open(os.devnull, "w")
         return 0
+    except OSError as err:  # e.g. --out names a file or a folder without write permission
+        print(f"{PROG}: error: {err}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -21,8 +21,18 @@ there (a producer's outputs are laid out in its consumer's input order), else fr
 preallocated array filled by one numpy take. The value-reference and value arrays are ctypes arrays built once; fmpy's
 low-level fmi2GetReal/fmi2SetReal take them as they are, with no per-call list conversion.
 
+Algorithm "jacobi" (libcosim's fixed-step master): at t_n every component steps with the
+others' outputs at t_n (all inputs set before any doStep, all outputs read after the last);
+the row for t_n is recorded before the step. The measurement then reaches the flight software
+one step later and its command the plant one step after that: truth -> torque is delayed by
+2 h compared with the Gauss-Seidel sweep. Every component steps every step (multiples 1).
+
 Initialisation runs in the order plant, sensors, fsw: each FMU is initialised with the outputs
 of those initialised before it (the plant's inputs keep their start values, zero commands).
+
+Engines: "fmi" loads each FMU's binary with fmpy; "inprocess" (orchestration.inprocess) calls
+each FMU's own Python slave directly behind the same calls, so this loop, the buses and the
+sweep order are shared and the results are bit-identical; only the FMI layer is left out.
 """
 from __future__ import annotations
 
@@ -41,7 +51,11 @@ from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
 from fmpy.logging import addLoggerProxy
 
 from .errors import FmuCallError, ScenarioError
+from .inprocess import InProcessSlave
 from .scenario import SWEEP_ORDER
+
+ENGINES = ("fmi", "inprocess")
+ALGORITHMS = ("gauss-seidel", "jacobi")
 
 _TYPES = ("Real", "Integer", "Boolean")
 _CTYPE = {"Real": c_double, "Integer": c_int, "Boolean": c_int}
@@ -51,15 +65,19 @@ _EPS = 1e-9
 
 
 class _Instance:
-    """One FMU instance, its log and its preallocated exchange arrays."""
+    """One FMU instance (through fmpy, or in-process), its log and its preallocated exchange
+    arrays."""
 
-    def __init__(self, info, multiple: int):
+    def __init__(self, info, multiple: int, engine: str = "fmi"):
         self.info = info
         self.name = info.name
         self.multiple = multiple
         self.messages: collections.deque[tuple[int, str]] = collections.deque(maxlen=100)
-        self.fmu = FMU2Slave(guid=info.model_description.guid, unzipDirectory=str(info.unzip_dir),
-                             modelIdentifier=info.model_identifier, instanceName=info.name)
+        if engine == "inprocess":
+            self.fmu = InProcessSlave(info)
+        else:
+            self.fmu = FMU2Slave(guid=info.model_description.guid, unzipDirectory=str(info.unzip_dir),
+                                 modelIdentifier=info.model_identifier, instanceName=info.name)
         self.gets: list = []     # (getter, vr array, n, value pointer into the bus), every step
         self.rec_gets: list = []  # the same for outputs only recorded, read per recorded row
         self.sets: list = []     # (setter, vr array, n, value array, bus, source indices, pointer)
@@ -68,11 +86,15 @@ class _Instance:
         self.state = "loaded"    # loaded, instantiated, failed, fatal, freed
 
     def instantiate(self):
-        def logger(env, instance, status, category, message):
-            self.messages.append((status, message.decode("utf-8", errors="replace") if message else ""))
+        if isinstance(self.fmu, InProcessSlave):
+            self.fmu.instantiate(lambda status, text: self.messages.append((status, text)))
+            self.state = "instantiated"
+            return
 
+        _LOGS[id(self)] = self.messages
         cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.logger = _LOG_ROUTER
+        cb.componentEnvironment = id(self)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(ctypes.byref(cb))
@@ -110,7 +132,23 @@ class _Instance:
                 pass
         if self.state in ("instantiated", "failed"):
             self.fmu.freeInstance()  # after fmi2Fatal no call is allowed: the instance is left
+        _LOGS.pop(id(self), None)
         self.state = "freed"
+
+
+# fmpy's addLoggerProxy keeps ONE logger for the whole process (the last one added), so a
+# logger per instance would receive every instance's messages: route them instead by the
+# componentEnvironment each instance passes back, to the log of the instance that wrote them.
+_LOGS: dict[int, collections.deque] = {}
+
+
+def _route_log(env, instance, status, category, message):
+    log = _LOGS.get(env or 0)
+    if log is not None:
+        log.append((status, message.decode("utf-8", errors="replace") if message else ""))
+
+
+_LOG_ROUTER = fmi2CallbackLoggerTYPE(_route_log)
 
 
 class Master:
@@ -118,12 +156,22 @@ class Master:
 
     start_values: [(component, scalar, value)] set before initialisation (parameter set,
     overrides, initial inputs); actions: events.Action list; record: [(component, scalar)]
-    outputs to record every `record_every` steps into `recorder` (a CsvRecorder or None).
+    outputs to record every `record_every` steps into `recorder` (a CsvRecorder or None);
+    engine: "fmi" (the FMUs through fmpy) or "inprocess" (their Python slaves called directly);
+    algorithm: "gauss-seidel" (the sweep) or "jacobi" (see the module docstring).
     """
 
     def __init__(self, system, *, step: float, start_time: float, stop_time: float,
                  multiples: dict[str, int] | None = None, order=SWEEP_ORDER,
-                 start_values=(), actions=(), record=(), record_every: int = 1, recorder=None):
+                 start_values=(), actions=(), record=(), record_every: int = 1, recorder=None,
+                 engine: str = "fmi", algorithm: str = "gauss-seidel"):
+        if engine not in ENGINES:
+            raise ScenarioError(f"unknown engine {engine!r} (one of {', '.join(ENGINES)})")
+        if algorithm not in ALGORITHMS:
+            raise ScenarioError(f"unknown algorithm {algorithm!r} (one of {', '.join(ALGORITHMS)})")
+        if algorithm == "jacobi" and any(int(m) != 1 for m in (multiples or {}).values()):
+            raise ScenarioError("the jacobi algorithm steps every component every step: multiples must be 1")
+        self.algorithm = algorithm
         if sorted(order) != sorted(system.components):
             raise ScenarioError(f"sweep order {list(order)} does not match the components "
                                 f"{list(system.components)}")
@@ -141,7 +189,8 @@ class Master:
             raise ScenarioError(f"stop time {self.stop_time:g} s - start time {self.start_time:g} s "
                                 f"is not a whole number of {self.step:g} s steps")
         self.order = list(order)
-        self.instances = {name: _Instance(system.components[name], int(multiples.get(name, 1)))
+        self.engine = engine
+        self.instances = {name: _Instance(system.components[name], int(multiples.get(name, 1)), engine)
                           for name in order}
         self.start_values = list(start_values)
         self.actions = list(actions)
@@ -152,6 +201,7 @@ class Master:
         self.time = self.start_time
         self.applied: list[tuple[float, float, str]] = []   # (requested, applied time, label)
         self.wall_time = 0.0
+        self.cpu_time = 0.0   # s of this process's CPU time in run(): robust on a loaded machine
         self._build_buses()
 
     # ------------------------------------------------------------------ exchange plan
@@ -255,8 +305,9 @@ class Master:
                 for getter, vr, n, ptr in inst.gets:
                     getter(c, vr, n, ptr)
 
-    def run(self, progress=None, progress_every: int = 100):
-        """Step to the stop time. `progress(t)` is called every `progress_every` steps."""
+    def run(self, progress=None, progress_every: int = 100, steps: int | None = None):
+        """Step to the stop time, or by at most `steps` steps (call again to go on).
+        `progress(t)` is called every `progress_every` steps."""
         h, t0 = self.step, self.start_time
         sweep = [self.instances[n] for n in self.order]
         head, last = sweep[:-1], sweep[-1]
@@ -265,13 +316,23 @@ class Master:
             actions.popleft()
         record_every = self.record_every if self.recorder is not None else 0
         n_steps = self.n_steps
-        wall0 = _time.perf_counter()
+        end = n_steps if steps is None else min(n_steps, self.steps_done + int(steps))
+        jacobi = self.algorithm == "jacobi"
+        wall0, cpu0 = _time.perf_counter(), _time.process_time()
         try:
-            for n in range(self.steps_done, n_steps):
+            for n in range(self.steps_done, end):
                 t = t0 + n * h
                 self.time = t
                 while actions and actions[0].step == n:
                     self._apply(actions.popleft(), t)
+                if jacobi:
+                    if record_every and n % record_every == 0:
+                        self._record(t)
+                    self._step_jacobi(sweep, t, h)
+                    self.steps_done = n + 1
+                    if progress is not None and self.steps_done % progress_every == 0:
+                        progress(t0 + self.steps_done * h)
+                    continue
                 for inst in head:
                     if n % inst.multiple == 0:
                         self._step(inst, t, min(inst.multiple, n_steps - n) * h)
@@ -282,9 +343,10 @@ class Master:
                 self.steps_done = n + 1
                 if progress is not None and self.steps_done % progress_every == 0:
                     progress(t0 + self.steps_done * h)
-            self.time = t0 + n_steps * h
+            self.time = t0 + end * h
         finally:
             self.wall_time += _time.perf_counter() - wall0
+            self.cpu_time += _time.process_time() - cpu0
         if progress is not None:
             progress(self.time)
 
@@ -304,6 +366,31 @@ class Master:
                 getter(c, vr, n, ptr)
             inst.step_time += w2 - w1
             inst.exchange_time += w1 - w0 + clock() - w2
+        except FMICallException as err:
+            inst.state = "fatal" if err.status >= 4 else "failed"
+            raise FmuCallError(inst.name, t, err.function, err.status, list(inst.messages)) from None
+
+    def _step_jacobi(self, sweep, t, H):
+        """Every component from t with the others' outputs at t (the bus as it is now)."""
+        clock = _time.perf_counter
+        inst = sweep[0]
+        try:
+            for inst in sweep:
+                w0, c = clock(), inst.fmu.component
+                for setter, vr, n, vals, bus, idx, ptr in inst.sets:
+                    if bus is not None:
+                        bus.take(idx, out=vals)
+                    setter(c, vr, n, ptr)
+                inst.exchange_time += clock() - w0
+            for inst in sweep:
+                w0 = clock()
+                inst.do_step(inst.fmu.component, t, H, fmi2True)
+                inst.step_time += clock() - w0
+            for inst in sweep:
+                w0, c = clock(), inst.fmu.component
+                for getter, vr, n, ptr in inst.gets:
+                    getter(c, vr, n, ptr)
+                inst.exchange_time += clock() - w0
         except FMICallException as err:
             inst.state = "fatal" if err.status >= 4 else "failed"
             raise FmuCallError(inst.name, t, err.function, err.status, list(inst.messages)) from None
@@ -366,6 +453,7 @@ class Master:
         return {
             "steps": self.steps_done,
             "wall_s": self.wall_time,
+            "cpu_s": self.cpu_time,
             "per_step_us": 1e6 * self.wall_time / steps,
             "do_step_us": {n: 1e6 * s / steps for n, s in fmu.items()},
             "exchange_us": 1e6 * exchange / steps,

@@ -1,8 +1,8 @@
-"""The two reference spacecraft as SSP parameter sets (ssp/CONASAT.ssv, ssp/Goliat.ssv).
+"""The two reference spacecraft as SSP parameter sets (ssp/CONASAT_*.ssv, ssp/Goliat_*.ssv).
 
 One set holds bare variable names (as SSP intends for a set bound to a component, and as
-libcosim requires) and is bound to every component: each component takes the names it
-declares. A name declared by several components (the plant's truth inertia J_B and the flight
+libcosim requires); the SSP generator writes it as one file per component holding the names
+that component declares (libcosim warns about any other). A name declared by several components (the plant's truth inertia J_B and the flight
 software's onboard J_B, the wheel data, the epoch) means the same physical quantity there, so
 one number serves both; a scenario that wants onboard knowledge to differ from the truth
 overrides `fsw.J_B[1,1]`, say. Values are base names -> scalar / tuple / tuple of rows.
@@ -49,6 +49,7 @@ PARAMETER_SETS: dict[str, dict[str, object]] = {
         "n_wheels": 2,
         "wheel_axis_B": _AXES4,
         "wheel_torque_max": (0.12e-3,) * 4,
+        "mtq_dipole_max": (0.0, 0.0, 0.0),  # Goliat has no magnetorquers
         "orbit_a": 7153.14e3,
         "orbit_e": 0.0594,
         "orbit_i_deg": 71.0,

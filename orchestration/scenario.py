@@ -9,6 +9,10 @@
     [master]                           # optional
     step = 0.1                         # communication step h, s
     multiples = { sensors = 1, fsw = 1, plant = 1 }   # each component steps every m-th step, by m h
+    algorithm = "gauss-seidel"         # or "jacobi", libcosim's scheme (orchestration.master)
+
+    [replace]                          # optional: another FMU in a component's socket
+    sensors = "vendor/IdealSensors.fmu"  # relative to this file; contract-checked before the run
 
     [parameters]                       # overrides of the parameter set, applied at initialisation
     "fsw.mode_initial" = 2
@@ -44,7 +48,7 @@ DEFAULT_STEP = 0.1
 SWEEP_ORDER = ("sensors", "fsw", "plant")
 
 _TOP_KEYS = {"name", "description", "parameter_set", "stop_time", "start_time", "master",
-             "parameters", "inputs", "events", "record", "kpis"}
+             "parameters", "inputs", "events", "record", "kpis", "replace"}
 
 
 @dataclass
@@ -64,6 +68,8 @@ class Scenario:
     start_time: float = 0.0
     step: float = DEFAULT_STEP
     multiples: dict[str, int] = field(default_factory=lambda: {c: 1 for c in SWEEP_ORDER})
+    algorithm: str = "gauss-seidel"
+    replace: dict[str, Path] = field(default_factory=dict)  # component -> FMU file
     parameters: dict[str, object] = field(default_factory=dict)
     inputs: dict[str, object] = field(default_factory=dict)
     events: list[Event] = field(default_factory=list)
@@ -94,7 +100,10 @@ def load_scenario(name_or_path) -> Scenario:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(f"{path}: {err}") from None
-    return _parse(data, path)
+    try:
+        return _parse(data, path)
+    except (TypeError, ValueError, AttributeError) as err:  # a value of the wrong kind, e.g. step = "fast"
+        raise ScenarioError(f"{path}: {err}") from None
 
 
 def _need(data, key, types, where):
@@ -122,6 +131,13 @@ def _parse(data: dict, path: Path) -> Scenario:
     master = data.get("master", {})
     sc.step = float(master.get("step", DEFAULT_STEP))
     sc.multiples.update(master.get("multiples", {}))
+    sc.algorithm = master.get("algorithm", sc.algorithm)
+    if not isinstance(sc.algorithm, str):
+        raise ScenarioError(f"{where}: master.algorithm = {sc.algorithm!r} is not a name")
+    for comp, fmu in data.get("replace", {}).items():
+        if not isinstance(fmu, str):
+            raise ScenarioError(f"{where}: replace.{comp} = {fmu!r} is not a path to an FMU")
+        sc.replace[comp] = path.parent / Path(fmu).expanduser()
     for comp, m in sc.multiples.items():
         if isinstance(m, bool) or not isinstance(m, int) or m < 1:
             raise ScenarioError(f"{where}: multiple of {comp} must be a positive integer, got {m!r}")
@@ -140,5 +156,5 @@ def _parse(data: dict, path: Path) -> Scenario:
     if sc.stop_time <= sc.start_time:
         raise ScenarioError(f"{where}: stop_time {sc.stop_time} is not after start_time {sc.start_time}")
     if sc.step <= 0.0:
-        raise ScenarioError(f"{where}: step must be positive")
+        raise ScenarioError(f"{where}: master.step = {sc.step!r} s: the step must be positive")
     return sc

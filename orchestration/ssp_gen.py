@@ -1,6 +1,6 @@
 """Generate the SSP system description from the FMUs' interface tables:
-`python -m orchestration.ssp_gen [--check]` writes (or checks) ssp/SystemStructure.ssd,
-ssp/CONASAT.ssv, ssp/Goliat.ssv and ssp/README.md.
+`python -m orchestration.ssp_gen [--check]` writes (or checks) ssp/SystemStructure.ssd, one
+parameter file per set and component (ssp/CONASAT_plant.ssv, ...) and ssp/README.md.
 
 The wiring rule is the project's contract: an input of one component is connected to the
 output of the same name of another component. Inputs with no such output (failures, faults,
@@ -14,6 +14,8 @@ Written for SSP 1.0 and for the readers that use it:
 - the DefaultExperiment carries the OSP FixedStepAlgorithm step (libcosim needs a step);
 - CONASAT is the first parameter binding of every component (libcosim applies the first one
   by default) and parameter names are bare variable names;
+- a component's binding holds only that component's parameters (`<set>_<component>.ssv`, the
+  ParameterSet named after the set): libcosim warns about every name a component lacks;
 - unconnected inputs are left out of the connector lists, so fmpy's own `get_connections`
   (which assumes every input connector is connected) also reads the system.
 """
@@ -153,14 +155,26 @@ def parameter_owners(set_name: str) -> dict[str, list[Component]]:
     return owners
 
 
-def scalar_parameters(set_name: str) -> list[tuple[str, Var, object]]:
-    """(FMI scalar name, variable, value) of every parameter in the set, in set order."""
+def scalar_parameters(set_name: str, component: Component | None = None) -> list[tuple[str, Var, object]]:
+    """(FMI scalar name, variable, value) of every parameter in the set (of those `component`
+    declares, if given), in set order."""
     owners = parameter_owners(set_name)
     rows = []
     for name, value in PARAMETER_SETS[set_name].items():
-        var = owners[name][0].interface.by_name[name]
+        if component is not None and not any(c is component for c in owners[name]):
+            continue
+        var = (component or owners[name][0]).interface.by_name[name]
         rows += list(zip(var.scalar_names(), [var] * var.size, _flatten(value)))
     return rows
+
+
+def ssv_name(set_name: str, component: Component) -> str:
+    return f"{set_name}_{component.name}.ssv"
+
+
+def bound_sets(component: Component) -> list[str]:
+    """The sets with a parameter of `component`, CONASAT first (libcosim's default)."""
+    return [s for s in PARAMETER_SETS if scalar_parameters(s, component)]
 
 
 def _flatten(x):
@@ -229,8 +243,8 @@ def ssd_tree() -> etree._Element:
         x1, y1, x2, y2 = _GEOMETRY[comp.name]
         _sub(el, "ssd", "ElementGeometry", x1=x1, y1=y1, x2=x2, y2=y2)
         bindings = _sub(el, "ssd", "ParameterBindings")
-        for set_name in PARAMETER_SETS:  # CONASAT first: libcosim's default set
-            _sub(bindings, "ssd", "ParameterBinding", source=f"{set_name}.ssv")
+        for set_name in bound_sets(comp):
+            _sub(bindings, "ssd", "ParameterBinding", source=ssv_name(set_name, comp))
     connections = _sub(system, "ssd", "Connections")
     for link in links():
         for s, e in link.scalars():
@@ -245,13 +259,13 @@ def ssd_tree() -> etree._Element:
     return root
 
 
-def ssv_tree(set_name: str) -> etree._Element:
+def ssv_tree(set_name: str, component: Component) -> etree._Element:
     root = etree.Element(_q("ssv", "ParameterSet"),
                          {"version": "1.0", "name": set_name, "generationTool": GENERATION_TOOL},
                          nsmap={"ssv": NS["ssv"], "ssc": NS["ssc"]})
     params = _sub(root, "ssv", "Parameters")
     used_units = set()
-    for name, var, value in scalar_parameters(set_name):
+    for name, var, value in scalar_parameters(set_name, component):
         p = _sub(params, "ssv", "Parameter", name=name)
         typed = _sub(p, "ssv", var.type, value=_text(var, value))
         if var.type == "Real" and var.unit:
@@ -273,20 +287,31 @@ def readme_text() -> str:
 
 def generated_files() -> dict[str, bytes]:
     files = {"SystemStructure.ssd": _xml_bytes(ssd_tree())}
-    for set_name in PARAMETER_SETS:
-        files[f"{set_name}.ssv"] = _xml_bytes(ssv_tree(set_name))
+    for comp in COMPONENTS:
+        for set_name in bound_sets(comp):
+            files[ssv_name(set_name, comp)] = _xml_bytes(ssv_tree(set_name, comp))
     files["README.md"] = readme_text().encode()
     return files
 
 
+def _extra_files(out_dir: Path, generated) -> list[Path]:
+    """SSP files in out_dir the generator no longer writes (the archive would pack them)."""
+    return [p for p in sorted(out_dir.glob("*.ss[dv]")) if p.name not in generated] if out_dir.exists() else []
+
+
 def stale_files(out_dir: Path = SSP_DIR) -> list[str]:
-    """Files in out_dir that differ from what the generator writes now."""
-    return [name for name, data in generated_files().items()
-            if not (out_dir / name).exists() or (out_dir / name).read_bytes() != data]
+    """Files in out_dir that differ from what the generator writes now, or that it no longer
+    writes."""
+    generated = generated_files()
+    return [name for name, data in generated.items()
+            if not (out_dir / name).exists() or (out_dir / name).read_bytes() != data] + \
+        [p.name for p in _extra_files(out_dir, generated)]
 
 
 def write(out_dir: Path = SSP_DIR) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
+    for path in _extra_files(out_dir, generated_files()):
+        path.unlink()
     written = []
     for name, data in generated_files().items():
         path = out_dir / name

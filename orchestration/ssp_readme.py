@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 from .parameter_sets import CONASAT_ECLIPSES, PARAMETER_SETS
-from .ssp_gen import (BASE_STEP, COMPONENTS, DEFAULT_STOP, SYSTEM_NAME, connector_vars, links,
-                      parameter_owners, scenario_inputs)
+from .ssp_gen import (BASE_STEP, COMPONENTS, DEFAULT_STOP, SYSTEM_NAME, bound_sets, connector_vars,
+                      links, parameter_owners, scenario_inputs, ssv_name)
 
 API_EXAMPLE = '''\
 ```python
@@ -110,7 +110,8 @@ def render() -> str:
         "| `SystemStructure.ssd` | SSP 1.0 system: the three components, "
         f"{n_scalar} scalar connections, units, diagram geometry, DefaultExperiment "
         f"(0 to {DEFAULT_STOP:g} s, OSP fixed step {BASE_STEP:g} s) |",
-        *[f"| `{s}.ssv` | parameter set {s}, bound to every component |" for s in PARAMETER_SETS],
+        *[f"| `{ssv_name(s, c)}` | parameter set {s}: the parameters of `{c.name}` |"
+          for s in PARAMETER_SETS for c in COMPONENTS if s in bound_sets(c)],
         "",
         "`make build` (or `adcs-cosim build`) packs these with the FMUs into "
         "`build/ssp/CubeSatADCS.ssp`: `SystemStructure.ssd` and the `.ssv` files at the root, "
@@ -120,14 +121,17 @@ def render() -> str:
         "",
         "An input of one component is connected to the output of the same name of another: "
         "that is the whole contract, so a vendor FMU exposing the same connectors (names, "
-        "types, units) replaces ours without touching the others. The orchestrator "
+        "types, units) replaces ours without touching the others (`adcs-cosim run SCENARIO "
+        "--replace sensors=Vendor.fmu` checks the contract and swaps it in, see "
+        "`docs/interoperability.md`). The orchestrator "
         "(`orchestration/master.py`) runs a Gauss-Seidel sweep per communication step at t_n: "
         "`sensors.doStep(t_n)` with the plant's truth at t_n, then `fsw.doStep(t_n)` with those "
         "measurements, then `plant.doStep(t_n -> t_n + h)` with the flight software's commands "
         "held. So there is no delay from measurement to command inside a step, a command acts "
         "over the following plant step (zero-order hold), and there is no algebraic loop "
         "(each component only sees values already computed in the sweep). A Jacobi master "
-        "(libcosim) instead delays each link by one communication step.",
+        "(libcosim) steps every component with the others' outputs at t_n: the links sensors "
+        "-> fsw and fsw -> plant then take one communication step each.",
         "",
         "## Connectors",
         "",
@@ -137,12 +141,14 @@ def render() -> str:
     out += [
         "## Parameter sets",
         "",
-        "Parameter names are bare variable names (the SSP form of a set meant for one "
-        "component); each component takes the names it declares. A name declared by several "
-        "components (e.g. `J_B` of the plant, the truth, and of the flight software, its "
-        "onboard knowledge) is the same physical quantity, so one value serves both; override "
-        "`fsw.J_B[1,1]` in a scenario to study a knowledge error. Parameters not listed keep "
-        "the FMU's default (the CONASAT value).",
+        "A set is one table (`orchestration/parameter_sets.py`) written as one file per "
+        "component, `<set>_<component>.ssv`, each holding only that component's parameters "
+        "under bare variable names (the SSP form of a set bound to one component) and each "
+        "named after the set, so a tool selects the set by name for all components at once. A "
+        "name declared by several components (e.g. `J_B` of the plant, the truth, and of the "
+        "flight software, its onboard knowledge) is the same physical quantity, so one value "
+        "serves both; override `fsw.J_B[1,1]` in a scenario to study a knowledge error. "
+        "Parameters not listed keep the FMU's default (the CONASAT value).",
         "",
         *_sets_section(),
         "",
@@ -155,11 +161,21 @@ def render() -> str:
         "",
         "## Notes for other SSP tools",
         "",
-        "- libcosim 0.0.6 applies the first parameter binding of each component (CONASAT) "
-        "unless a parameter-set name is given; our orchestrator selects the set by name "
-        "(`parameter_set = \"Goliat\"` in a scenario). A tool that applies every binding in "
-        "order, as the SSP standard describes, would end up with Goliat values over CONASAT "
-        "ones: select one set explicitly there.",
+        "- libcosim 0.0.6 loads this SSP as it is (`cosim_ssp_fixed_step_execution_create`, "
+        "libcosimpy `CosimExecution.from_ssp_file`) and runs the closed loop with CONASAT, the "
+        "first binding of each component; its C API and libcosimpy select no other set, so "
+        "Goliat (or a scenario's overrides, e.g. conasat-nominal's `fsw.mode_initial = 2`) is "
+        "applied there as initial values (`cosim_execution_set_*_initial_value`, libcosimpy "
+        "`CosimExecution.integer_initial_value`), which win over the binding. Our orchestrator "
+        "selects the set by name (`parameter_set = \"Goliat\"` in a scenario). A tool that "
+        "applies every binding in order, as the SSP standard describes, would end up with "
+        "Goliat values over CONASAT ones: select one set explicitly there.",
+        "- libcosim's fixed-step master is a Jacobi scheme: every component steps from t_n "
+        "with the others' outputs at t_n, so truth -> measurement -> command -> torque takes "
+        "two communication steps more than in our Gauss-Seidel sweep; the closed loop still "
+        "converges (conasat-nominal below 2 deg after 300 s in both; `adcs-cosim` runs the "
+        "same scheme with `algorithm = \"jacobi\"` in a scenario's `[master]` table, and "
+        "matches libcosim, `tests/test_interop_libcosim.py`).",
         "- libcosim ignores units; all connected units are identical on both ends anyway "
         "(checked against the FMUs' modelDescriptions by `tests/test_ssp_endpoints.py`).",
         "- Component step sizes are not in the SSD: the orchestrator takes per-component step "

@@ -12,11 +12,13 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.ssp.ssd import Component as SsdComponent
 from fmpy.ssp.ssd import read_ssd
 
+from . import preflight
 from .errors import SspError
+from .safe_archive import safe_extract
 from .ssp_package import SSP_FILE
 
 
@@ -57,6 +59,8 @@ class System:
     # set name -> component name -> [(scalar name, type, text value)]
     parameter_sets: dict[str, dict[str, list[tuple[str, str, str]]]]
     _tmp: tempfile.TemporaryDirectory | None = None
+    # component -> contract report of the FMU swapped in for ours (orchestration.swap)
+    replaced: dict[str, object] = field(default_factory=dict)
 
     def close(self):
         if self._tmp is not None:
@@ -79,11 +83,10 @@ def load_system(ssp_path: Path = SSP_FILE) -> System:
     ssp_path = Path(ssp_path)
     if not ssp_path.exists():
         raise SspError(f"{ssp_path} is missing: run `adcs-cosim build` (or `make build`)")
-    ssd = read_ssd(str(ssp_path), validate=True)
+    ssd = _read_ssd(ssp_path)
     tmp = tempfile.TemporaryDirectory(prefix="adcs_cosim_")
     try:
-        with zipfile.ZipFile(ssp_path) as z:
-            z.extractall(tmp.name)
+        safe_extract(ssp_path, tmp.name)
         components = {}
         sets: dict[str, dict[str, list]] = {}
         for element in ssd.system.elements:
@@ -93,10 +96,15 @@ def load_system(ssp_path: Path = SSP_FILE) -> System:
             fmu_path = Path(tmp.name) / element.source
             if not fmu_path.exists():
                 raise SspError(f"{ssp_path}: component {element.name} refers to missing {element.source}")
-            md = read_model_description(str(fmu_path), validate=False)
+            try:
+                md = read_model_description(str(fmu_path), validate=False)
+            except Exception as err:  # noqa: BLE001 - fmpy raises bare Exceptions for broken FMUs
+                raise SspError(f"{ssp_path}: component {element.name}: {element.source} has no "
+                               f"readable modelDescription ({_one_line(err)})") from None
             if md.coSimulation is None:
-                raise SspError(f"{element.source} does not support co-simulation")
-            unzip = Path(extract(str(fmu_path), str(Path(tmp.name) / "fmus" / element.name)))
+                raise SspError(f"{ssp_path}: component {element.name}: {element.source} does not "
+                               "support co-simulation")
+            unzip = safe_extract(fmu_path, Path(tmp.name) / "fmus" / element.name)
             info = ComponentInfo(element.name, element.source, fmu_path, unzip, md,
                                  {v.name: v for v in md.modelVariables})
             components[element.name] = info
@@ -106,28 +114,50 @@ def load_system(ssp_path: Path = SSP_FILE) -> System:
                     sets.setdefault(pset.name, {})[element.name] = rows
         connections = [Connection(c.startElement, c.startConnector, c.endElement, c.endConnector)
                        for c in ssd.system.connections]
-        _check_connections(connections, components)
+        where = f"{ssp_path}: SystemStructure.ssd"
+        with zipfile.ZipFile(ssp_path) as z:
+            preflight.check_ssd_connectors(where, preflight.ssd_connectors(z.read("SystemStructure.ssd")),
+                                           connections)
+        _check_connections(connections, components, where)
+        preflight.check_units(where, connections, components)
+        preflight.check_parameter_sets(str(ssp_path), sets, components)
         return System(ssp_path, components, connections, sets, tmp)
     except BaseException:
         tmp.cleanup()
         raise
 
 
-def _check_connections(connections, components):
+def _read_ssd(ssp_path: Path):
+    """fmpy's SSD reader, its errors (not a zip, no SSD, XML or schema errors, which fmpy
+    reports over several lines) as one SspError line."""
+    try:
+        return read_ssd(str(ssp_path), validate=True)
+    except Exception as err:  # noqa: BLE001 - zipfile, lxml and fmpy's bare Exception
+        raise SspError(f"{ssp_path}: cannot read SystemStructure.ssd: {_one_line(err)}") from None
+
+
+def _one_line(err: Exception) -> str:
+    return "; ".join(line.strip().rstrip(":") for line in str(err).splitlines() if line.strip()) \
+        or type(err).__name__
+
+
+def _check_connections(connections, components, where: str):
     fed = {}
     for c in connections:
+        label = f"{where}: connection {c.start}.{c.start_var} -> {c.end}.{c.end_var}"
         for comp in (c.start, c.end):
             if comp not in components:
-                raise SspError(f"connection {c}: no component named {comp!r}")
-        a = components[c.start].variable(c.start_var)
-        b = components[c.end].variable(c.end_var)
+                raise SspError(f"{label}: no component named {comp!r}")
+        a, b = components[c.start], components[c.end]
+        for info, name in ((a, c.start_var), (b, c.end_var)):
+            if name not in info.variables:
+                raise SspError(f"{label}: {info.source} has no variable {name!r}")
+        a, b = a.variables[c.start_var], b.variables[c.end_var]
         if a.causality != "output" or b.causality != "input":
-            raise SspError(f"connection {c.start}.{c.start_var} -> {c.end}.{c.end_var} must run "
-                               f"output -> input (is {a.causality} -> {b.causality})")
+            raise SspError(f"{label} must run output -> input (is {a.causality} -> {b.causality})")
         if a.type != b.type:
-            raise SspError(f"connection {c.start}.{c.start_var} -> {c.end}.{c.end_var}: "
-                               f"type {a.type} -> {b.type}")
+            raise SspError(f"{label}: type {a.type} -> {b.type}")
         key = (c.end, c.end_var)
         if key in fed:
-            raise SspError(f"{c.end}.{c.end_var} is fed twice")
+            raise SspError(f"{label}: {c.end}.{c.end_var} is fed twice")
         fed[key] = c

@@ -214,11 +214,8 @@ def test_libcosim_host_matches_fmpy(hosts, name):
 
 
 @needs_libcosim
-@pytest.mark.xfail(strict=True, reason=(
-    "libcosim exchanges values in initialization mode, where our FMUs still show start values "
-    "(AdcsSlave computes outputs at fmi2ExitInitializationMode), so AdcsFsw rejects gnss_r_I = 0; "
-    "libcosim then aborts (an exception escapes its worker thread), see fmus/native/README.md"))
 def test_libcosim_runs_the_ssp(hosts, tmp_path):
+    # the closed loop against our orchestrator: tests/test_interop_libcosim.py
     if not SSP.exists():
         pytest.skip(f"{SSP.relative_to(ROOT)} not built yet")
     ssp_dir = tmp_path / "ssp"
@@ -232,6 +229,7 @@ def test_libcosim_runs_the_ssp(hosts, tmp_path):
     toks = [f"{i}:R:{v.valueReference}" for i, f in enumerate(fmus) for v in f.outputs if v.type == "Real"]
     run = HostRun([hosts["cosim"], "ssp", ssp_dir, H, STEPS, *toks], _env(ADCS_FMU_PYTHON=sys.executable))
     assert run.returncode == 0 and run.done and not run.errors, run.text
+    assert "No such variable" not in run.text  # each binding holds its component's names only
     assert len(run.rows) == STEPS and all(math.isfinite(x) for row in run.rows for x in row)
 
 

@@ -32,7 +32,8 @@ def mds():
 
 def test_archive_layout(ssp):
     names = zipfile.ZipFile(ssp).namelist()
-    assert sorted(names) == sorted(["SystemStructure.ssd", "CONASAT.ssv", "Goliat.ssv",
+    assert sorted(names) == sorted(["SystemStructure.ssd", "CONASAT_plant.ssv", "CONASAT_sensors.ssv",
+                                    "CONASAT_fsw.ssv", "Goliat_plant.ssv", "Goliat_fsw.ssv",
                                     "resources/Plant.fmu", "resources/Sensors.fmu",
                                     "resources/AdcsFsw.fmu"])
     with zipfile.ZipFile(ssp) as z:
@@ -70,14 +71,13 @@ def test_connection_endpoints_exist_with_matching_types_and_units(ssp, mds):
 def test_parameter_set_names_are_fmu_parameters(ssp, mds):
     s = read_ssd(str(ssp))
     for comp in s.system.elements:
-        assert [b.parameterValues[0].name for b in comp.parameterBindings] == ["CONASAT", "Goliat"]
+        assert [b.parameterValues[0].name for b in comp.parameterBindings] == \
+            ssp_gen.bound_sets(ssp_gen.BY_NAME[comp.name])
         for binding in comp.parameterBindings:
-            for p in binding.parameterValues[0].parameters:
-                owners = [n for n, md in mds.items() if p.name in md]
-                assert owners, p.name
-                for n in owners:
-                    assert mds[n][p.name].causality == "parameter"
-                    assert mds[n][p.name].type == p.type, (n, p.name)
+            for p in binding.parameterValues[0].parameters:  # a parameter of this component
+                assert p.name in mds[comp.name], (comp.name, p.name)
+                assert mds[comp.name][p.name].causality == "parameter"
+                assert mds[comp.name][p.name].type == p.type, (comp.name, p.name)
 
 
 def test_fmpy_reads_the_archive(ssp):

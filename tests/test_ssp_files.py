@@ -10,14 +10,12 @@ import fmpy.ssp.ssd as fmpy_ssd
 import pytest
 from lxml import etree
 
-from fmus.adcs_fsw.interface import ADCS_FSW
-from fmus.plant.interface import PLANT
-from fmus.sensors.interface import SENSORS
 from orchestration import ssp_gen
 from orchestration.eclipse_fit import eclipse_intervals, illumination_history
 from orchestration.parameter_sets import CONASAT_ECLIPSES, PARAMETER_SETS
 
 SSP = Path(__file__).resolve().parent.parent / "ssp"
+SSV_FILES = [ssp_gen.ssv_name(s, c) for c in ssp_gen.COMPONENTS for s in ssp_gen.bound_sets(c)]
 SCHEMA = Path(fmpy_ssd.__file__).parent / "schema"
 NS = ssp_gen.NS
 OSP = ssp_gen.OSP_NS
@@ -32,8 +30,7 @@ def test_committed_files_are_the_generator_output():
 
 
 @pytest.mark.parametrize("name, xsd", [("SystemStructure.ssd", "SystemStructureDescription.xsd"),
-                                       ("CONASAT.ssv", "SystemStructureParameterValues.xsd"),
-                                       ("Goliat.ssv", "SystemStructureParameterValues.xsd")])
+                                       *((n, "SystemStructureParameterValues.xsd") for n in SSV_FILES)])
 def test_validates_against_ssp_1_0_schema(name, xsd):
     schema = etree.XMLSchema(file=str(SCHEMA / xsd))
     ok = schema.validate(_tree(name))
@@ -49,7 +46,7 @@ def test_schema_rejects_a_broken_ssd():
 
 
 # ------------------------------------------------------------------ libcosim 0.0.6 constraints
-@pytest.mark.parametrize("name", ["SystemStructure.ssd", "CONASAT.ssv", "Goliat.ssv"])
+@pytest.mark.parametrize("name", ["SystemStructure.ssd", *SSV_FILES])
 def test_literal_prefixes_and_no_default_namespace(name):
     text = (SSP / name).read_text()
     assert 'xmlns="' not in text
@@ -72,7 +69,7 @@ def test_ssd_shape_libcosim_accepts():
             assert c.find("ssc:Enumeration", NS) is None
             kinds[(comp.get("name"), c.get("name"))] = c.get("kind")
         bindings = comp.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS)
-        assert [b.get("source") for b in bindings][0] == "CONASAT.ssv"
+        assert [b.get("source") for b in bindings][0] == f"CONASAT_{comp.get('name')}.ssv"
     for conn in system.findall("ssd:Connections/ssd:Connection", NS):
         assert kinds[(conn.get("startElement"), conn.get("startConnector"))] == "output"
         assert kinds[(conn.get("endElement"), conn.get("endConnector"))] == "input"
@@ -81,11 +78,13 @@ def test_ssd_shape_libcosim_accepts():
     assert float(algo.get("baseStepSize")) == pytest.approx(0.1)
 
 
-@pytest.mark.parametrize("name", ["CONASAT.ssv", "Goliat.ssv"])
-def test_parameter_names_are_bare_fmi_names(name):
+@pytest.mark.parametrize("name", SSV_FILES)
+def test_parameter_names_are_bare_fmi_names_of_the_bound_component(name):
+    # libcosim warns about every name of a binding its component lacks: bind only its own
+    set_name, comp = name[:-len(".ssv")].split("_")
+    assert _tree(name).getroot().get("name") == set_name
     names = [p.get("name") for p in _tree(name).iterfind(".//ssv:Parameter", NS)]
-    declared = {n for itf in (PLANT, SENSORS, ADCS_FSW) for n, v, _ in itf.scalars
-                if v.causality == "parameter"}
+    declared = {n for n, v, _ in ssp_gen.BY_NAME[comp].interface.scalars if v.causality == "parameter"}
     assert names and set(names) <= declared
     assert len(names) == len(set(names))
     assert not any(re.match(r"^(plant|sensors|fsw)\.", n) for n in names)
@@ -139,16 +138,28 @@ def test_connector_units_match_the_interface_tables():
 
 
 # ------------------------------------------------------------------ parameter sets
-def _ssv_values(name):
+def _ssv_values(set_name):
+    """The set's values over its per-component files; a shared name has one value."""
     out = {}
-    for p in _tree(name).iterfind(".//ssv:Parameter", NS):
-        typed = p[0]
-        out[p.get("name")] = (typed.tag.split("}")[1], typed.get("value"), typed.get("unit"))
+    for name in SSV_FILES:
+        if name.startswith(set_name + "_"):
+            for p in _tree(name).iterfind(".//ssv:Parameter", NS):
+                typed = p[0]
+                row = (typed.tag.split("}")[1], typed.get("value"), typed.get("unit"))
+                assert out.setdefault(p.get("name"), row) == row, (name, p.get("name"))
     return out
 
 
+def test_every_set_parameter_is_bound_to_each_component_declaring_it():
+    for set_name in PARAMETER_SETS:
+        for name, comps in ssp_gen.parameter_owners(set_name).items():
+            for c in comps:
+                bound = {p.get("name") for p in _tree(ssp_gen.ssv_name(set_name, c)).iterfind(".//ssv:Parameter", NS)}
+                assert set(c.interface.by_name[name].scalar_names()) <= bound, (set_name, c.name, name)
+
+
 def test_goliat_set_has_seed_000_numbers():
-    v = _ssv_values("Goliat.ssv")
+    v = _ssv_values("Goliat")
     assert [float(v[f"J_B[{k},{k}]"][1]) for k in (1, 2, 3)] == [1.651e-3, 1.651e-3, 1.680e-3]
     assert all(float(v[f"J_B[{i},{j}]"][1]) == 0.0 for i in (1, 2, 3) for j in (1, 2, 3) if i != j)
     assert v["n_wheels"] == ("Integer", "2", None)
@@ -162,7 +173,7 @@ def test_goliat_set_has_seed_000_numbers():
 
 
 def test_conasat_set_has_seed_001_numbers():
-    v = _ssv_values("CONASAT.ssv")
+    v = _ssv_values("CONASAT")
     assert [float(v[f"J_B[{k},{k}]"][1]) for k in (1, 2, 3)] == [0.0547, 0.0519, 0.0574]
     assert v["n_wheels"][1] == "3"
     assert all(float(v[f"wheel_torque_max[{k}]"][1]) == 0.625e-3 for k in (1, 2, 3))
@@ -175,12 +186,8 @@ def test_conasat_set_has_seed_001_numbers():
 
 
 def test_conasat_set_matches_the_fmu_defaults():
-    # design: every default is the CONASAT value. The fitted epoch and RAAN are the exception
-    # until the interface defaults adopt them (reported to the lead).
-    fitted = {"epoch_utc", "orbit_raan_deg"}
+    # design: every default is the CONASAT value
     for name, value in PARAMETER_SETS["CONASAT"].items():
-        if name in fitted:
-            continue
         for comp in ssp_gen.parameter_owners("CONASAT")[name]:
             var = comp.interface.by_name[name]
             assert list(var.flat_start()) == list(ssp_gen._flatten(value)), f"{comp.name}.{name}"
