@@ -127,7 +127,7 @@ def test_fmu_error_mid_run_is_reported_and_results_kept(ssp, tmp_path):
         run_scenario(sc, stop_time=10.0, ssp=ssp, plots=False, out_dir=tmp_path)
     err = info.value
     assert err.component == "fsw" and err.time == pytest.approx(5.0)
-    assert err.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+    assert err.status == 3  # fmi2Error
     msg = str(err)
     assert "\n" not in msg and "fsw" in msg and "t = 5 s" in msg and "mode_request" in msg
     summary = json.loads((tmp_path / "summary.json").read_text())

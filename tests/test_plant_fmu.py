@@ -132,7 +132,7 @@ def test_bad_parameter_fails_initialisation_naming_it(name, values, shown):
     log: list[str] = []
     with pytest.raises(FMICallException) as err:
         _KeepLog(values, log)
-    assert err.value.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+    assert err.value.status == 3  # fmi2Error
     assert any(f"parameter {name} = " in m and shown in m and "valid range is" in m for m in log), log
 
 
@@ -145,7 +145,7 @@ def test_non_finite_input_fails_the_step_and_the_host_survives(name, value):
         fmu.set({name: value})
         with pytest.raises(FMICallException) as err:
             fmu.step(0.1)
-        assert err.value.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+        assert err.value.status == 3  # fmi2Error
         base = name.split("[")[0]
         assert any(f"input {base} = " in m and str(value) in m for m in fmu.messages), fmu.messages
     finally:
@@ -162,7 +162,7 @@ def test_communication_step_not_a_whole_number_of_sub_steps_fails_naming_both(h)
         fmu.step(0.1)
         with pytest.raises(FMICallException) as err:
             fmu.step(h)
-        assert err.value.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+        assert err.value.status == 3  # fmi2Error
         assert any(f"communication step size = {h:.9g} is invalid" in m and "integrator_step = 0.05 s" in m
                    for m in fmu.messages), fmu.messages
     finally:

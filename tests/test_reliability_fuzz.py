@@ -109,7 +109,7 @@ def problems(fmu: str, case: dict, result) -> list[str]:
             if call["nonfinite"]:
                 found.append(f"{call['call']} succeeded with non-finite outputs {call['nonfinite'][:4]}")
             continue
-        if status not in (3, 4):  # TODO(status): expect 3 once the native binary lands
+        if status != 3:  # rejected calls are fmi2Error
             found.append(f"{call['call']} returned status {status}")
         if not errors:
             found.append(f"{call['call']} was rejected (status {status}) with no error message logged")

@@ -62,14 +62,14 @@ BAD_PARAMS = [
 @pytest.mark.parametrize("params, name, value, valid", BAD_PARAMS, ids=[b[1] for b in BAD_PARAMS])
 def test_invalid_parameter_is_an_error_naming_it(params, name, value, valid):
     err, messages = init_failure(params)
-    assert err.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+    assert err.status == 3  # fmi2Error
     assert_names(messages, f"parameter {name} = {value.strip(' =')}", valid)
 
 
 @pytest.mark.parametrize("params", [{"gyro_noise_deg_h": math.nan}, {"mag_bias_nT[1]": math.inf}])
 def test_non_finite_parameter_is_an_error(params):
     err, messages = init_failure(params)
-    assert err.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+    assert err.status == 3  # fmi2Error
     name = next(iter(params)).split("[")[0]
     assert_names(messages, f"parameter {name} =", "finite numbers")
 
@@ -98,13 +98,13 @@ def test_bad_input_in_a_step_is_an_error_naming_it(inputs, text, valid):
         fmu.set(inputs)
         with pytest.raises(FMICallException) as err:
             fmu.step(0.1)
-        assert err.value.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+        assert err.value.status == 3  # fmi2Error
         assert_names(fmu.messages, text, valid)
 
 
 def test_bad_input_at_initialisation_is_an_error():
     err, messages = init_failure(inputs={"gyro_fault": 9})
-    assert err.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+    assert err.status == 3  # fmi2Error
     assert_names(messages, "input gyro_fault = 9", "0 (nominal)")
 
 
@@ -116,7 +116,7 @@ def test_non_unit_quaternion_checked_only_when_the_star_tracker_is_fitted():
         fmu.set({"q_BI[4]": 0.5})
         with pytest.raises(FMICallException) as err:
             fmu.step(0.1)
-        assert err.value.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+        assert err.value.status == 3  # fmi2Error
         assert_names(fmu.messages, "input q_BI = (0, 0, 0, 0.5)", "a unit quaternion")
 
 
