@@ -35,13 +35,6 @@ class ComponentInfo:
     def model_identifier(self) -> str:
         return self.model_description.coSimulation.modelIdentifier
 
-    def variable(self, name: str):
-        try:
-            return self.variables[name]
-        except KeyError:
-            raise SspError(f"unknown variable {self.name}.{name}: {self.source} has no "
-                               f"variable {name!r}") from None
-
 
 @dataclass(frozen=True)
 class Connection:

@@ -65,7 +65,8 @@ def coerce(qualified: str, sv, value):
             raise ScenarioError(f"{qualified} is Real: {value!r} is not a finite number")
         return float(value)
     if t in ("Integer", "Enumeration"):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                or value != int(value):
             raise ScenarioError(f"{qualified} is Integer: {value!r} is not an integer")
         return int(value)
     if t == "Boolean":
