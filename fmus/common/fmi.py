@@ -111,6 +111,21 @@ def model_description(interface: Interface, model_identifier: str, guid: str, da
     return root
 
 
+def _plan(compiled) -> list[tuple[str, int | slice | tuple[slice, ...], int]]:
+    """(name, where in the value list, kind) per variable, for the per-step copies: kind 0 a
+    scalar at an index, 1 a vector at a slice, 2 a matrix at one slice per row."""
+    plan = []
+    for name, var, sl in compiled:
+        if not var.shape:
+            plan.append((name, sl.start, 0))
+        elif len(var.shape) == 1:
+            plan.append((name, sl, 1))
+        else:
+            cols = var.shape[1]
+            plan.append((name, tuple(slice(r, r + cols) for r in range(sl.start, sl.stop, cols)), 2))
+    return plan
+
+
 def _runs(indices: list[int]) -> list[slice]:
     """Sorted indices as the fewest slices of consecutive ones."""
     runs = []
@@ -145,7 +160,10 @@ class AdcsSlave(Fmi2Slave):
         self._outputs = itf.compile("output")
         self._real_inputs = [(n, s) for n, v, s in self._inputs if v.type == "Real"]
         self._real_outputs = [(n, s) for n, v, s in self._outputs if v.type == "Real"]
+        self._real_input_runs = _runs([i for _, s in self._real_inputs for i in range(s.start, s.stop)])
         self._output_runs = _runs([i for _, _, s in self._outputs for i in range(s.start, s.stop)])
+        self._input_plan = _plan(self._inputs)
+        self._output_plan = _plan(self._outputs)
         self._out_start = itf.vr_of[self._outputs[0][0]].start if self._outputs else 0
         self._start_time = 0.0
         self._init_outputs_stale = False  # outputs to recompute before a get in initialisation mode
@@ -219,7 +237,10 @@ class AdcsSlave(Fmi2Slave):
         return True
 
     def _check_inputs(self):
+        """Real inputs must be finite; the sum is the fast path, as in _check_outputs."""
         v = self.values
+        if math.isfinite(sum([sum(v[sl]) for sl in self._real_input_runs])):
+            return
         for name, sl in self._real_inputs:
             for x in v[sl]:
                 if not math.isfinite(x):
@@ -231,7 +252,7 @@ class AdcsSlave(Fmi2Slave):
         path, as NaN and inf propagate into it; only a non-finite sum, which finite but huge
         values can also give, is checked element by element."""
         v = self.values
-        if math.isfinite(sum(sum(v[sl]) for sl in self._output_runs)):
+        if math.isfinite(sum([sum(v[sl]) for sl in self._output_runs])):
             return
         for name, sl in self._real_outputs:
             for x in v[sl]:
@@ -240,18 +261,19 @@ class AdcsSlave(Fmi2Slave):
                                    "diverged (check the parameters, the inputs and the step size)")
 
     def _gather(self) -> dict:
+        """The inputs as the model sees them (Var.group's values, in table order)."""
         v = self.values
-        return {name: (v[sl.start] if not var.shape else var.group(v[sl]))
-                for name, var, sl in self._inputs}
+        return {name: v[at] if kind == 0 else tuple(v[at]) if kind == 1 else tuple([tuple(v[r]) for r in at])
+                for name, at, kind in self._input_plan}
 
     def _scatter(self, outputs: dict):
         v = self.values
-        for name, var, sl in self._outputs:
-            x = outputs[name]
-            if var.shape:
-                v[sl] = [e for row in x for e in row] if len(var.shape) == 2 else x
+        for name, at, kind in self._output_plan:
+            if kind == 2:
+                for r, row in zip(at, outputs[name]):
+                    v[r] = row
             else:
-                v[sl.start] = x
+                v[at] = outputs[name]
 
     # ---------------------------------------------------------------- fast variable access
     def get_real(self, vrs):

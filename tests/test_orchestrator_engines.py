@@ -1,0 +1,167 @@
+"""One model, two bindings: the master runs the same system through the FMUs (fmpy, FMI 2.0)
+or in-process (the FMUs' own Python slaves called directly). The loop, the buses and the
+sweep order are shared, and the values cross both bindings with the same conversions, so
+every recorded output must be bit-identical, and failures must read the same."""
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from orchestration import cli, ssp_gen
+from orchestration.api import run_scenario
+from orchestration.errors import FmuCallError, ScenarioError
+from orchestration.inprocess import InProcessSlave
+from orchestration.master import Master
+from orchestration.scenario import Event, load_scenario
+from orchestration.ssp_package import FMU_DIR, build_ssp
+from orchestration.system import ComponentInfo, load_system
+
+pytestmark = pytest.mark.skipif(
+    not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS),
+    reason="build/fmus lacks an FMU: run `make build`")
+
+ENGINES = ("fmi", "inprocess")
+
+
+@pytest.fixture(scope="module")
+def ssp(tmp_path_factory):
+    return build_ssp(tmp_path_factory.mktemp("ssp") / "CubeSatADCS.ssp")
+
+
+@pytest.fixture(scope="module")
+def all_outputs(ssp):
+    """Every output scalar of every component (Real, Integer and Boolean), by qualified name."""
+    with load_system(ssp) as system:
+        return [f"{comp}.{name}" for comp, info in system.components.items()
+                for name, sv in info.variables.items() if sv.causality == "output"]
+
+
+def _both(scenario, tmp_path, **kw):
+    return {e: run_scenario(scenario, plots=False, out_dir=tmp_path / e, engine=e, **kw) for e in ENGINES}
+
+
+def _assert_bit_identical(runs):
+    fmi, inproc = runs["fmi"], runs["inprocess"]
+    assert fmi.complete and inproc.complete
+    assert fmi.summary["engine"] == "fmi" and inproc.summary["engine"] == "inprocess"
+    # the CSV holds repr() of each double: equal bytes are equal bits, column by column
+    assert (fmi.out_dir / "signals.csv").read_bytes() == (inproc.out_dir / "signals.csv").read_bytes()
+    a, b = fmi.signals, inproc.signals
+    assert a.dtype.names == b.dtype.names
+    for name in a.dtype.names:
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
+    assert fmi.kpis == inproc.kpis
+
+
+def test_conasat_nominal_600_s_is_bit_identical(ssp, all_outputs, tmp_path):
+    """600 s of conasat-nominal, every output of the three FMUs recorded each second, with a
+    Boolean event on two components (wheel 3 fails at 300 s) and a sensor outage."""
+    sc = load_scenario("conasat-nominal")
+    sc.record_signals = all_outputs
+    sc.events = [Event(300.0, {"plant.wheel_failed[3]": True, "fsw.wheel_failed_tc[3]": True}),
+                 Event(100.0, {"sensors.gnss_outage": True}, duration=50.0)]
+    runs = _both(sc, tmp_path, stop_time=600.0, ssp=ssp)
+    _assert_bit_identical(runs)
+    s = runs["fmi"].signals
+    assert len(s) == 600 and len(s.dtype.names) == 1 + len(all_outputs)
+    t = s["time"]  # the events acted: GNSS invalid in its outage only, wheel 3 unpowered after 300 s
+    assert np.all(s["sensors.gnss_valid"][(t >= 101) & (t < 150)] == 0) and np.all(s["sensors.gnss_valid"][t < 99] == 1)
+    assert np.all(s["plant.tau_wheel[3]"][t > 300.5] == 0.0) and np.any(s["plant.tau_wheel[3]"][t < 300] != 0.0)
+    assert [e["applied_at"] for e in runs["inprocess"].summary["events"]] == \
+        [e["applied_at"] for e in runs["fmi"].summary["events"]]
+
+
+def test_goliat_case1_is_bit_identical_at_every_step(ssp, all_outputs, tmp_path):
+    sc = load_scenario("goliat-case1")
+    sc.record_interval = 0.1
+    sc.record_signals = all_outputs
+    runs = _both(sc, tmp_path, ssp=ssp)
+    _assert_bit_identical(runs)
+    assert len(runs["fmi"].signals) == 1000
+
+
+def test_multi_rate_run_is_bit_identical(ssp, tmp_path):
+    """Flight software every 10th step by 1 s: the in-process binding steps it the same way."""
+    sc = dataclasses.replace(load_scenario("conasat-nominal"), record_interval=0.1,
+                             multiples={"sensors": 1, "fsw": 10, "plant": 1},
+                             record_signals=["fsw.tau_w_cmd", "fsw.mode", "plant.w_BI_B"])
+    _assert_bit_identical(_both(sc, tmp_path, stop_time=20.0, ssp=ssp, overrides={"fsw.fsw_period": 1.0}))
+
+
+def test_jacobi_run_is_bit_identical(ssp, tmp_path):
+    sc = dataclasses.replace(load_scenario("goliat-case2"), algorithm="jacobi", kpis={},
+                             record_signals=["fsw.tau_w_cmd", "plant.w_BI_B", "sensors.gyro_w_B"])
+    runs = _both(sc, tmp_path, stop_time=20.0, ssp=ssp)
+    _assert_bit_identical(runs)
+    assert runs["inprocess"].summary["algorithm"] == "jacobi"
+
+
+def test_a_failure_mid_run_reads_the_same(ssp, tmp_path):
+    """An invalid telecommand at 5 s: same component, time, function, status and cause, and
+    the same rows kept."""
+    sc = load_scenario("conasat-nominal")
+    sc.record_signals, sc.kpis = ["fsw.mode"], {}
+    sc.events = [Event(5.0, {"fsw.mode_request": 9})]
+    errors = {}
+    for e in ENGINES:
+        with pytest.raises(FmuCallError) as info:
+            run_scenario(sc, stop_time=10.0, ssp=ssp, plots=False, out_dir=tmp_path / e, engine=e)
+        errors[e] = info.value
+    a, b = errors["fmi"], errors["inprocess"]
+    assert (a.component, a.time, a.function, a.status) == (b.component, b.time, b.function, b.status)
+    assert b.status == 3 and str(a) == str(b) and "mode_request" in str(b)
+    assert a.messages[0] == b.messages[0]
+    assert (tmp_path / "fmi" / "signals.csv").read_bytes() == (tmp_path / "inprocess" / "signals.csv").read_bytes()
+
+
+def test_a_bad_parameter_reads_the_same(ssp, tmp_path):
+    errors = {}
+    for e in ENGINES:
+        with pytest.raises(FmuCallError) as info:
+            run_scenario("goliat-case1", stop_time=1.0, ssp=ssp, plots=False, out_dir=tmp_path / e,
+                         engine=e, overrides={"plant.integrator_step": -0.1})
+        errors[e] = info.value
+    a, b = errors["fmi"], errors["inprocess"]
+    assert str(a) == str(b)
+    assert b.component == "plant" and b.status == 3 and "fmi2ExitInitializationMode" in b.function
+    assert "integrator_step" in str(b) and "-0.1" in str(b) and "> 0 s" in str(b)
+
+
+def test_values_cross_the_binding_as_through_fmi(ssp):
+    """Booleans come out as 0/1 and go in as bool, Integers as int, Reals as float."""
+    with load_system(ssp) as system:
+        info = system.components["sensors"]
+        slave = InProcessSlave(info)
+        log = []
+        slave.instantiate(lambda status, text: log.append((status, text)))
+        vr = {n: info.variables[n].valueReference for n in ("gnss_outage", "seed", "gyro_noise_deg_h")}
+        slave.setBoolean([vr["gnss_outage"]], [1])
+        slave.setInteger([vr["seed"]], [7])
+        slave.setReal([vr["gyro_noise_deg_h"]], [2])
+        values = slave.slave.values
+        assert values[vr["gnss_outage"]] is True
+        assert type(values[vr["seed"]]) is int and type(values[vr["gyro_noise_deg_h"]]) is float
+        assert slave.getBoolean([vr["gnss_outage"]]) == [1]
+        assert slave.getInteger([vr["seed"]]) == [7]
+
+
+def test_a_non_python_fmu_cannot_run_in_process(tmp_path):
+    (tmp_path / "resources").mkdir()
+    info = ComponentInfo("sensors", "resources/IdealSensors.fmu", tmp_path / "x.fmu", tmp_path, None)
+    with pytest.raises(ScenarioError, match="not a Python .pythonfmu. FMU.*engine 'fmi'"):
+        InProcessSlave(info)
+
+
+def test_unknown_engine(ssp):
+    with load_system(ssp) as system, pytest.raises(ScenarioError, match="unknown engine 'jit'"):
+        Master(system, step=0.1, start_time=0.0, stop_time=1.0, engine="jit")
+
+
+def test_command_line_engine(capsys, ssp, tmp_path):
+    rc = cli.main(["run", "goliat-case1", "--ssp", str(ssp), "--stop", "1", "--engine", "inprocess",
+                   "--out", str(tmp_path), "--no-plots", "--quiet"])
+    assert rc == 0, capsys.readouterr().err
+    assert json.loads((tmp_path / "summary.json").read_text())["engine"] == "inprocess"
