@@ -146,8 +146,9 @@ class PlantModel:
             if self.has_coulomb:
                 self._stick(y, om0, tau)
         if not math.isfinite(sum(y)):  # diverged (e.g. a stiff friction or absurd rate): say so
-            raise FmuError(f"the attitude integration diverged in the step from t = {t!r} s: reduce "
-                           "integrator_step, the wheel friction or the initial rate")
+            raise FmuError(f"the attitude integration diverged in the step from t = {t!r} s with "
+                           f"integrator_step = {dt!r} s: reduce it, or the wheel friction "
+                           "(wheel_viscous, wheel_coulomb), or the initial rate w0_BI_B_rpm")
         self.y, self.N, self.e = y, N, e
         self.tau_avg = tuple(tau) if constant else tuple(a / n_sub for a in acc)
         self.t = self.t0 + N * dt
@@ -203,9 +204,10 @@ class PlantModel:
 
 def _whole_multiple(x: float, unit: float):
     """n >= 1 with x = n unit (to the relative tolerance _MULTIPLE), else None."""
-    if not x > 0.0 or not math.isfinite(x):
+    ratio = x / unit
+    if not x > 0.0 or not math.isfinite(ratio):
         return None
-    n = round(x / unit)
+    n = round(ratio)
     return n if n >= 1 and abs(x - n * unit) <= _MULTIPLE * x else None
 
 
