@@ -157,14 +157,14 @@ BAD_PARAMS = [
                          ids=[f"{b[1]}={list(b[0].values())[0]}" for b in BAD_PARAMS])
 def test_invalid_parameter_is_an_error_naming_it(params, name, value, valid):
     err, messages = init_failure(params)
-    assert err.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+    assert err.status == 3  # fmi2Error
     assert_names(messages, f"parameter {name} = {value}", valid)
 
 
 @pytest.mark.parametrize("params", [{"pid_kp": math.nan}, {"J_B[3,3]": math.inf}])
 def test_non_finite_parameter_is_an_error(params):
     err, messages = init_failure(params)
-    assert err.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+    assert err.status == 3  # fmi2Error
     assert_names(messages, f"parameter {next(iter(params)).split('[')[0]} =", "finite numbers")
 
 
@@ -186,7 +186,7 @@ def test_invalid_input_is_an_error_naming_it(inputs, text, valid):
         fsw.set(inputs)
         with pytest.raises(FMICallException) as exc:
             fsw.step(0.1)
-        assert exc.value.status in (3, 4)  # TODO(status): expect 3 once the native binary lands
+        assert exc.value.status == 3  # fmi2Error
         assert_names(fsw.messages, text, valid)
     finally:
         fsw.close()

@@ -48,14 +48,16 @@ def clip_axes(v, limits):
     return tuple(lim if x > lim else -lim if x < -lim else x for x, lim in zip(v, limits))
 
 
-def bdot_dipole(B, B_prev, dt, gain, m_max, per_axis=False):
-    """Eqs. 31-32: m = -kd (B - B_prev) / (dt |B|), clipped (per axis if per_axis, else
-    scaled). B in T, dt in s, m in A.m2."""
+def bdot_dipole(B, B_prev, dt, gain, m_max, per_axis=False, bias=ZERO3):
+    """Eqs. 31-32: m = -kd (B - B_prev) / (dt |B|) plus a constant dipole `bias` (e.g. the
+    one cancelling the residual dipole), clipped (per axis if per_axis, else scaled). B in T,
+    dt in s, m in A.m2."""
     nb = rot.norm(B)
     if nb == 0.0 or dt <= 0.0:
-        return ZERO3
+        return clip_axes(bias, m_max) if per_axis else clip_vector(bias, m_max)
     k = -gain / (dt * nb)
-    m = ((B[0] - B_prev[0]) * k, (B[1] - B_prev[1]) * k, (B[2] - B_prev[2]) * k)
+    m = ((B[0] - B_prev[0]) * k + bias[0], (B[1] - B_prev[1]) * k + bias[1],
+         (B[2] - B_prev[2]) * k + bias[2])
     return clip_axes(m, m_max) if per_axis else clip_vector(m, m_max)
 
 

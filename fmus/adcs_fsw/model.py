@@ -125,6 +125,14 @@ class FswModel:
         # B-dot also in sunlight while the finite-difference rate is high (hysteresis 1 : 2)
         self.bdot_rate = _check(p, "acq_bdot_rate_rpm", nonneg, ">= 0 rpm (0: never in sunlight)") * RPM
         self.acq_bdot = self.bdot_rate > 0.0
+        self.m_comp = tuple(-x for x in p["m_residual_comp_B"])   # the dipole that cancels it
+        if not all(abs(x) <= lim for x, lim in zip(self.m_comp, m_max)):
+            raise ParameterError("m_residual_comp_B", p["m_residual_comp_B"],
+                                 "|m_i| <= mtq_dipole_max_i (the coils must be able to cancel it)")
+        # eclipse: B-dot only while the gyro rate is high (hysteresis 1 : 2)
+        self.ecl_rate = _check(p, "acq_eclipse_bdot_rpm", nonneg, ">= 0 rpm (0: B-dot throughout)") * RPM
+        self.ecl_bdot = True
+        self.ecl_mekf_pd = bool(p["acq_eclipse_mekf_pd"])
         self.dipole_int = control.DipoleIntegral(_check(p, "mag_ki_dipole", nonneg, ">= 0 1/s (a gain)"),
                                                  tuple(0.5 * x for x in self.m_max))
         self.alloc = control.WheelAllocator(axes, p["wheel_torque_max"], nw, MAX_WHEELS)
@@ -375,6 +383,7 @@ class FswModel:
             self.dumping.reset()
             self.two_axis_fresh = True
             self.acq_bdot = self.bdot_rate > 0.0
+            self.ecl_bdot = True
         self.mode_prev = mode
         if mekf is None and q_meas is not None and (mode in (modes.NOMINAL, modes.TWO_AXIS)
                                                     or (mode == modes.ACQUISITION and rates_low)):
@@ -388,6 +397,10 @@ class FswModel:
                 self.acq_bdot = w_max > (self.bdot_rate if self.acq_bdot else 2.0 * self.bdot_rate)
             if w_fd is not None:
                 w_est = rot.add(w_fd, rot.rotate(q_meas, w_OI_I))
+            bias_m = rot.add(self.dipole_int.b, self.m_comp)
+            if q_meas is None and self.ecl_rate > 0.0:
+                w_max = max(abs(w_gyro[0]), abs(w_gyro[1]), abs(w_gyro[2]))
+                self.ecl_bdot = w_max > (self.ecl_rate if self.ecl_bdot else 2.0 * self.ecl_rate)
             if q_meas is not None and not self.acq_bdot:
                 q_BT_meas = qmul(q_meas, qconj(q_TI))
                 w_BO = w_fd if w_fd is not None else ZERO3
@@ -395,11 +408,23 @@ class FswModel:
                                                 rot.rotation_angle(q_BT_meas), w_BO, B_B,
                                                 self.mag_kp, self.mag_kd, self.deadzone,
                                                 self.projection, self.m_max, self.clip_axes,
-                                                self.dipole_int.b)
+                                                bias_m)
                 if w_fd is not None:
                     self.dipole_int.update(m_pd, P)
+            elif q_meas is None and not self.ecl_bdot:
+                # eclipse at low rates: keep the attitude instead of B-dot's spin-up to ~2n
+                if self.ecl_mekf_pd and mekf is not None:
+                    w_BT = rot.sub(w_gyro, rot.rotate(mekf.q, w_OI_I))
+                    m, _ = control.mag_pd_dipole(rot.euler_from_quat(123, q_BT),
+                                                 rot.rotation_angle(q_BT), w_BT, B_B,
+                                                 self.mag_kp, self.mag_kd, self.deadzone,
+                                                 self.projection, self.m_max, self.clip_axes,
+                                                 bias_m)
+                else:
+                    m = control.clip_axes(bias_m, self.m_max)
             elif self.B_prev is not None:
-                m = control.bdot_dipole(B_B, self.B_prev, P, self.bdot_gain, self.m_max, self.clip_axes)
+                m = control.bdot_dipole(B_B, self.B_prev, P, self.bdot_gain, self.m_max, self.clip_axes,
+                                        bias_m)
         elif mode in (modes.NOMINAL, modes.TWO_AXIS) and q_BT is not None:
             # derivative term on the rate w.r.t. the target frame: zero when pointing steadily
             w_BT = rot.sub(w_gyro, rot.rotate(q_att, w_OI_I))
