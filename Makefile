@@ -26,7 +26,9 @@ test: build
 demo: build
 	$(PY) -m orchestration.cli run conasat-nominal --out out/conasat-nominal
 
+# the full issue-6 validation (docs/validation.md and docs/validation/*.png), then the slow tests
 validate: build
+	$(PY) -m orchestration.validation
 	$(PY) -m pytest -q -m slow
 
 clean:

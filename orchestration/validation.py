@@ -437,7 +437,8 @@ def goliat_metrics(sig) -> dict:
     tau = np.max(np.abs(kpi.vec(sig, "plant.tau_wheel")[:, :2]), axis=1)
     return {"final_error_deg": float(err[-1]), "final_rate_deg_s": float(w[-1]),
             "t_within_0.5deg_s": kpi.settle_time(t, err, 0.5), "peak_torque_Nm": float(tau.max()),
-            "initial_rate_deg_s": float(w[0])}
+            "initial_rate_deg_s": float(w[0]),
+            "peak_dipole_Am2": float(np.max(np.abs(kpi.vec(sig, "plant.m_B"))))}
 
 
 def goliat_random(n: int, seed: int = 0):
@@ -459,13 +460,13 @@ def validate_goliat(reuse=False, n_random=20):
         m = results[case] = goliat_metrics(r.sig)
         rows.append(Row(f"{case}: final error / rate at 100 s", "(0, 0, 0) and zero rate in 100 s; |T| <= 0.12 mN.m",
                         f"{m['final_error_deg']:.3f} deg, {m['final_rate_deg_s']:.4f} deg/s; within 0.5 deg from "
-                        f"{_fmt(m['t_within_0.5deg_s'], ' s', 1)}; peak |T| {m['peak_torque_Nm'] * 1e3:.3f} mN.m",
+                        f"{_fmt(m['t_within_0.5deg_s'], ' s', 1)}; peak |T| {m['peak_torque_Nm'] * 1e3:.3f} mN.m; "
+                        f"peak dipole {m['peak_dipole_Am2']:.3g} A.m2",
                         f"{0.5 - m['final_error_deg']:+.3f} deg, {0.01 - m['final_rate_deg_s']:+.4f} deg/s",
                         m["final_error_deg"] < 0.5 and m["final_rate_deg_s"] < 0.01
                         and m["peak_torque_Nm"] <= GOLIAT_TORQUE_MAX * (1 + 1e-9), r.command))
         figs.append(_goliat_figure(case, r.sig))
-        sens = run(case, f"{case}-css-mag", overrides={"sensors.st_on": False, "fsw.two_axis_replan_deg": 2.0},
-                   reuse=reuse)
+        sens = run(case, f"{case}-css-mag", overrides={"sensors.st_on": False}, reuse=reuse)
         ms = goliat_metrics(sens.sig)
         rows.append(Row(f"{case} with the CONASAT suite instead of the star tracker", "(the paper assumes perfect knowledge)",
                         f"{ms['final_error_deg']:.3f} deg, {ms['final_rate_deg_s']:.4f} deg/s", "-", None, sens.command))
@@ -588,8 +589,8 @@ NOTES = {
               "tests/test_validation_goliat.py against the plant's own w_BO_B(0) = 0. The paper "
               "assumes perfect attitude knowledge; ours estimates it (MEKF) from a star tracker "
               "(20/200 arcsec) and the gyro; a second row shows the CONASAT suite (sun sensors and "
-              "magnetometer) instead. Disturbance torques are off as in the paper; the magnetorquers "
-              "are fitted and help the z axis. The controller itself is checked against an ideal "
+              "magnetometer) instead. Disturbance torques are off as in the paper; the rows give the "
+              "magnetorquer dipole used. The controller itself is checked against an ideal "
               "rigid body from 1000 random attitudes in tests/test_fsw_two_axis.py (all converge "
               "in < 35 s); here the two paper cases and a random set run through the FMUs.",
     "wheel_failure": "As conasat-nominal; at t = 6000 s wheel 3 (z) fails in the plant and the "
@@ -603,7 +604,7 @@ NOTES = {
 # Findings that the numbers alone do not say (evidence: the runs named, out/validation/).
 DISCUSSION = {
     "nominal": "The pointing error and the estimation error lie on top of each other: the wheel PID "
-               "follows the estimate to about 0.1 deg, and what is left is the determination error of "
+               "follows the estimate closely, and what is left is the determination error of "
                "TRIAD + MEKF with the seed's tuning (R = 1e-4, 1.15 deg per axis; Q_q = 1e-4 /s), which "
                "in eclipse grows with the residual gyro-bias error while the filter only propagates. "
                "The margin to 2 deg is therefore set by the determination, not by the control.",
@@ -636,10 +637,10 @@ DISCUSSION = {
                    "field along this orbit (at this run: 3.1 against 2.2 uN.m). No "
                    "gain change can close that; the paper's field or coil model must have been stronger, "
                    "or its \"low enough\" looser than every axis below 1 rpm.",
-    "goliat": "With the sun sensors and magnetometer instead of the star tracker the manoeuvre ends "
-              "1.6-2 deg off, set by the TRIAD/MEKF error (about 0.5 deg per axis) and the 2 deg re-slew "
-              "threshold; a 0.3 deg re-slew threshold with that noisy attitude makes the planner chase the "
-              "noise (3 deg/s at 100 s), so the threshold goes with the star tracker.",
+    "goliat": "With the CONASAT suite (sun sensors and magnetometer) instead of the star tracker the "
+              "attitude estimate is a few tenths of a degree off: the final error stays below 0.5 deg, but "
+              "the residual rate at 100 s follows the estimation noise and exceeds 0.01 deg/s. The star "
+              "tracker stands in for the paper's perfect knowledge.",
 }
 
 REDUCED = (
@@ -662,7 +663,9 @@ def write_report(sections: dict, meta: dict) -> Path:
              "Every number comes from the closed loop of the three FMUs (plant, sensors, flight software) "
              "coupled through the SSP (build/ssp/CubeSatADCS.ssp), step 0.1 s. Paper numbers: "
              "seed 001 (Carrara et al., CONASAT) and seed 000 (Dumitriu and Secara, Goliat).", "",
-             f"Run: {meta['date']}, {meta['wall_min']:.1f} min of wall time; {meta['scope']}.", "",
+             f"Run: {meta['date']}; {meta['scope']}; "
+             + ("report rebuilt from the runs already in out/validation (`--reuse`)." if meta["reuse"]
+                else f"{meta['wall_min']:.0f} min of wall time."), "",
              "| item | paper | ours | margin | met | reproduce |", "|---|---|---|---|---|---|"]
     for key, (rows, _figs) in sections.items():
         for r in rows:
@@ -724,7 +727,7 @@ def validate(args) -> int:
     scope = (f"acquisition campaign {args.runs} runs" if "acquisition" in chosen else "no acquisition campaign") + \
         (f", {args.goliat_random} random Goliat attitudes" if "goliat" in chosen else "")
     meta = {"date": time.strftime("%Y-%m-%d"), "wall_min": (time.perf_counter() - t0) / 60.0,
-            "scope": scope}
+            "scope": scope, "reuse": args.reuse}
     path = write_report(sections, meta)
     print(f"wrote {path}")
     return 0

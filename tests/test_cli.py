@@ -42,7 +42,7 @@ def test_list(capsys):
     assert rc == 0
     rows = [line.split()[0] for line in out.splitlines()[2:]]
     assert rows == SCENARIOS
-    assert "Goliat" in out and "32400 s" in out
+    assert "Goliat" in out and "36000 s" in out
 
 
 def test_the_console_script_is_installed():

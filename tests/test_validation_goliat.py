@@ -1,0 +1,51 @@
+"""Issue-6 validation of the seed-000 manoeuvres (Table 1) through the three FMUs and the SSP:
+100 s from rest relative to LVLH to (0, 0, 0), wheels on x and y only, |T| <= 0.12 mN.m;
+ours must end within 0.5 deg and 0.01 deg/s."""
+import numpy as np
+import pytest
+
+from orchestration import kpi
+from orchestration.api import run_scenario
+from orchestration.scenario import load_scenario
+from orchestration.validation import (GOLIAT_CASES, GOLIAT_ORBIT, GOLIAT_TORQUE_MAX, goliat_metrics,
+                                      rest_in_lvlh_rate_rpm)
+
+
+@pytest.fixture(scope="module", params=sorted(GOLIAT_CASES))
+def case(request, tmp_path_factory):
+    r = run_scenario(request.param, plots=False, out_dir=tmp_path_factory.mktemp(request.param))
+    assert r.complete
+    return request.param, r
+
+
+def test_scenarios_hold_the_rest_in_lvlh_rates():
+    for name, euler in GOLIAT_CASES.items():
+        sc = load_scenario(name)
+        assert sc.parameters["plant.att0_euler_deg"] == list(euler)
+        assert sc.parameters["plant.w0_BI_B_rpm"] == pytest.approx(
+            rest_in_lvlh_rate_rpm(euler, **GOLIAT_ORBIT), rel=1e-10)
+
+
+def test_starts_at_rest_relative_to_lvlh(case):
+    _, r = case
+    w0 = kpi.vec(r.signals, "plant.w_BO_B")[0]     # the plant's own rate w.r.t. the orbit frame
+    assert np.linalg.norm(w0) < 1e-9               # rad/s; 1.2e-3 if "at rest" were inertial
+
+
+def test_reaches_the_target_within_100_s_with_the_torque_limit(case):
+    name, r = case
+    m = goliat_metrics(r.signals)
+    assert m["final_error_deg"] < 0.5, name
+    assert m["final_rate_deg_s"] < 0.01, name
+    assert m["peak_torque_Nm"] <= GOLIAT_TORQUE_MAX * (1.0 + 1e-9)
+    assert np.all(kpi.vec(r.signals, "plant.tau_wheel")[:, 2:] == 0.0)    # x and y wheels only
+    assert set(np.asarray(r.signals["fsw.mode"]).astype(int)) == {3}       # TWO_AXIS throughout
+    assert m["t_within_0.5deg_s"] is not None and m["t_within_0.5deg_s"] < 100.0
+
+
+def test_rest_in_lvlh_rate_at_identity_is_minus_the_perigee_orbit_rate_about_y():
+    # LVLH: y = -h/|h|, so the frame turns at -h/r^2 about y; at perigee h/r^2 = sqrt(mu p)/r_p^2
+    a, e = GOLIAT_ORBIT["a"], GOLIAT_ORBIT["e"]
+    n = (3.986004418e14 * a * (1 - e * e)) ** 0.5 / (a * (1 - e)) ** 2
+    w = np.array(rest_in_lvlh_rate_rpm((0.0, 0.0, 0.0), **GOLIAT_ORBIT)) * (2 * np.pi / 60)
+    assert w == pytest.approx([0.0, -n, 0.0], abs=1e-15)
