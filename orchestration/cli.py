@@ -46,7 +46,11 @@ def _parse_replace(items: list[str]) -> dict[str, Path]:
 
 def cmd_run(args) -> int:
     from .api import run_scenario
-    result = run_scenario(args.scenario, stop_time=args.stop, overrides=_parse_sets(args.set),
+    scenario, mc_overrides = args.scenario, {}
+    if args.mc_run is not None:  # run K of the scenario's Monte Carlo campaign, reproduced exactly
+        from .montecarlo import prepare_run
+        scenario, mc_overrides = prepare_run(args.scenario, args.mc_run, args.mc_seed, ssp=args.ssp)
+    result = run_scenario(scenario, stop_time=args.stop, overrides={**mc_overrides, **_parse_sets(args.set)},
                           out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
                           progress=not args.quiet, plots=not args.no_plots, engine=args.engine,
                           replace=_parse_replace(args.replace))
@@ -218,6 +222,8 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="output folder (default out/<scenario>)")
     run.add_argument("--parameter-set", help="parameter set bound in the SSP, instead of the scenario's")
     run.add_argument("--ssp", type=Path, default=SSP_FILE, help="the SSP archive (default build/ssp/CubeSatADCS.ssp)")
+    run.add_argument("--mc-run", type=int, metavar="K", help="reproduce run K of the scenario's Monte Carlo campaign")
+    run.add_argument("--mc-seed", type=int, metavar="S", help="its campaign seed (default: the scenario's montecarlo.seed)")
     run.add_argument("--engine", choices=("fmi", "inprocess"), default="fmi",
                      help="fmi: the FMUs through fmpy (default); inprocess: the FMUs' own Python "
                           "slaves called directly, bit-identical results without the FMI layer")

@@ -48,7 +48,8 @@ DEFAULT_STEP = 0.1
 SWEEP_ORDER = ("sensors", "fsw", "plant")
 
 _TOP_KEYS = {"name", "description", "parameter_set", "stop_time", "start_time", "master",
-             "parameters", "inputs", "events", "record", "kpis", "replace"}
+             "parameters", "inputs", "events", "record", "kpis", "replace",
+             "montecarlo"}  # read by orchestration.montecarlo
 
 
 @dataclass
