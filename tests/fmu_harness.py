@@ -27,6 +27,22 @@ FMU_DIR = ROOT / "build" / "fmus"
 _extracted: dict[str, str] = {}
 
 
+def flat(values: dict) -> dict:
+    """{'b': (1, 2), 'K': ((1, 2), (3, 4)), 'on': True} -> FMI structured names
+    {'b[1]': 1, 'b[2]': 2, 'K[1,1]': 1, ..., 'on': True}."""
+    out = {}
+    for name, v in values.items():
+        if isinstance(v, (tuple, list)):
+            for i, x in enumerate(v, 1):
+                if isinstance(x, (tuple, list)):
+                    out.update({f"{name}[{i},{j}]": y for j, y in enumerate(x, 1)})
+                else:
+                    out[f"{name}[{i}]"] = x
+        else:
+            out[name] = v
+    return out
+
+
 def fmu_path(name: str) -> Path:
     p = FMU_DIR / f"{name}.fmu"
     if not p.exists():

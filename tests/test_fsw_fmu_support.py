@@ -12,7 +12,7 @@ import math
 
 from fmpy.fmi1 import FMICallException
 
-from fmu_harness import FmuRunner
+from fmu_harness import FmuRunner, flat
 from fmus.common import geomagnetic, orbit, sun, timescales
 from fmus.common import rotation as rot
 
@@ -26,19 +26,6 @@ NORMALS = ((1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
 RPM = 2.0 * math.pi / 60.0
 INPUT_VECTORS = ("gyro_w_B", "mag_B_B", "css_I", "gnss_r_I", "gnss_v_I", "tach_w_wheel")
 
-
-def flat(values: dict) -> dict:
-    out = {}
-    for name, v in values.items():
-        if isinstance(v, (tuple, list)):
-            for i, x in enumerate(v, 1):
-                if isinstance(x, (tuple, list)):
-                    out.update({f"{name}[{i},{j}]": y for j, y in enumerate(x, 1)})
-                else:
-                    out[f"{name}[{i}]"] = x
-        else:
-            out[name] = v
-    return out
 
 
 class FswFmu(FmuRunner):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fmu_harness import FmuRunner
+from fmu_harness import FmuRunner, flat
 
 # Disturbances off: torque-free rigid body (plus whatever the test switches on).
 QUIET = {"residual_dipole_on": False, "gravity_gradient_on": False}
@@ -14,18 +14,6 @@ VEC_OUTPUTS = ("q_BI", "w_BI_B", "r_I", "v_I", "B_B", "sun_B", "w_wheel", "h_whe
                "euler121_BL")
 SCALAR_OUTPUTS = ("illumination", "E_kin", "nadir_angle")
 
-
-def flat(params: dict) -> dict:
-    """{'J_B': ((..),..), 'j2_on': False} -> FMI structured names {'J_B[1,1]': .., 'j2_on': False}."""
-    out = {}
-    for name, value in params.items():
-        if isinstance(value, (tuple, list)):
-            arr = np.asarray(value, dtype=object)
-            for idx in np.ndindex(arr.shape):
-                out[f"{name}[{','.join(str(i + 1) for i in idx)}]"] = arr[idx]
-        else:
-            out[name] = value
-    return out
 
 
 def record(fmu: FmuRunner, n_steps: int, h: float, names=VEC_OUTPUTS + SCALAR_OUTPUTS,

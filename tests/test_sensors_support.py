@@ -6,25 +6,11 @@ import math
 
 from fmpy.fmi1 import FMICallException
 
-from fmu_harness import FmuRunner
+from fmu_harness import FmuRunner, flat
 
 ARCSEC = math.pi / 180.0 / 3600.0
 DEG_H = math.pi / 180.0 / 3600.0
 
-
-def flat(values: dict) -> dict:
-    """{'b': (1, 2), 'K': ((1, 2), (3, 4))} -> {'b[1]': 1, 'b[2]': 2, 'K[1,1]': 1, ...}."""
-    out = {}
-    for name, v in values.items():
-        if isinstance(v, (tuple, list)):
-            for i, x in enumerate(v, 1):
-                if isinstance(x, (tuple, list)):
-                    out.update({f"{name}[{i},{j}]": y for j, y in enumerate(x, 1)})
-                else:
-                    out[f"{name}[{i}]"] = x
-        else:
-            out[name] = v
-    return out
 
 
 class SensorsFmu(FmuRunner):

@@ -4,8 +4,6 @@ switch to NOMINAL once the rates have been low for acq_persistence (300 s) and t
 converged, exactly once, and then point within 5 deg; the run stops early (AcquisitionStop)
 300 s after the error has stayed below 5 deg. The 5 rpm detumbling and the 50-run campaign
 are `make validate`."""
-import pytest
-
 from orchestration.api import run_scenario
 from orchestration.validation import AcquisitionStop, acquisition_metrics
 
