@@ -80,12 +80,7 @@ def test_every_variable_has_a_description(name):
     assert missing == []
 
 
-@pytest.mark.parametrize("name", [
-    "Plant", "Sensors",
-    pytest.param("AdcsFsw", marks=pytest.mark.xfail(strict=True, reason=(
-        "mekf_Q_q is a variance per second (unit 1/s, fmus/adcs_fsw/mekf.py) but is declared "
-        "without a unit in fmus/adcs_fsw/interface.py"))),
-])
+@pytest.mark.parametrize("name", ["Plant", "Sensors", "AdcsFsw"])
 def test_every_dimensioned_real_has_a_unit(name):
     md = read_model_description(str(fmu_path(name)))
     no_unit = {v.name.split("[")[0] for v in md.modelVariables

@@ -42,7 +42,7 @@ UNITS: dict[str, dict[str, float]] = {
     "T": {"kg": 1, "s": -2, "A": -1}, "nT": {"kg": 1, "s": -2, "A": -1, "factor": 1e-9},
     "T/s": {"kg": 1, "s": -3, "A": -1}, "T/(A.m2)": {"kg": 1, "m": -2, "s": -2, "A": -2}, "Hz": {"s": -1}, "1/s": {"s": -1},
     "arcsec": {"rad": 1, "factor": _DEG / 3600.0}, "W/m2": {"kg": 1, "s": -3},
-    "J": {"kg": 1, "m": 2, "s": -2}, "rad2": {"rad": 2}, "rad2/s2": {"rad": 2, "s": -2},
+    "J": {"kg": 1, "m": 2, "s": -2}, "rad2": {"rad": 2}, "rad2/s2": {"rad": 2, "s": -2}, "rad2/s3": {"rad": 2, "s": -3},
 }
 _BASE_ORDER = ("kg", "m", "s", "A", "K", "mol", "cd", "rad", "factor", "offset")
 
