@@ -146,9 +146,9 @@ class PlantModel:
             if self.has_coulomb:
                 self._stick(y, om0, tau)
         if not math.isfinite(sum(y)):  # diverged (e.g. a stiff friction or absurd rate): say so
-            raise FmuError(f"the attitude integration diverged in the step from t = {t!r} s with "
-                           f"integrator_step = {dt!r} s: reduce it, or the wheel friction "
-                           "(wheel_viscous, wheel_coulomb), or the initial rate w0_BI_B_rpm")
+            raise FmuError(f"parameter integrator_step = {dt!r} s is too large for this motion: the "
+                           f"attitude integration diverged in the step from t = {t!r} s (reduce it, the "
+                           "wheel friction wheel_viscous / wheel_coulomb or the initial rate w0_BI_B_rpm)")
         self.y, self.N, self.e = y, N, e
         self.tau_avg = tuple(tau) if constant else tuple(a / n_sub for a in acc)
         self.t = self.t0 + N * dt
