@@ -31,5 +31,12 @@ validate: build
 	$(PY) -m orchestration.validation
 	$(PY) -m pytest -q -m slow
 
+# speed benchmarks (benchmarks/README.md), Basilisk side by side
+bench: build
+	$(PY) -m pip install --quiet -e ".[bench]"
+	$(PY) benchmarks/nominal_speed.py
+	$(PY) benchmarks/fmi_overhead.py
+	$(PY) benchmarks/memory.py
+
 clean:
 	rm -rf build out
