@@ -10,14 +10,13 @@ definitions and a complete ModelStructure (pythonfmu's own omits InitialUnknowns
 from __future__ import annotations
 
 import math
-import pickle
-import traceback
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from .interface import FmuError, InputError, Interface, ParameterError
+from .interface import FmuError, Interface
+from .model_core import ModelCore
 
 GENERATION_TOOL = "cubesat-adcs-fmus (pythonfmu 0.7.0)"
 
@@ -111,60 +110,16 @@ def model_description(interface: Interface, model_identifier: str, guid: str, da
     return root
 
 
-def _plan(compiled) -> list[tuple[str, int | slice | tuple[slice, ...], int]]:
-    """(name, where in the value list, kind) per variable, for the per-step copies: kind 0 a
-    scalar at an index, 1 a vector at a slice, 2 a matrix at one slice per row."""
-    plan = []
-    for name, var, sl in compiled:
-        if not var.shape:
-            plan.append((name, sl.start, 0))
-        elif len(var.shape) == 1:
-            plan.append((name, sl, 1))
-        else:
-            cols = var.shape[1]
-            plan.append((name, tuple(slice(r, r + cols) for r in range(sl.start, sl.stop, cols)), 2))
-    return plan
+class AdcsSlave(ModelCore, Fmi2Slave):
+    """Base of the three FMU slaves. A subclass sets `interface` and `model_class` only
+    (the model-core contract is in model_core.ModelCore)."""
 
-
-def _runs(indices: list[int]) -> list[slice]:
-    """Sorted indices as the fewest slices of consecutive ones."""
-    runs = []
-    for i in sorted(indices):
-        if runs and runs[-1].stop == i:
-            runs[-1] = slice(runs[-1].start, i + 1)
-        else:
-            runs.append(slice(i, i + 1))
-    return runs
-
-
-class AdcsSlave(Fmi2Slave):
-    """Base of the three FMU slaves. A subclass sets `interface` and `model_class` only.
-
-    `model_class(params)` validates its parameters (raising ParameterError) and builds the
-    model; `outputs()` gives the outputs at the start time; `step(t, h, inputs)` advances
-    from t to t + h with inputs held and returns the outputs at t + h.
-    """
-
-    interface: Interface
-    model_class: type
     fmu_version = "0.1.0"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        itf = self.interface
-        self.description = itf.description
-        self.values = itf.start_values()
-        self.model = None
-        self._params = itf.compile("parameter")
-        self._inputs = itf.compile("input")
-        self._outputs = itf.compile("output")
-        self._real_inputs = [(n, s) for n, v, s in self._inputs if v.type == "Real"]
-        self._real_outputs = [(n, s) for n, v, s in self._outputs if v.type == "Real"]
-        self._real_input_runs = _runs([i for _, s in self._real_inputs for i in range(s.start, s.stop)])
-        self._output_runs = _runs([i for _, _, s in self._outputs for i in range(s.start, s.stop)])
-        self._input_plan = _plan(self._inputs)
-        self._output_plan = _plan(self._outputs)
-        self._out_start = itf.vr_of[self._outputs[0][0]].start if self._outputs else 0
+        self.description = self.interface.description
+        self._setup_core()
         self._start_time = 0.0
         self._init_outputs_stale = False  # outputs to recompute before a get in initialisation mode
 
@@ -176,10 +131,7 @@ class AdcsSlave(Fmi2Slave):
     # ---------------------------------------------------------------- errors
     def _fail(self, err: Exception, where: str):
         """Log the cause and raise: the FMU binary turns the exception into an FMI status."""
-        if isinstance(err, FmuError):
-            msg = f"{self.instance_name}: {err}"
-        else:  # a bug: keep the traceback in the log, never let it reach the host as a crash
-            msg = f"{self.instance_name}: internal error in {where}: {err!r}\n{traceback.format_exc()}"
+        msg = self._failure_message(err, where)
         self.log(msg, Fmi2Status.error)
         raise FmuError(msg) from None
 
@@ -192,25 +144,12 @@ class AdcsSlave(Fmi2Slave):
 
     def exit_initialization_mode(self):
         try:
-            self.model = self._build_model()
+            self.model = self._build_model(self._start_time)
             self._scatter(self.model.outputs())
             self._check_outputs("at initialisation")
         except Exception as err:  # noqa: BLE001 - every error becomes an FMI status
             self._fail(err, "initialisation")
         self._init_outputs_stale = False
-
-    def _build_model(self):
-        v = self.values
-        params = {}
-        for name, var, sl in self._params:
-            flat = v[sl]
-            if var.type == "Real":
-                for x in flat:
-                    if not math.isfinite(x):
-                        raise ParameterError(name, var.group(flat), "finite numbers")
-            params[name] = var.group(flat)
-        self._check_inputs()
-        return self.model_class(params, self._start_time, self._gather())
 
     def _refresh_init_outputs(self):
         """Outputs read in initialisation mode are those of the parameters and inputs set so
@@ -219,7 +158,7 @@ class AdcsSlave(Fmi2Slave):
         exitInitializationMode reports the cause."""
         self._init_outputs_stale = False
         try:
-            self._scatter(self._build_model().outputs())
+            self._scatter(self._build_model(self._start_time).outputs())
         except Exception:  # noqa: BLE001 - reported at exitInitializationMode
             pass
 
@@ -235,45 +174,6 @@ class AdcsSlave(Fmi2Slave):
         except Exception as err:  # noqa: BLE001
             self._fail(err, f"doStep at t = {current_time!r} s")
         return True
-
-    def _check_inputs(self):
-        """Real inputs must be finite; the sum is the fast path, as in _check_outputs."""
-        v = self.values
-        if math.isfinite(sum([sum(v[sl]) for sl in self._real_input_runs])):
-            return
-        for name, sl in self._real_inputs:
-            for x in v[sl]:
-                if not math.isfinite(x):
-                    raise InputError(name, x)
-
-    def _check_outputs(self, where: str):
-        """No silent NaN: a model that overflowed or diverged fails with the first non-finite
-        output named. A sum over the outputs (Integer and Boolean ones are finite) is the fast
-        path, as NaN and inf propagate into it; only a non-finite sum, which finite but huge
-        values can also give, is checked element by element."""
-        v = self.values
-        if math.isfinite(sum([sum(v[sl]) for sl in self._output_runs])):
-            return
-        for name, sl in self._real_outputs:
-            for x in v[sl]:
-                if not math.isfinite(x):
-                    raise FmuError(f"output {name} = {x!r} is not finite {where}: the model overflowed or "
-                                   "diverged (check the parameters, the inputs and the step size)")
-
-    def _gather(self) -> dict:
-        """The inputs as the model sees them (Var.group's values, in table order)."""
-        v = self.values
-        return {name: v[at] if kind == 0 else tuple(v[at]) if kind == 1 else tuple([tuple(v[r]) for r in at])
-                for name, at, kind in self._input_plan}
-
-    def _scatter(self, outputs: dict):
-        v = self.values
-        for name, at, kind in self._output_plan:
-            if kind == 2:
-                for r, row in zip(at, outputs[name]):
-                    v[r] = row
-            else:
-                v[at] = outputs[name]
 
     # ---------------------------------------------------------------- fast variable access
     def get_real(self, vrs):
@@ -295,18 +195,7 @@ class AdcsSlave(Fmi2Slave):
 
     # ---------------------------------------------------------------- FMU state
     def _get_fmu_state(self):
-        return pickle.dumps((self.values, self.model, self._start_time), protocol=5)
+        return self._dump_state(self._start_time)
 
     def _set_fmu_state(self, state):
-        values, self.model, self._start_time = pickle.loads(state)
-        self.values[:] = values
-
-    # The state is already bytes (a pickle), so serialising it is the identity; pythonfmu's
-    # defaults would JSON-encode a dict of variable values and lose the model's internals.
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return state
-
-    @staticmethod
-    def _fmu_state_from_bytes(state) -> bytes:
-        return bytes(state)
+        self._start_time = self._load_state(state)

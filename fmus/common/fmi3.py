@@ -8,45 +8,31 @@ at build time by fmus/build_fmi3.py from the interface table.
 """
 from __future__ import annotations
 
-import math
-import pickle
-import traceback
-
 from pythonfmu3 import Fmi3Slave
 from pythonfmu3.enums import Fmi3Status
 from pythonfmu3.fmi3slave import Fmi3StepResult
 
-from .interface import FmuError, InputError, Interface, ParameterError
+from .interface import FmuError
+from .model_core import ModelCore
 
 
-class AdcsSlave3(Fmi3Slave):
+class AdcsSlave3(ModelCore, Fmi3Slave):
     """Base of the FMI 3.0 slaves. A subclass sets `interface` and `model_class` only."""
 
-    interface: Interface
-    model_class: type
     fmu_version = "0.1.0"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         itf = self.interface
         self.description = itf.description
-        self.values = itf.start_values()
-        self.model = None
+        self._setup_core()
         self.time = 0.0
         # value reference -> slice of self.values (vr 0 is time)
         self._slices = [None] + [slice(itf.vr_of[v.name].start, itf.vr_of[v.name].stop)
                                  for v in itf.variables]
-        self._params = itf.compile("parameter")
-        self._inputs = itf.compile("input")
-        self._outputs = itf.compile("output")
-        self._real_inputs = [(n, s) for n, v, s in self._inputs if v.type == "Real"]
 
-    # ---------------------------------------------------------------- errors
     def _fail(self, err: Exception, where: str):
-        if isinstance(err, FmuError):
-            msg = f"{self.instance_name}: {err}"
-        else:
-            msg = f"{self.instance_name}: internal error in {where}: {err!r}\n{traceback.format_exc()}"
+        msg = self._failure_message(err, where)
         self.log(msg, Fmi3Status.error)
         raise FmuError(msg) from None
 
@@ -56,14 +42,7 @@ class AdcsSlave3(Fmi3Slave):
 
     def exit_initialization_mode(self):
         try:
-            v = self.values
-            params = {}
-            for name, var, sl in self._params:
-                flat = v[sl]
-                if var.type == "Real" and not all(math.isfinite(x) for x in flat):
-                    raise ParameterError(name, var.group(flat), "finite numbers")
-                params[name] = var.group(flat)
-            self.model = self.model_class(params, self.time, self._gather())
+            self.model = self.model_class(self._parameters(), self.time, self._gather())
             self._scatter(self.model.outputs())
         except Exception as err:  # noqa: BLE001 - every error becomes an FMI status
             self._fail(err, "initialisation")
@@ -77,30 +56,12 @@ class AdcsSlave3(Fmi3Slave):
                 # fmi3EnterInitializationMode's startTime on to Python
                 raise FmuError(f"doStep at t = {current_time!r} s, but the FMU is at t = "
                                f"{self.time!r} s (FMI 3.0 builds start at t = 0)")
-            v = self.values
-            for name, sl in self._real_inputs:
-                for x in v[sl]:
-                    if not math.isfinite(x):
-                        raise InputError(name, x)
+            self._check_inputs()
             self._scatter(self.model.step(current_time, step_size, self._gather()))
             self.time = current_time + step_size
         except Exception as err:  # noqa: BLE001
             self._fail(err, f"doStep at t = {current_time!r} s")
         return Fmi3StepResult()
-
-    def _gather(self) -> dict:
-        v = self.values
-        return {name: (v[sl.start] if not var.shape else var.group(v[sl]))
-                for name, var, sl in self._inputs}
-
-    def _scatter(self, outputs: dict):
-        v = self.values
-        for name, var, sl in self._outputs:
-            x = outputs[name]
-            if var.shape:
-                v[sl] = [e for row in x for e in row] if len(var.shape) == 2 else x
-            else:
-                v[sl.start] = x
 
     # ---------------------------------------------------------------- variable access
     def _get(self, vrs):
@@ -125,16 +86,7 @@ class AdcsSlave3(Fmi3Slave):
 
     # ---------------------------------------------------------------- FMU state
     def _get_fmu_state(self):
-        return pickle.dumps((self.values, self.model, self.time), protocol=5)
+        return self._dump_state(self.time)
 
     def _set_fmu_state(self, state):
-        values, self.model, self.time = pickle.loads(state)
-        self.values[:] = values
-
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return state
-
-    @staticmethod
-    def _fmu_state_from_bytes(state) -> bytes:
-        return bytes(state)
+        self.time = self._load_state(state)
