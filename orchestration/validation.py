@@ -30,6 +30,7 @@ import numpy as np
 from fmus.common import frames, orbit, rotation as rot
 
 from . import kpi
+from .parameter_sets import PARAMETER_SETS
 from .recorder import read_signals
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,11 +41,12 @@ RPM = 2.0 * math.pi / 60.0
 
 # seed 001 (CONASAT) and seed 000 (Goliat), as /work/shared/seeds/README.md lists them
 PAPER_ECLIPSES = ((2240.0, 2130.0), (8065.0, 2130.0), (13890.0, 2130.0))
-WHEEL_TORQUE_MAX = 0.625e-3          # N.m, CONASAT
-WHEEL_H_MAX = 0.0118                 # N.m.s, CONASAT
-GOLIAT_TORQUE_MAX = 0.12e-3          # N.m
+_CONASAT, _GOLIAT = PARAMETER_SETS["CONASAT"], PARAMETER_SETS["Goliat"]
+WHEEL_TORQUE_MAX = _CONASAT["wheel_torque_max"][0]   # N.m
+WHEEL_H_MAX = _CONASAT["wheel_h_max"][0]             # N.m.s
+GOLIAT_TORQUE_MAX = _GOLIAT["wheel_torque_max"][0]   # N.m
 GOLIAT_CASES = {"goliat-case1": (-117.74, 172.71, -82.29), "goliat-case2": (131.62, -96.35, 109.76)}
-GOLIAT_ORBIT = dict(a=7153.14e3, e=0.0594, i_deg=71.0)
+GOLIAT_ORBIT = dict(a=_GOLIAT["orbit_a"], e=_GOLIAT["orbit_e"], i_deg=_GOLIAT["orbit_i_deg"])
 
 
 # ---------------------------------------------------------------------------- running
