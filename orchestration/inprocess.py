@@ -17,7 +17,8 @@ struct's "d" and "i" codes use the same C conversions (PyFloat_AsDouble, an int)
 a slave's list into the master's ctypes array is the binary's loop. Statuses are those of our native loader
 (fmus/native): an FmuError of the adapter (its cause logged at fmi2Error) is fmi2Error, any
 other exception fmi2Fatal, a do_step returning False fmi2Discard; each raises fmpy's
-FMICallException, as fmpy does for a failed call.
+FMICallException, as fmpy does for a failed call. The low-level calls return fmi2OK otherwise,
+as the C functions they stand in for return their status.
 """
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ from pythonfmu import Fmi2Slave
 
 from .errors import ScenarioError
 
-_ERROR, _FATAL, _DISCARD = 3, 4, 2
+_OK, _DISCARD, _ERROR, _FATAL = 0, 2, 3, 4
 _LABEL = {_ERROR: "fmi2Error", _FATAL: "fmi2Fatal"}
 
 
@@ -162,28 +163,35 @@ class InProcessSlave:
     def fmi2GetReal(self, c, vr, n, values):
         vrs, fmt, buf = self._plan(vr, n, values, "d")[:3]
         fmt.pack_into(buf, 0, *self._call("fmi2GetReal", c.get_real, vrs))
+        return _OK
 
     def fmi2GetInteger(self, c, vr, n, values):
         vrs, fmt, buf = self._plan(vr, n, values, "i")[:3]
         fmt.pack_into(buf, 0, *self._call("fmi2GetInteger", c.get_integer, vrs))
+        return _OK
 
     def fmi2GetBoolean(self, c, vr, n, values):
         vrs, fmt, buf = self._plan(vr, n, values, "i")[:3]
         fmt.pack_into(buf, 0, *[1 if x else 0 for x in self._call("fmi2GetBoolean", c.get_boolean, vrs)])
+        return _OK
 
     def fmi2SetReal(self, c, vr, n, values):
         vrs, fmt, buf = self._plan(vr, n, values, "d")[:3]
         self._call("fmi2SetReal", c.set_real, vrs, list(fmt.unpack_from(buf)))
+        return _OK
 
     def fmi2SetInteger(self, c, vr, n, values):
         vrs, fmt, buf = self._plan(vr, n, values, "i")[:3]
         self._call("fmi2SetInteger", c.set_integer, vrs, list(fmt.unpack_from(buf)))
+        return _OK
 
     def fmi2SetBoolean(self, c, vr, n, values):
         vrs, fmt, buf = self._plan(vr, n, values, "i")[:3]
         self._call("fmi2SetBoolean", c.set_boolean, vrs, [x != 0 for x in fmt.unpack_from(buf)])
+        return _OK
 
     def fmi2DoStep(self, c, t, h, no_set_fmu_state_prior):
         if not self._call("fmi2DoStep", c.do_step, t, h):
             self._log(_DISCARD, "fmi2DoStep returned fmi2Discard")
             raise FMICallException("fmi2DoStep", _DISCARD)
+        return _OK

@@ -18,8 +18,10 @@ Booleans, which FMI 2.0 passes as C ints). Per component and step there is one f
 (and one fmi2GetInteger/Boolean when it has such outputs in use) straight into its slice of the
 bus, and one fmi2SetReal (Integer, Boolean) straight from the bus when the inputs sit contiguously
 there (a producer's outputs are laid out in its consumer's input order), else from a
-preallocated array filled by one numpy take. The value-reference and value arrays are ctypes arrays built once; fmpy's
-low-level fmi2GetReal/fmi2SetReal take them as they are, with no per-call list conversion.
+preallocated array filled by one numpy take. The value-reference and value arrays are ctypes
+arrays built once, passed as they are to the FMU's C functions fmi2GetReal/fmi2SetReal (with the
+argument types fmpy set; fmpy's Python wrapper is bypassed, about 0.3 of the 2.5-3 us of a
+24-value fmi2GetReal), with no per-call list conversion.
 
 Algorithm "jacobi" (libcosim's fixed-step master): at t_n every component steps with the
 others' outputs at t_n (all inputs set before any doStep, all outputs read after the last);
@@ -62,6 +64,12 @@ _CTYPE = {"Real": c_double, "Integer": c_int, "Boolean": c_int}
 _NPTYPE = {"Real": np.float64, "Integer": np.int32, "Boolean": np.int32}
 _BUS = {"Real": "real", "Integer": "int", "Boolean": "int"}
 _EPS = 1e-9
+_WARNING = 1  # fmi2Warning: a larger status is a failed call
+
+
+def _fail(function, status: int):
+    """A failed low-level call, raised as fmpy's wrapper would have raised it."""
+    raise FMICallException(function.__name__, status)
 
 
 class _Instance:
@@ -271,15 +279,18 @@ class Master:
             [order.index(k) for k in range(len(order))]
 
     def _bind_calls(self):
-        """Replace type names by fmpy's low-level functions of each instance (after loading)."""
+        """Replace type names by each instance's low-level functions (after loading): the FMU's
+        C functions themselves, with the argument types fmpy gave them (fmpy's Python wrapper
+        around every call is left out of the loop), or the in-process slave's methods of the
+        same signature. Both return the FMI status, which the loop checks (_fail)."""
         for inst in self.instances.values():
-            f = inst.fmu
-            get = {"Real": f.fmi2GetReal, "Integer": f.fmi2GetInteger, "Boolean": f.fmi2GetBoolean}
-            put = {"Real": f.fmi2SetReal, "Integer": f.fmi2SetInteger, "Boolean": f.fmi2SetBoolean}
+            lib = inst.fmu.dll if self.engine == "fmi" else inst.fmu
+            get = {t: getattr(lib, f"fmi2Get{t}") for t in _TYPES}
+            put = {t: getattr(lib, f"fmi2Set{t}") for t in _TYPES}
             inst.gets = [(get[t], vr, n, ptr) for t, vr, n, ptr in inst.gets]
             inst.rec_gets = [(get[t], vr, n, ptr) for t, vr, n, ptr in inst.rec_gets]
             inst.sets = [(put[t], vr, n, vals, bus, idx, ptr) for t, vr, n, vals, bus, idx, ptr in inst.sets]
-            inst.do_step = f.fmi2DoStep
+            inst.do_step = lib.fmi2DoStep
 
     # ------------------------------------------------------------------ life cycle
     def initialize(self):
@@ -303,7 +314,8 @@ class Master:
             with self._guard(inst, "initialisation"):
                 c = inst.fmu.component
                 for getter, vr, n, ptr in inst.gets:
-                    getter(c, vr, n, ptr)
+                    if (status := getter(c, vr, n, ptr)) > _WARNING:
+                        _fail(getter, status)
 
     def run(self, progress=None, progress_every: int = 100, steps: int | None = None):
         """Step to the stop time, or by at most `steps` steps (call again to go on).
@@ -358,12 +370,15 @@ class Master:
             for setter, vr, n, vals, bus, idx, ptr in inst.sets:
                 if bus is not None:
                     bus.take(idx, out=vals)
-                setter(c, vr, n, ptr)
+                if (status := setter(c, vr, n, ptr)) > _WARNING:
+                    _fail(setter, status)
             w1 = clock()
-            inst.do_step(c, t, H, fmi2True)
+            if (status := inst.do_step(c, t, H, fmi2True)) > _WARNING:
+                _fail(inst.do_step, status)
             w2 = clock()
             for getter, vr, n, ptr in inst.gets:
-                getter(c, vr, n, ptr)
+                if (status := getter(c, vr, n, ptr)) > _WARNING:
+                    _fail(getter, status)
             inst.step_time += w2 - w1
             inst.exchange_time += w1 - w0 + clock() - w2
         except FMICallException as err:
@@ -380,16 +395,19 @@ class Master:
                 for setter, vr, n, vals, bus, idx, ptr in inst.sets:
                     if bus is not None:
                         bus.take(idx, out=vals)
-                    setter(c, vr, n, ptr)
+                    if (status := setter(c, vr, n, ptr)) > _WARNING:
+                        _fail(setter, status)
                 inst.exchange_time += clock() - w0
             for inst in sweep:
                 w0 = clock()
-                inst.do_step(inst.fmu.component, t, H, fmi2True)
+                if (status := inst.do_step(inst.fmu.component, t, H, fmi2True)) > _WARNING:
+                    _fail(inst.do_step, status)
                 inst.step_time += clock() - w0
             for inst in sweep:
                 w0, c = clock(), inst.fmu.component
                 for getter, vr, n, ptr in inst.gets:
-                    getter(c, vr, n, ptr)
+                    if (status := getter(c, vr, n, ptr)) > _WARNING:
+                        _fail(getter, status)
                 inst.exchange_time += clock() - w0
         except FMICallException as err:
             inst.state = "fatal" if err.status >= 4 else "failed"
@@ -411,7 +429,8 @@ class Master:
                 try:
                     w0 = _time.perf_counter()
                     for getter, vr, n, ptr in inst.rec_gets:
-                        getter(c, vr, n, ptr)
+                        if (status := getter(c, vr, n, ptr)) > _WARNING:
+                            _fail(getter, status)
                     inst.exchange_time += _time.perf_counter() - w0
                 except FMICallException as err:
                     inst.state = "fatal" if err.status >= 4 else "failed"
