@@ -1,0 +1,35 @@
+"""The recorder's CSV round trip: doubles back bit for bit, typed columns, no rows."""
+from __future__ import annotations
+
+import numpy as np
+
+from orchestration.recorder import CsvRecorder, read_signals
+
+
+def _write(path, rows, columns):
+    rec = CsvRecorder(path, columns, flush_rows=7)
+    for t, texts in rows:
+        rec.write(t, texts)
+    return rec.close()
+
+
+def test_doubles_come_back_bit_for_bit(tmp_path):
+    rng = np.random.default_rng(5)
+    # awkward doubles: subnormals, huge, tiny, many digits, negative zero
+    x = np.concatenate([rng.standard_normal(500) * 10.0 ** rng.integers(-300, 300, 500),
+                        [5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, -0.0, 0.1, 1 / 3]])
+    rows = [(0.1 * k, [repr(float(v)), str(k % 3), str(k % 2)]) for k, v in enumerate(x)]
+    path = _write(tmp_path / "signals.csv", rows, ["x", "mode", "flag"])
+    got = read_signals(path, {"mode": "Integer", "flag": "Boolean"})
+    assert got.dtype.names == ("time", "x", "mode", "flag")
+    assert got["x"].tobytes() == x.tobytes()
+    assert got["time"].tobytes() == np.array([0.1 * k for k in range(len(x))]).tobytes()
+    assert got["mode"].dtype == np.int32 and list(got["mode"][:4]) == [0, 1, 2, 0]
+    assert got["flag"].dtype == np.bool_ and list(got["flag"][:3]) == [False, True, False]
+
+
+def test_a_single_row_and_no_rows(tmp_path):
+    one = read_signals(_write(tmp_path / "one.csv", [(2.5, ["1.25"])], ["x"]))
+    assert one.shape == (1,) and one["time"][0] == 2.5 and one["x"][0] == 1.25
+    none = read_signals(_write(tmp_path / "none.csv", [], ["x", "y"]))
+    assert none.shape == (0,) and none.dtype.names == ("time", "x", "y")
