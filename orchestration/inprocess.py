@@ -14,7 +14,8 @@ Values cross the binding as pythonfmu 0.7.0's binary converts them (PySlaveInsta
   set Boolean  fmi2Boolean -> PyBool_FromLong  get Boolean  PyObject_IsTrue -> 0 / 1
   set String   bytes -> str                    get String   str
 struct's "d" and "i" codes use the same C conversions (PyFloat_AsDouble, an int), so packing
-a slave's list into the master's ctypes array is the binary's loop. Statuses are those of our native loader
+a slave's list into the master's ctypes array is the binary's loop; our adapters hand their
+value list over at initialisation (see the low-level calls), as to our native loader. Statuses are those of our native loader
 (fmus/native): an FmuError of the adapter (its cause logged at fmi2Error) is fmi2Error, any
 other exception fmi2Fatal, a do_step returning False fmi2Discard; each raises fmpy's
 FMICallException, as fmpy does for a failed call. The low-level calls return fmi2OK otherwise,
@@ -24,8 +25,10 @@ from __future__ import annotations
 
 import ctypes
 import importlib
+import operator
 import struct
 import sys
+import threading
 from pathlib import Path
 
 from fmpy.fmi1 import FMICallException
@@ -69,6 +72,7 @@ class InProcessSlave:
         self.component = None   # the master passes it back on every low-level call
         self._log = None
         self._plans: dict[int, tuple] = {}  # id(value array) -> see _plan
+        self.values = None      # the adapter's value list, once handed over
 
     # ---------------------------------------------------------------- calls and statuses
     def _call(self, function: str, method, *args):
@@ -113,13 +117,20 @@ class InProcessSlave:
         self._call("fmi2EnterInitializationMode", self.slave.enter_initialization_mode)
 
     def exitInitializationMode(self):
-        self._call("fmi2ExitInitializationMode", self.slave.exit_initialization_mode)
+        requests = sys.__dict__.setdefault("_adcs_fmu_values", {})
+        me = threading.get_ident()
+        requests[me] = False
+        try:
+            self._call("fmi2ExitInitializationMode", self.slave.exit_initialization_mode)
+        finally:
+            handed = requests.pop(me, False)
+        self.values = handed if isinstance(handed, list) else None
 
     def terminate(self):
         self._call("fmi2Terminate", self.slave.terminate)
 
     def freeInstance(self):
-        self.slave = self.component = None
+        self.slave = self.component = self.values = None
 
     # ---------------------------------------------------------------- list API (fmpy's)
     def setReal(self, vr, values):
@@ -148,50 +159,76 @@ class InProcessSlave:
 
     # ---------------------------------------------------------------- low-level (the loop)
     # (component, vr array, n, value array) as fmpy's fmi2Get*/fmi2Set*. The master passes
-    # the same arrays every step, so each gets its plan once.
+    # the same arrays every step, so each gets its plan once. Once initialised, an adapter of
+    # ours hands its value list over (fmus/common/fmi.py _hand_over, the protocol our native
+    # loader uses): the values are then read and written there, as the loader does, and
+    # only a slave that handed nothing over is called.
     def _plan(self, vr, n: int, values, code: str):
-        """(value references as a list, a struct of n `code` values, a buffer on `values`) for
-        a ctypes array or a pointer to n values, built at the first call. The plan holds both
-        arrays, so their ids are not reused while it is cached."""
+        """(vr, value array, value references as a list, a struct of n `code` values, a buffer on
+        `values`, the value-list reader, the value-list runs (slice, first, end)) for a ctypes
+        array or a pointer to n values, built at the first call. The plan holds both arrays, so
+        their ids are not reused while it is cached."""
         plan = self._plans.get(id(values))
-        if plan is None or plan[3] is not vr:
+        if plan is None or plan[0] is not vr:
             buffer = values if isinstance(values, ctypes.Array) else \
                 (values._type_ * n).from_address(ctypes.addressof(values.contents))
-            plan = self._plans[id(values)] = (list(vr[:n]), struct.Struct(f"={n}{code}"), buffer, vr, values)
+            vrs = list(vr[:n])
+            take = operator.itemgetter(*vrs) if n > 1 else (lambda v, i=vrs[0]: (v[i],))
+            plan = self._plans[id(values)] = (vr, values, vrs, struct.Struct(f"={n}{code}"), buffer, take,
+                                              _runs(vrs))
         return plan
 
-    def fmi2GetReal(self, c, vr, n, values):
-        vrs, fmt, buf = self._plan(vr, n, values, "d")[:3]
-        fmt.pack_into(buf, 0, *self._call("fmi2GetReal", c.get_real, vrs))
+    def _read(self, c, vr, n, values, code, function, method, convert):
+        _, _, vrs, fmt, buf, take, _ = self._plan(vr, n, values, code)
+        got = take(self.values) if self.values is not None else self._call(function, method, vrs)
+        fmt.pack_into(buf, 0, *(got if convert is None else [convert(x) for x in got]))
         return _OK
+
+    def _write(self, c, vr, n, values, code, function, method, convert):
+        _, _, vrs, fmt, buf, _, runs = self._plan(vr, n, values, code)
+        x = fmt.unpack_from(buf) if convert is None else [convert(v) for v in fmt.unpack_from(buf)]
+        if self.values is None:
+            self._call(function, method, vrs, list(x))
+        else:
+            target = self.values
+            for sl, a, b in runs:
+                target[sl] = x[a:b]
+        return _OK
+
+    def fmi2GetReal(self, c, vr, n, values):
+        return self._read(c, vr, n, values, "d", "fmi2GetReal", c.get_real, None)
 
     def fmi2GetInteger(self, c, vr, n, values):
-        vrs, fmt, buf = self._plan(vr, n, values, "i")[:3]
-        fmt.pack_into(buf, 0, *self._call("fmi2GetInteger", c.get_integer, vrs))
-        return _OK
+        return self._read(c, vr, n, values, "i", "fmi2GetInteger", c.get_integer, None)
 
     def fmi2GetBoolean(self, c, vr, n, values):
-        vrs, fmt, buf = self._plan(vr, n, values, "i")[:3]
-        fmt.pack_into(buf, 0, *[1 if x else 0 for x in self._call("fmi2GetBoolean", c.get_boolean, vrs)])
-        return _OK
+        return self._read(c, vr, n, values, "i", "fmi2GetBoolean", c.get_boolean, _truth)
 
     def fmi2SetReal(self, c, vr, n, values):
-        vrs, fmt, buf = self._plan(vr, n, values, "d")[:3]
-        self._call("fmi2SetReal", c.set_real, vrs, list(fmt.unpack_from(buf)))
-        return _OK
+        return self._write(c, vr, n, values, "d", "fmi2SetReal", c.set_real, None)
 
     def fmi2SetInteger(self, c, vr, n, values):
-        vrs, fmt, buf = self._plan(vr, n, values, "i")[:3]
-        self._call("fmi2SetInteger", c.set_integer, vrs, list(fmt.unpack_from(buf)))
-        return _OK
+        return self._write(c, vr, n, values, "i", "fmi2SetInteger", c.set_integer, None)
 
     def fmi2SetBoolean(self, c, vr, n, values):
-        vrs, fmt, buf = self._plan(vr, n, values, "i")[:3]
-        self._call("fmi2SetBoolean", c.set_boolean, vrs, [x != 0 for x in fmt.unpack_from(buf)])
-        return _OK
+        return self._write(c, vr, n, values, "i", "fmi2SetBoolean", c.set_boolean, bool)
 
     def fmi2DoStep(self, c, t, h, no_set_fmu_state_prior):
         if not self._call("fmi2DoStep", c.do_step, t, h):
             self._log(_DISCARD, "fmi2DoStep returned fmi2Discard")
             raise FMICallException("fmi2DoStep", _DISCARD)
         return _OK
+
+
+def _truth(x) -> int:
+    return 1 if x else 0  # PyObject_IsTrue, as pythonfmu reads a Boolean
+
+
+def _runs(vrs: list[int]) -> list[tuple[slice, int, int]]:
+    """Consecutive value references as (slice of the value list, first, end in vrs)."""
+    runs, a = [], 0
+    for k in range(1, len(vrs) + 1):
+        if k == len(vrs) or vrs[k] != vrs[k - 1] + 1:
+            runs.append((slice(vrs[a], vrs[k - 1] + 1), a, k))
+            a = k
+    return runs

@@ -312,9 +312,28 @@ def test_after_an_fmu_error_calls_are_refused_without_crashing():
 def test_other_python_exception_stays_fatal():
     with FmuRunner("Plant") as run:
         with pytest.raises(FMICallException) as exc:
-            run.slave.getReal([10**6])  # no such value reference: IndexError, not an FmuError
+            run.slave.getString([10**6])  # no such value reference: IndexError, not an FmuError
         run.failed = exc.value.status
         assert exc.value.status == 4 and "list index out of range" in run.messages[-1]
+
+
+def test_loader_serves_get_and_set_from_the_value_list():
+    """After initialisation the loader reads and writes the adapter's value list itself
+    (fmi2_loader.c, "fast variable access"): a bad value reference or type is then its own
+    fmi2Error (pythonfmu's path would raise in Python: fmi2Fatal) and the instance goes on."""
+    with FmuRunner("Plant") as run:
+        vr = run.vars["m_cmd_B[1]"].valueReference
+        run.slave.setReal([vr], [0.01])
+        assert run.slave.getReal([vr]) == [0.01]
+        for call, what in ((lambda: run.slave.getReal([10**6]), "value reference 1000000 does not exist"),
+                           (lambda: run.slave.setReal([10**6], [1.0]), "value reference 1000000 does not exist"),
+                           (lambda: run.slave.getInteger([vr]), f"value reference {vr} is not of this type")):
+            with pytest.raises(FMICallException) as exc:
+                call()
+            assert exc.value.status == 3 and what in run.messages[-1]
+        run.step(H)
+        assert run.get_vec("m_B")[0] == pytest.approx(0.01)
+        assert sys._adcs_fmu_values == {}  # the hand-over request was taken out again
 
 
 def test_reset_and_set_state_recover_after_an_error():

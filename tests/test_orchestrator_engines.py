@@ -148,6 +148,42 @@ def test_values_cross_the_binding_as_through_fmi(ssp):
         assert slave.getInteger([vr["seed"]]) == [7]
 
 
+def test_low_level_calls_read_the_handed_over_value_list_as_the_slave_would(ssp):
+    """After initialisation the adapter hands its value list to the binding (the protocol of
+    the native loader); the loop's calls on ctypes arrays then give what the slave's own
+    get/set methods give (the binding's path for a slave that hands nothing over)."""
+    import ctypes
+    with load_system(ssp) as system:
+        info = system.components["sensors"]
+        names = ("gnss_outage", "seed", "gyro_noise_deg_h", "mag_noise_nT")
+        vr = [info.variables[n].valueReference for n in names]
+        results = []
+        for hand_over in (True, False):
+            slave = InProcessSlave(info)
+            slave.instantiate(lambda status, text: None)
+            slave.setupExperiment(0.0)
+            slave.enterInitializationMode()
+            slave.exitInitializationMode()
+            assert slave.values is slave.slave.values
+            if not hand_over:
+                slave.values = None
+            c = slave.component
+            arrays = {t: ((ctypes.c_uint * len(v))(*v), (ct * len(v))(*x))
+                      for t, v, ct, x in (("b", vr[:1], ctypes.c_int, [1]), ("i", vr[1:2], ctypes.c_int, [7]),
+                                          ("r", vr[2:], ctypes.c_double, [2.0, 3.5]))}
+            for t, set_, get in (("b", slave.fmi2SetBoolean, slave.fmi2GetBoolean),
+                                 ("i", slave.fmi2SetInteger, slave.fmi2GetInteger),
+                                 ("r", slave.fmi2SetReal, slave.fmi2GetReal)):
+                v, x = arrays[t]
+                assert set_(c, v, len(v), x) == 0
+                out = (x._type_ * len(v))()
+                assert get(c, v, len(v), out) == 0
+                results.append(list(out))
+            stored = [slave.slave.values[i] for i in vr]
+            assert stored == [True, 7, 2.0, 3.5] and [type(x) for x in stored] == [bool, int, float, float]
+    assert results[:3] == results[3:] == [[1], [7], [2.0, 3.5]]
+
+
 def test_a_non_python_fmu_cannot_run_in_process(tmp_path):
     (tmp_path / "resources").mkdir()
     info = ComponentInfo("sensors", "resources/IdealSensors.fmu", tmp_path / "x.fmu", tmp_path, None)

@@ -10,6 +10,8 @@ definitions and a complete ModelStructure (pythonfmu's own omits InitialUnknowns
 from __future__ import annotations
 
 import math
+import sys
+import threading
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Slave
@@ -110,6 +112,15 @@ def model_description(interface: Interface, model_identifier: str, guid: str, da
     return root
 
 
+def _hand_over(values: list):
+    """Give the value list to our native loader if it asked for it in this thread
+    (fmus/native/fmi2_loader.c, "fast variable access"); any other host asks nothing."""
+    requests = getattr(sys, "_adcs_fmu_values", None)
+    me = threading.get_ident()
+    if requests is not None and requests.get(me) is False:
+        requests[me] = values
+
+
 class AdcsSlave(ModelCore, Fmi2Slave):
     """Base of the three FMU slaves. A subclass sets `interface` and `model_class` only
     (the model-core contract is in model_core.ModelCore)."""
@@ -150,6 +161,7 @@ class AdcsSlave(ModelCore, Fmi2Slave):
         except Exception as err:  # noqa: BLE001 - every error becomes an FMI status
             self._fail(err, "initialisation")
         self._init_outputs_stale = False
+        _hand_over(self.values)
 
     def _refresh_init_outputs(self):
         """Outputs read in initialisation mode are those of the parameters and inputs set so
@@ -176,6 +188,8 @@ class AdcsSlave(ModelCore, Fmi2Slave):
         return True
 
     # ---------------------------------------------------------------- fast variable access
+    # After initialisation our native loader serves these from the value list itself
+    # (_hand_over): get and set must stay plain indexing of self.values there.
     def get_real(self, vrs):
         if self._init_outputs_stale:
             self._refresh_init_outputs()
