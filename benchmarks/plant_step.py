@@ -9,7 +9,9 @@ wall time (`time.perf_counter`) and the process's CPU time (`time.process_time`)
 steadier of the two on a shared machine.
 
 `--root DIR` and `--fmu FILE` time another source tree or FMU (e.g. an earlier commit unpacked
-with `git archive`), for before/after comparisons in one session.
+with `git archive`), for before/after comparisons in one session. `--parts` adds the CPU cost of
+the step's parts at the defaults, each called alone (minimum over the runs: the parts are short
+enough that the minimum is the undisturbed cost).
 """
 from __future__ import annotations
 
@@ -64,6 +66,30 @@ def core_us(overrides: dict, steps: int, runs: int):
     return _timed(step, steps, runs)
 
 
+def parts_us(runs: int) -> dict:
+    """CPU µs per call of the step's parts at the defaults, after 20 steps (minimum of runs)."""
+    from fmus.plant import dynamics as dyn
+    from fmus.plant.interface import PLANT
+    from fmus.plant.model import PlantModel
+    params = {v.name: v.start for v in PLANT.of("parameter")}
+    inputs = _inputs({})
+    model = PlantModel(params, 0.0, inputs)
+    for _ in range(20):
+        model.step(model.t, H, inputs)
+    grid, y, e, m_tot = model.grid, model.y, model.e, (0.02, -0.01, -0.015)
+    tau = [1e-5, -1e-5, 2e-5][:model.n]
+    env_mid, env_end = grid.env(1), grid.env(2)
+    calls = {
+        "one RK4 sub-step (dynamics.rk4)": lambda: dyn.rk4(y, model.dt, model.cfg, tau, m_tot, e, env_mid, env_end),
+        "one interpolated stage environment (env)": lambda: grid.env(3),
+        "all outputs (outputs)": model.outputs,
+        "one environment grid point (_point)": lambda: grid._point(grid.k + 1, grid.p1.r, grid.p1.v),
+        "IGRF field_I alone": lambda: grid.field.field_I(grid.p1.r, grid.jd0),
+    }
+    n = 2000
+    return {name: min(_timed(call, n, 1)[1] for _ in range(runs)) for name, call in calls.items()}
+
+
 def fmu_us(fmu_file: Path, overrides: dict, steps: int, runs: int):
     from fmu_harness import FmuRunner
     from test_plant_support import flat
@@ -91,6 +117,7 @@ def main(argv=None) -> int:
     ap.add_argument("--root", type=Path, default=ROOT, help="source tree holding fmus/ (model core)")
     ap.add_argument("--fmu", type=Path, default=ROOT / "build" / "fmus" / "Plant.fmu")
     ap.add_argument("--no-fmu", action="store_true", help="model core only")
+    ap.add_argument("--parts", action="store_true", help="also time the step's parts alone")
     args = ap.parse_args(argv)
     sys.path[:0] = [str(args.root), str(ROOT / "tests")]
     print(f"µs per {H} s communication step, wall / CPU ({args.runs} runs x {args.steps} steps; "
@@ -100,6 +127,10 @@ def main(argv=None) -> int:
         core = core_us(overrides, args.steps, args.runs)
         fmu = (float("nan"),) * 2 if args.no_fmu else fmu_us(args.fmu, overrides, args.steps, args.runs)
         print(f"{name:44s} {core[0]:8.1f} /{core[1]:6.1f}  {fmu[0]:8.1f} /{fmu[1]:6.1f}")
+    if args.parts:
+        print(f"\nparts at the defaults, CPU µs per call (minimum of {args.runs} runs x 2000 calls)")
+        for name, us in parts_us(args.runs).items():
+            print(f"{name:44s} {us:8.2f}")
     return 0
 
 

@@ -40,13 +40,14 @@ ARCSEC = math.pi / (180.0 * 3600.0)
 
 def orbit_frame(r, v):
     """C_OI of seed 001's local orbital frame (x zenith, z orbit normal, y = z x x)."""
-    rn = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
-    x = (r[0] / rn, r[1] / rn, r[2] / rn)
-    h = (r[1] * v[2] - r[2] * v[1], r[2] * v[0] - r[0] * v[2], r[0] * v[1] - r[1] * v[0])
-    hn = math.sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2])
-    z = (h[0] / hn, h[1] / hn, h[2] / hn)
-    y = (z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0])
-    return (x, y, z)
+    rx, ry, rz = r
+    vx, vy, vz = v
+    rn = math.sqrt(rx * rx + ry * ry + rz * rz)
+    x1, x2, x3 = rx / rn, ry / rn, rz / rn
+    hx, hy, hz = ry * vz - rz * vy, rz * vx - rx * vz, rx * vy - ry * vx    # h = r x v
+    hn = math.sqrt(hx * hx + hy * hy + hz * hz)
+    z1, z2, z3 = hx / hn, hy / hn, hz / hn
+    return ((x1, x2, x3), (z2 * x3 - z3 * x2, z3 * x1 - z1 * x3, z1 * x2 - z2 * x1), (z1, z2, z3))
 
 
 def lvlh_frame(r, v):

@@ -28,9 +28,11 @@ and B = -grad Phi from eq. 3.33 (M&G's x_nm, y_nm, z_nm with C -> g', S -> h' an
     B_z = sum  (n-m+1) (g' V_n+1,m + h' W_n+1,m)
 
 No trigonometric function and no division by sin(theta): the recursion is regular at the poles.
-The coefficients of each V_nm, W_nm in B_x, B_y, B_z are gathered once per time segment into
-weight vectors (value at the segment start + rate), so one call is the recursion plus 12 dot
-products, exact in time (no coefficient caching).
+The coefficients of each V_nm, W_nm in B_x, B_y, B_z are gathered once per time segment into a
+6 x 2K weight matrix (rows: B_x, B_y, B_z at the segment start, then their rates; columns: the K
+V_nm, then the K W_nm), so one call is the recursion (plain floats: it is sequential) plus one
+numpy matrix-vector product (the 12 dot products, about 5 times faster than in the interpreter),
+exact in time (no coefficient caching).
 
 Frames: field_ecef works in the Earth-fixed frame (IGRF's geocentric frame = ITRS); field_I
 rotates r_I into it with frames.eci_to_ecef (precession + GMST) and rotates B back. That frame
@@ -51,7 +53,8 @@ from __future__ import annotations
 import math
 import numbers
 import os
-from operator import mul
+
+import numpy as np
 
 from . import frames, timescales
 
@@ -140,6 +143,12 @@ def _weights(g, h, degree: int):
     return tuple(tuple(lst) for lst in out)
 
 
+def _weight_matrix(start, rate):
+    """Rows B_x, B_y, B_z of the weights at the segment start, then of their rates, each over
+    (V_pk ..., W_pk ...), from two _weights() results."""
+    return np.array([w[i] + w[i + 1] for w in (start, rate) for i in (0, 2, 4)])
+
+
 def _moment(g, h):
     a3 = 1e-9 * REF_RADIUS ** 3
     return (a3 * g[(1, 1)], a3 * h[(1, 1)], a3 * g[(1, 0)])
@@ -175,8 +184,8 @@ class FieldModel:
 
     # ---------------------------------------------------------------- time
     def _segment_data(self, year: float):
-        """Per time segment of the table: (synthesis weights at the segment start, their rates
-        per year, dipole moment at the start, its rate, segment start year)."""
+        """Per time segment of the table: (synthesis weight matrix of the weights at the segment
+        start and their rates per year, dipole moment at the start, its rate, segment start year)."""
         k = _segment(year)
         seg = self._segments.get(k)
         if seg is None:
@@ -185,14 +194,14 @@ class FieldModel:
             h0 = {key: v[k] for key, v in H_NT.items()}
             gr = {key: (v[k + 1] - v[k]) / span for key, v in G_NT.items()}
             hr = {key: (v[k + 1] - v[k]) / span for key, v in H_NT.items()}
-            seg = (_weights(g0, h0, self.degree), _weights(gr, hr, self.degree),
+            seg = (_weight_matrix(_weights(g0, h0, self.degree), _weights(gr, hr, self.degree)),
                    _moment(g0, h0), _moment(gr, hr), EPOCHS[k])
             self._segments[k] = seg
         return seg
 
     def dipole_moment(self, decimal_year: float):
         """Earth-fixed dipole vector m = a^3 (g11, h11, g10) (T m^3) of the degree-1 field."""
-        _, _, m0, m1, t0 = self._segment_data(decimal_year)
+        _, m0, m1, t0 = self._segment_data(decimal_year)
         dt = decimal_year - t0
         return (m0[0] + dt * m1[0], m0[1] + dt * m1[1], m0[2] + dt * m1[2])
 
@@ -201,33 +210,30 @@ class FieldModel:
         """B (T) in the Earth-fixed frame at the Earth-fixed position r_ecef (m)."""
         if self.kind == 1:
             return dipole_field(self.dipole_moment(decimal_year), r_ecef)
-        w0, w1, _, _, t0 = self._segment_data(decimal_year)
+        weights, _, _, t0 = self._segment_data(decimal_year)
         x, y, z = r_ecef
         r2 = x * x + y * y + z * z
         k = REF_RADIUS / r2
         xa, ya, za, a2 = x * k, y * k, z * k, REF_RADIUS * k
         vs, ws = [], []
+        v_put, w_put = vs.append, ws.append
         vd, wd = REF_RADIUS / math.sqrt(r2), 0.0       # V_00, W_00
         for m, (c_mm, column) in enumerate(self._columns):
             if m:
                 vd, wd = c_mm * (xa * vd - ya * wd), c_mm * (xa * wd + ya * vd)
-            vs.append(vd)
-            ws.append(wd)
-            v1, w1_, v2, w2 = vd, wd, 0.0, 0.0
+            v_put(vd)
+            w_put(wd)
+            v1, w1, v2, w2 = vd, wd, 0.0, 0.0
             for c1, c2 in column:
-                v1, v2 = c1 * za * v1 - c2 * a2 * v2, v1
-                w1_, w2 = c1 * za * w1_ - c2 * a2 * w2, w1_
-                vs.append(v1)
-                ws.append(w1_)
+                f1, f2 = c1 * za, c2 * a2
+                v1, v2 = f1 * v1 - f2 * v2, v1
+                w1, w2 = f1 * w1 - f2 * w2, w1
+                v_put(v1)
+                w_put(w1)
+        vs += ws
+        bx, by, bz, rx, ry, rz = weights.dot(np.fromiter(vs, float, len(vs))).tolist()
         dt = decimal_year - t0
-        vx, wx, vy, wy, vz, wz = w0
-        rvx, rwx, rvy, rwy, rvz, rwz = w1
-        return (sum(map(mul, vx, vs)) + sum(map(mul, wx, ws))
-                + dt * (sum(map(mul, rvx, vs)) + sum(map(mul, rwx, ws))),
-                sum(map(mul, vy, vs)) + sum(map(mul, wy, ws))
-                + dt * (sum(map(mul, rvy, vs)) + sum(map(mul, rwy, ws))),
-                sum(map(mul, vz, vs)) + sum(map(mul, wz, ws))
-                + dt * (sum(map(mul, rvz, vs)) + sum(map(mul, rwz, ws))))
+        return (bx + dt * rx, by + dt * ry, bz + dt * rz)
 
     def field_I(self, r_I, jd_utc: float):
         """B (T) in the inertial frame at the inertial position r_I (m), UTC Julian date."""

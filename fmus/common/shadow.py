@@ -33,11 +33,18 @@ def illumination(r_I, r_sun_I) -> float:
     """Fraction (0..1) of the solar disc visible from the inertial position r_I (m)."""
     rx, ry, rz = r_I
     dx, dy, dz = r_sun_I[0] - rx, r_sun_I[1] - ry, r_sun_I[2] - rz
-    rn = math.sqrt(rx * rx + ry * ry + rz * rz)
-    dn = math.sqrt(dx * dx + dy * dy + dz * dz)
+    r2, d2 = rx * rx + ry * ry + rz * rz, dx * dx + dy * dy + dz * dz
+    rd = rx * dx + ry * dy + rz * dz
+    # Fast path, half of every orbit: facing the sun (r . d >= 0, so c >= 90 deg) it is full sun
+    # whenever a + b <= 90 deg, i.e. sin b <= cos a: R^2 |d|^2 <= |r|^2 (|d|^2 - R_SUN^2), here
+    # with a margin far above rounding so that the result is the one of the formulas below.
+    if rd >= 0.0 and R_EARTH * R_EARTH * d2 * (1.0 + 1e-9) <= r2 * (d2 - R_SUN * R_SUN):
+        return 1.0
+    rn = math.sqrt(r2)
+    dn = math.sqrt(d2)
     a = math.asin(R_SUN / dn)
     b = math.asin(min(1.0, R_EARTH / rn))
-    c = math.acos(max(-1.0, min(1.0, -(rx * dx + ry * dy + rz * dz) / (rn * dn))))
+    c = math.acos(max(-1.0, min(1.0, -rd / (rn * dn))))
     if c >= a + b:
         return 1.0
     if c <= b - a:

@@ -48,15 +48,19 @@ class Config:
         # diagonal J_B, J_p (principal body axes, wheels along them): the stages skip the zeros
         self.J_diag = not any(self.J[i] for i in (1, 2, 3, 5, 6, 7))
         self.Jp_diag = not any(self.Jpi[i] for i in (1, 2, 3, 5, 6, 7))
+        # for a diagonal J_B: u x J_B u = (K1 u_y u_z, K2 u_z u_x, K3 u_x u_y)
+        self.gg_diag = (self.J[8] - self.J[4], self.J[0] - self.J[8], self.J[4] - self.J[0])
         self.gg_on, self.aero_on = gg_on, aero_on
         self.cp_B = tuple(cp_B)
 
 
 def dcm_rows(q1, q2, q3, q4):
     """C(q) of seed 001 eq. 3 as nine floats (row-major)."""
-    return (q4 * q4 + q1 * q1 - q2 * q2 - q3 * q3, 2.0 * (q1 * q2 + q4 * q3), 2.0 * (q1 * q3 - q4 * q2),
-            2.0 * (q1 * q2 - q4 * q3), q4 * q4 - q1 * q1 + q2 * q2 - q3 * q3, 2.0 * (q2 * q3 + q4 * q1),
-            2.0 * (q1 * q3 + q4 * q2), 2.0 * (q2 * q3 - q4 * q1), q4 * q4 - q1 * q1 - q2 * q2 + q3 * q3)
+    xx, yy, zz, ww = q1 * q1, q2 * q2, q3 * q3, q4 * q4
+    xy, xz, yz, xw, yw, zw = q1 * q2, q1 * q3, q2 * q3, q4 * q1, q4 * q2, q4 * q3
+    return (ww + xx - yy - zz, 2.0 * (xy + zw), 2.0 * (xz - yw),
+            2.0 * (xy - zw), ww - xx + yy - zz, 2.0 * (yz + xw),
+            2.0 * (xz + yw), 2.0 * (yz - xw), ww - xx - yy + zz)
 
 
 def to_body(c, v):
@@ -113,11 +117,14 @@ def rk4(y, dt, p: Config, tau_w, m, e0, e1, e2):
     start, middle and end. The quaternion is renormalised afterwards. Returns the new state.
 
     The external torque is external_torque() written out in place (this loop is the plant's
-    hot path; tests/test_plant_dynamics.py checks that the two agree)."""
+    hot path; tests/test_plant_dynamics.py checks that the two agree). No comprehensions in
+    here: they would turn the loop's variables into closure cells (slower to read)."""
     q1, q2, q3, q4, H1, H2, H3 = y[:N_BASE]
     hs = y[N_BASE:]
+    nw = len(hs)
     wheels = p.wheels
     J0, J1, J2, J3, J4, J5, J6, J7, J8 = p.J
+    K1, K2, K3 = p.gg_diag
     I0, I1, I2, I3, I4, I5, I6, I7, I8 = p.Jpi
     J_diag, Jp_diag = p.J_diag, p.Jp_diag
     mx, my, mz = m
@@ -127,8 +134,9 @@ def rk4(y, dt, p: Config, tau_w, m, e0, e1, e2):
     # sum a_i h_i is linear in time: Hw + c Tw at the stage time c.
     Hwx = Hwy = Hwz = Twx = Twy = Twz = 0.0
     if visc:
-        dh = [0.0] * len(hs)
-        sh = [0.0] * len(hs)
+        dh = [0.0] * nw
+        sh = [0.0] * nw
+        stage_h = [0.0] * nw
     else:
         for (ax, ay, az, _, _), h, tau in zip(wheels, hs, tau_w):
             Hwx += ax * h
@@ -137,18 +145,19 @@ def rk4(y, dt, p: Config, tau_w, m, e0, e1, e2):
             Twx += ax * tau
             Twy += ay * tau
             Twz += az * tau
-    # d: the previous stage's derivative, with 2 q_dot in d1..d4 (the 1/2 goes into c)
+    # d: the previous stage's derivative, with 2 q_dot in d1..d4 (the 1/2 goes into ch)
     d1 = d2 = d3 = d4 = d5 = d6 = d7 = 0.0
     s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
     hh = 0.5 * dt
-    for c, wt, e in ((0.0, 1.0, e0), (hh, 2.0, e1), (hh, 2.0, e1), (dt, 1.0, e2)):
-        ch = 0.5 * c
+    for c, ch, wt, e in ((0.0, 0.0, 1.0, e0), (hh, 0.5 * hh, 2.0, e1), (hh, 0.5 * hh, 2.0, e1),
+                         (dt, hh, 1.0, e2)):
         a1, a2, a3, a4 = q1 + ch * d1, q2 + ch * d2, q3 + ch * d3, q4 + ch * d4
         G1, G2, G3 = H1 + c * d5, H2 + c * d6, H3 + c * d7
         if visc:
-            stage = [h + c * x for h, x in zip(hs, dh)]
             Hx = Hy = Hz = 0.0
-            for (ax, ay, az, _, _), h in zip(wheels, stage):
+            for i in range(nw):
+                ax, ay, az, _, _ = wheels[i]
+                h = stage_h[i] = hs[i] + c * dh[i]
                 Hx += ax * h
                 Hy += ay * h
                 Hz += az * h
@@ -162,34 +171,40 @@ def rk4(y, dt, p: Config, tau_w, m, e0, e1, e2):
             b2 = I3 * Gx + I4 * Gy + I5 * Gz
             b3 = I6 * Gx + I7 * Gy + I8 * Gz
         if visc:
-            for i, ((ax, ay, az, jw, cv), h) in enumerate(zip(wheels, stage)):
-                tau = tau_w[i] - cv * (h / jw - (ax * b1 + ay * b2 + az * b3)) if cv else tau_w[i]
+            for i in range(nw):
+                ax, ay, az, jw, cv = wheels[i]
+                tau = tau_w[i] - cv * (stage_h[i] / jw - (ax * b1 + ay * b2 + az * b3)) if cv else tau_w[i]
                 dh[i] = tau
                 sh[i] += wt * tau
-        # C(a), seed 001 eq. 3 (dcm_rows), from shared products
+        # C(a), seed 001 eq. 3 (dcm_rows), from shared products; the doubled ones (xy2 = 2 a1 a2
+        # ...) are exact, so c1 = xy2 + zw2 has the bits of 2 (xy + zw)
         xx, yy, zz, ww = a1 * a1, a2 * a2, a3 * a3, a4 * a4
-        xy, xz, xw, yz, yw, zw = a1 * a2, a1 * a3, a1 * a4, a2 * a3, a2 * a4, a3 * a4
+        t1, t2, t3 = 2.0 * a1, 2.0 * a2, 2.0 * a3
+        xy2, xz2, xw2, yz2, yw2, zw2 = t1 * a2, t1 * a3, t1 * a4, t2 * a3, t2 * a4, t3 * a4
         c0, c4, c8 = ww + xx - yy - zz, ww - xx + yy - zz, ww - xx - yy + zz
-        c1, c2, c3 = 2.0 * (xy + zw), 2.0 * (xz - yw), 2.0 * (xy - zw)
-        c5, c6, c7 = 2.0 * (yz + xw), 2.0 * (xz + yw), 2.0 * (yz - xw)
+        c1, c2, c3 = xy2 + zw2, xz2 - yw2, xy2 - zw2
+        c5, c6, c7 = yz2 + xw2, xz2 + yw2, yz2 - xw2
         ex, ey, ez, ux, uy, uz, fx, fy, fz = e
-        gx = gy = gz = 0.0
         if mag:
             Bx = c0 * ex + c1 * ey + c2 * ez
             By = c3 * ex + c4 * ey + c5 * ez
             Bz = c6 * ex + c7 * ey + c8 * ez
             gx, gy, gz = my * Bz - mz * By, mz * Bx - mx * Bz, mx * By - my * Bx
+        else:
+            gx = gy = gz = 0.0
         if gg:
             ux, uy, uz = c0 * ux + c1 * uy + c2 * uz, c3 * ux + c4 * uy + c5 * uz, c6 * ux + c7 * uy + c8 * uz
-            if J_diag:
-                jx, jy, jz = J0 * ux, J4 * uy, J8 * uz
+            if J_diag:  # gg_diag
+                gx += K1 * uy * uz
+                gy += K2 * uz * ux
+                gz += K3 * ux * uy
             else:
                 jx = J0 * ux + J1 * uy + J2 * uz
                 jy = J3 * ux + J4 * uy + J5 * uz
                 jz = J6 * ux + J7 * uy + J8 * uz
-            gx += uy * jz - uz * jy
-            gy += uz * jx - ux * jz
-            gz += ux * jy - uy * jx
+                gx += uy * jz - uz * jy
+                gy += uz * jx - ux * jz
+                gz += ux * jy - uy * jx
         if aero:
             fx, fy, fz = c0 * fx + c1 * fy + c2 * fz, c3 * fx + c4 * fy + c5 * fz, c6 * fx + c7 * fy + c8 * fz
             gx += py * fz - pz * fy
@@ -213,11 +228,14 @@ def rk4(y, dt, p: Config, tau_w, m, e0, e1, e2):
     kh = 0.5 * k
     q1, q2, q3, q4 = q1 + kh * s1, q2 + kh * s2, q3 + kh * s3, q4 + kh * s4
     n = math.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
+    out = [q1 / n, q2 / n, q3 / n, q4 / n, H1 + k * s5, H2 + k * s6, H3 + k * s7]
     if visc:
-        hs = [h + k * x for h, x in zip(hs, sh)]
+        for h, x in zip(hs, sh):
+            out.append(h + k * x)
     else:
-        hs = [h + dt * tau for h, tau in zip(hs, tau_w)]
-    return [q1 / n, q2 / n, q3 / n, q4 / n, H1 + k * s5, H2 + k * s6, H3 + k * s7, *hs]
+        for h, tau in zip(hs, tau_w):
+            out.append(h + dt * tau)
+    return out
 
 
 def initial_state(q, w, hs, p: Config):

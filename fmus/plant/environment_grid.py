@@ -111,14 +111,18 @@ class EnvironmentGrid:
         return (k * vx, k * vy, k * vz)
 
     def _coefficients(self):
-        """Hermite (r, v, g) and linear (B, r_sun, rho) coefficients of the current interval."""
+        """Hermite (r, v, g) and linear (B, r_sun, rho) coefficients of the current interval;
+        `torque_coef` flattens what env() reads (B_I start and change, g's cubics) into one tuple."""
         T, p0, p1 = self.T, self.p0, self.p1
         self.cr = _hermite(p0.r, p0.v, p1.r, p1.v, T)
         self.cv = _hermite(p0.v, p0.a, p1.v, p1.a, T)
         self.cg = _hermite(p0.g, p0.g_dot, p1.g, p1.g_dot, T)
-        self.dB = tuple(b - a for a, b in zip(p0.B, p1.B))
-        self.ds = tuple(b - a for a, b in zip(p0.r_sun, p1.r_sun))
+        (B0x, B0y, B0z), (B1x, B1y, B1z) = p0.B, p1.B
+        self.dB = (B1x - B0x, B1y - B0y, B1z - B0z)
+        (s0x, s0y, s0z), (s1x, s1y, s1z) = p0.r_sun, p1.r_sun
+        self.ds = (s1x - s0x, s1y - s0y, s1z - s0z)
         self.drho = p1.rho_k - p0.rho_k
+        self.torque_coef = (*p0.B, *self.dB, *self.cg[0], *self.cg[1], *self.cg[2])
 
     # ---------------------------------------------------------------- interpolation
     def env(self, j2: int):
@@ -128,16 +132,14 @@ class EnvironmentGrid:
         if j2 == self.m2:
             return self.p1.env
         u = j2 / self.m2
-        bx, by, bz = self.p0.B
-        dx, dy, dz = self.dB
-        (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = self.cg
+        bx, by, bz, dx, dy, dz, a0, a1, a2, a3, b0, b1, b2, b3, c0, c1, c2, c3 = self.torque_coef
+        gx = a0 + u * (a1 + u * (a2 + u * a3))
+        gy = b0 + u * (b1 + u * (b2 + u * b3))
+        gz = c0 + u * (c1 + u * (c2 + u * c3))
         if self.aero_k:
-            f = self._force(_horner(self.cr, u), _horner(self.cv, u), self.p0.rho_k + u * self.drho)
-        else:
-            f = _ZERO
-        return (bx + u * dx, by + u * dy, bz + u * dz,
-                a0 + u * (a1 + u * (a2 + u * a3)), b0 + u * (b1 + u * (b2 + u * b3)),
-                c0 + u * (c1 + u * (c2 + u * c3)), *f)
+            fx, fy, fz = self._force(_horner(self.cr, u), _horner(self.cv, u), self.p0.rho_k + u * self.drho)
+            return (bx + u * dx, by + u * dy, bz + u * dz, gx, gy, gz, fx, fy, fz)
+        return (bx + u * dx, by + u * dy, bz + u * dz, gx, gy, gz, 0.0, 0.0, 0.0)
 
     def state(self, j2: int):
         """(r, v, B_I, r_sun) at t_k + j2 T / (2m), j2 = 0 .. 2m (for the outputs)."""
@@ -145,10 +147,9 @@ class EnvironmentGrid:
             p = self.p0 if j2 == 0 else self.p1
             return p.r, p.v, p.B, p.r_sun
         u = j2 / self.m2
-        B0, dB, s0, ds = self.p0.B, self.dB, self.p0.r_sun, self.ds
+        (bx, by, bz), (dx, dy, dz), (sx, sy, sz), (ex, ey, ez) = self.p0.B, self.dB, self.p0.r_sun, self.ds
         return (_horner(self.cr, u), _horner(self.cv, u),
-                (B0[0] + u * dB[0], B0[1] + u * dB[1], B0[2] + u * dB[2]),
-                (s0[0] + u * ds[0], s0[1] + u * ds[1], s0[2] + u * ds[2]))
+                (bx + u * dx, by + u * dy, bz + u * dz), (sx + u * ex, sy + u * ey, sz + u * ez))
 
 
 def _hermite(x0, d0, x1, d1, T):

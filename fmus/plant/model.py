@@ -98,6 +98,7 @@ class PlantModel:
         self.N = 0                    # sub-steps done: t = t0 + N dt
         self.e = self.grid.p0.env     # the torques' environment at t
         self.n = n
+        self.pad = (0.0,) * (MAX_WHEELS - n)     # the unused wheels' outputs
         self.tau_avg = tuple(whl.motor_torque(inputs["tau_w_cmd"][i], inputs["wheel_failed"][i], self.tau_max[i],
                                               self.y[dyn.N_BASE + i], self.h_max[i], dt) for i in range(n))
         self.m_B = self._dipole(inputs["m_cmd_B"])
@@ -114,45 +115,57 @@ class PlantModel:
         self.m_B = m_B = self._dipole(inputs["m_cmd_B"])
         mr = self.m_res
         m_tot = (m_B[0] + mr[0], m_B[1] + mr[1], m_B[2] + mr[2])
-        cfg, n, grid, m = self.cfg, self.n, self.grid, self.m
+        cfg, n, grid, m, has_coulomb = self.cfg, self.n, self.grid, self.m, self.has_coulomb
         y, N, e = self.y, self.N, self.e
-        wheels = tuple(zip(range(dyn.N_BASE, dyn.N_BASE + n), inputs["tau_w_cmd"], inputs["wheel_failed"],
-                           self.tau_max, self.h_max))
-        tau = [whl.motor_torque(c, f, tm, y[k], hm, dt) for k, c, f, tm, hm in wheels]
+        cmd, failed = inputs["tau_w_cmd"], inputs["wheel_failed"]
+        tau = self._motor_torques(y, cmd, failed)
         # Without friction a rotor's momentum changes by its motor torque alone; when no limit is
         # reached within the step, motor_torque gives the same torque at every sub-step.
-        constant = not self.has_friction and all(abs(y[k] + n_sub * dt * x) < hm * (1.0 - 1e-9)
-                                                 for (k, _, _, _, hm), x in zip(wheels, tau))
+        constant = not self.has_friction and self._within_limits(y, tau, n_sub * dt)
         acc = [0.0] * n
+        tau_w = tau
         for _ in range(n_sub):
             j = N - grid.k * m
             if j == m:
                 grid.advance()
                 j = 0
-            if constant:
-                tau_w = tau
-            else:
-                tau = [whl.motor_torque(c, f, tm, y[k], hm, dt) for k, c, f, tm, hm in wheels]
-                acc = [a + x for a, x in zip(acc, tau)]
-                if self.has_coulomb:  # friction sign frozen at the sub-step's start
+            if not constant:
+                tau = self._motor_torques(y, cmd, failed)
+                for i in range(n):
+                    acc[i] += tau[i]
+                if has_coulomb:  # friction sign frozen at the sub-step's start
                     om0 = dyn.wheel_speeds(y, dyn.body_rate(y, cfg), cfg)
                     tau_w = [x + whl.coulomb_torque(o, x, c) for x, o, c in zip(tau, om0, self.coulomb)]
                 else:
                     tau_w = tau
-            e1, e2 = grid.env(2 * j + 1), grid.env(2 * j + 2)
-            y = dyn.rk4(y, dt, cfg, tau_w, m_tot, e, e1, e2)
+            e2 = grid.env(2 * j + 2)
+            y = dyn.rk4(y, dt, cfg, tau_w, m_tot, e, grid.env(2 * j + 1), e2)
             e = e2
             N += 1
-            if self.has_coulomb:
+            if has_coulomb:
                 self._stick(y, om0, tau)
         if not math.isfinite(sum(y)):  # diverged (e.g. a stiff friction or absurd rate): say so
             raise FmuError(f"parameter integrator_step = {dt!r} s is too large for this motion: the "
                            f"attitude integration diverged in the step from t = {t!r} s (reduce it, the "
                            "wheel friction wheel_viscous / wheel_coulomb or the initial rate w0_BI_B_rpm)")
         self.y, self.N, self.e = y, N, e
-        self.tau_avg = tuple(tau) if constant else tuple(a / n_sub for a in acc)
+        self.tau_avg = tuple(tau) if constant else tuple([a / n_sub for a in acc])
         self.t = self.t0 + N * dt
         return self.outputs()
+
+    def _motor_torques(self, y, cmd, failed):
+        """wheels.motor_torque of each wheel for the commands cmd at the state y."""
+        dt, law = self.dt, whl.motor_torque
+        return [law(c, f, tm, h, hm, dt)
+                for c, f, tm, h, hm in zip(cmd, failed, self.tau_max, y[dyn.N_BASE:], self.h_max)]
+
+    def _within_limits(self, y, tau, span):
+        """True when the torques tau, held for `span` seconds, keep every |h| below h_max."""
+        h_max = self.h_max
+        for i in range(self.n):
+            if not abs(y[dyn.N_BASE + i] + span * tau[i]) < h_max[i] * (1.0 - 1e-9):
+                return False
+        return True
 
     def _stick(self, y, om0, tau_m):
         """Stop the rotors that Coulomb friction brought to rest during the sub-step."""
@@ -163,43 +176,110 @@ class PlantModel:
 
     def _dipole(self, m_cmd):
         (x, y, z), (mx, my, mz) = m_cmd, self.mtq_max
-        return (max(-mx, min(mx, x)), max(-my, min(my, y)), max(-mz, min(mz, z)))
+        return (_clip(x, mx), _clip(y, my), _clip(z, mz))
 
     # ---------------------------------------------------------------- outputs
     def outputs(self) -> dict:
-        y, cfg, n = self.y, self.cfg, self.n
+        y, cfg, pad = self.y, self.cfg, self.pad
         r, v, B_I, r_sun = self.grid.state(2 * (self.N - self.grid.k * self.m))
         q = (y[0], y[1], y[2], y[3])
         w = dyn.body_rate(y, cfg)
         c = dyn.dcm_rows(*q)
         B_B = dyn.to_body(c, B_I)
-        pad = (0.0,) * (MAX_WHEELS - n)
-        # C_BO = C_BI C_OI^T: row i holds C_BI's row i in O axes; C_BL = C_BO C_LO^T
-        # relabels its columns (x_L = y_O, y_L = -z_O, z_L = -x_O)
-        x_O, y_O, z_O = frames.orbit_frame(r, v)
-        o = (*x_O, *y_O, *z_O)
-        bo = (*dyn.to_body(o, c[0:3]), *dyn.to_body(o, c[3:6]), *dyn.to_body(o, c[6:9]))
-        a1, a2, a3, b1, b2, b3, c1, c2, c3 = bo
-        C_BO = ((a1, a2, a3), (b1, b2, b3), (c1, c2, c3))
-        q_BO = rot.quat_from_dcm(C_BO)
-        zenith_B = dyn.to_body(c, x_O)
-        a = self.nadir_axis
+        # C_BO = C_BI C_OI^T (9 floats): row i holds C_BI's row i in O axes
+        C_OI = frames.orbit_frame(r, v)
+        bo = _times_transpose(c, C_OI)
+        q_BO = _quat_from_dcm(*bo)
+        # nadir angle of the axis a: nadir = -x_O, and x_O in B (z) is C_BO's first column
+        ax, ay, az = self.nadir_axis
+        zx, zy, zz = bo[0], bo[3], bo[6]
+        nx, ny, nz = ay * zz - az * zy, az * zx - ax * zz, ax * zy - ay * zx      # a x z
+        sx, sy, sz = r_sun[0] - r[0], r_sun[1] - r[1], r_sun[2] - r[2]
+        s = math.sqrt(sx * sx + sy * sy + sz * sz)
         m_B = self.m_B
         return {
             "q_BI": q, "w_BI_B": w, "r_I": r, "v_I": v, "B_B": B_B,
-            "sun_B": dyn.to_body(c, rot.unit(rot.sub(r_sun, r))), "illumination": shadow.illumination(r, r_sun),
+            "sun_B": dyn.to_body(c, (sx / s, sy / s, sz / s)), "illumination": shadow.illumination(r, r_sun),
             "w_wheel": (*dyn.wheel_speeds(y, w, cfg), *pad), "h_wheel": (*y[dyn.N_BASE:], *pad),
             "tau_wheel": self.tau_avg + pad,
             "m_B": m_B, "tau_mtq_B": rot.cross(m_B, B_B),
             "tau_dist_B": dyn.external_torque(c, self.e, self.m_res, cfg),
-            "H_I": dyn.to_inertial(c, y[4:7]), "E_kin": dyn.kinetic_energy(y, w, cfg),
-            "q_BO": q_BO, "euler123_BO": rot.euler_from_dcm(123, C_BO),
-            "w_BO_B": rot.sub(w, dyn.to_body(bo, _orbit_frame_rate(r, v, self.j2_on))),
+            "H_I": dyn.to_inertial(c, (y[4], y[5], y[6])), "E_kin": dyn.kinetic_energy(y, w, cfg),
+            "q_BO": q_BO, "euler123_BO": _euler123(*bo),
+            "w_BO_B": rot.sub(w, dyn.to_body(bo, _orbit_frame_rate(r, v, C_OI, self.j2_on))),
             "q_BL": rot.qpositive(rot.qmul(q_BO, _Q_OL)),
-            "euler121_BL": rot.euler_from_dcm(121, ((a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1))),
-            # nadir = -x_O
-            "nadir_angle": math.atan2(rot.norm(rot.cross(a, zenith_B)), -rot.dot(a, zenith_B)),
+            "euler121_BL": _euler121_BL(*bo),
+            "nadir_angle": math.atan2(math.sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zz)),
         }
+
+
+def _clip(x: float, limit: float) -> float:
+    """max(-limit, min(limit, x)), signed zeros included, without the builtins' call cost."""
+    x = x if x < limit else limit
+    return x if x > -limit else -limit
+
+
+def _quat_from_dcm(a1, a2, a3, b1, b2, b3, c1, c2, c3):
+    """rot.quat_from_dcm (Shepperd's method, eta >= 0) of the matrix with rows (a, b, c): the
+    same operations in the same order, so the same bits, without its generic branch selection
+    (a max() over a key function, half its cost)."""
+    tr = a1 + b2 + c3
+    k, big = 0, a1             # the first largest of (C_11, C_22, C_33, trace), as max() picks
+    if b2 > big:
+        k, big = 1, b2
+    if c3 > big:
+        k, big = 2, c3
+    if tr > big:
+        k = 3
+    if k == 3:
+        n = 0.5 * math.sqrt(max(0.0, 1.0 + tr))
+        f = 0.25 / n
+        q1, q2, q3, q4 = (b3 - c2) * f, (c1 - a3) * f, (a2 - b1) * f, n
+    elif k == 0:
+        e1 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * a1 - tr))
+        f = 0.25 / e1
+        q1, q2, q3, q4 = e1, (a2 + b1) * f, (a3 + c1) * f, (b3 - c2) * f
+    elif k == 1:
+        e2 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * b2 - tr))
+        f = 0.25 / e2
+        q1, q2, q3, q4 = (a2 + b1) * f, e2, (b3 + c2) * f, (c1 - a3) * f
+    else:
+        e3 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * c3 - tr))
+        f = 0.25 / e3
+        q1, q2, q3, q4 = (a3 + c1) * f, (b3 + c2) * f, e3, (a2 - b1) * f
+    n = math.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
+    q1, q2, q3, q4 = q1 / n, q2 / n, q3 / n, q4 / n
+    return (q1, q2, q3, q4) if q4 >= 0.0 else (-q1, -q2, -q3, -q4)
+
+
+def _euler123(a1, a2, a3, b1, b2, b3, c1, c2, c3):
+    """rot.euler_from_dcm(123, C) of the matrix with rows (a, b, c), written out for this
+    sequence: the same operations, so the same bits."""
+    s = math.hypot(c2, c3)
+    t2 = math.atan2(c1, s)
+    if s > 1e-15:
+        return (math.atan2(-c2, c3), t2, math.atan2(-b1, a1))
+    return (math.atan2(b3, b2), t2, 0.0)       # gimbal lock: t1 + t3 all in t1
+
+
+def _euler121_BL(a1, a2, a3, b1, b2, b3, c1, c2, c3):
+    """rot.euler_from_dcm(121, C_BL) from C_BO (rows a, b, c), written out as _euler123: LVLH
+    relabels the orbit frame (x_L = y_O, y_L = -z_O, z_L = -x_O), so C_BL = C_BO C_LO^T has the
+    rows (a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1)."""
+    s = math.hypot(a3, a1)
+    t2 = math.atan2(s, a2)
+    if s > 1e-15:
+        return (math.atan2(-a3, a1), t2, math.atan2(b2, c2))
+    return (math.atan2(-b1, -b3), t2, 0.0)
+
+
+def _times_transpose(c, f):
+    """C_BF = C_BI C_FI^T (9 floats, row-major) from C_BI (9 floats) and the rows of C_FI."""
+    c0, c1, c2, c3, c4, c5, c6, c7, c8 = c
+    (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = f
+    return (x0 * c0 + x1 * c1 + x2 * c2, y0 * c0 + y1 * c1 + y2 * c2, z0 * c0 + z1 * c1 + z2 * c2,
+            x0 * c3 + x1 * c4 + x2 * c5, y0 * c3 + y1 * c4 + y2 * c5, z0 * c3 + z1 * c4 + z2 * c5,
+            x0 * c6 + x1 * c7 + x2 * c8, y0 * c6 + y1 * c7 + y2 * c8, z0 * c6 + z1 * c7 + z2 * c8)
 
 
 def _whole_multiple(x: float, unit: float):
@@ -274,15 +354,15 @@ def _initial_attitude(p, r0, v0):
     return rot.qmul(q_BA, rot.quat_from_dcm(C_AI))
 
 
-def _orbit_frame_rate(r, v, j2_on):
-    """w_OI_O, the rate of seed 001's orbit frame (x = r/|r|, z = h/|h|) in O axes:
-    (|r| (a . z) / |h|, 0, |h| / |r|^2), with a the gravitational acceleration (J2 tilts the
-    orbit plane about x)."""
-    h = rot.cross(r, v)
-    hn = rot.norm(h)
-    rn = rot.norm(r)
-    acc = orbit.gravity_accel(r, j2_on)
-    return (rn * rot.dot(acc, h) / (hn * hn), 0.0, hn / (rn * rn))
+def _orbit_frame_rate(r, v, C_OI, j2_on):
+    """w_OI_O, the rate of seed 001's orbit frame C_OI = (x, y, z) (x = r/|r|, z = h/|h|) in O
+    axes: (|r| (a . z) / |h|, 0, |h| / |r|^2), with a the gravitational acceleration (J2 tilts
+    the orbit plane about x); from the frame, |h| = |r| (v . y) (y = z x x = (h x r) / (|h| |r|))."""
+    _, (yx, yy, yz), (zx, zy, zz) = C_OI
+    ax, ay, az = orbit.gravity_accel(r, j2_on)
+    rn = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    vy = v[0] * yx + v[1] * yy + v[2] * yz               # |h| / |r|
+    return ((ax * zx + ay * zy + az * zz) / vy, 0.0, vy / rn)
 
 
 def _inertia(J):
