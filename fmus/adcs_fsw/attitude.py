@@ -54,18 +54,27 @@ def _unit(v):
 
 def triad_frame(v1, v2):
     """C_S,F: rows s1 = v1/|v1|, s2 = unit(v1 x v2), s3 = s1 x s2 (components in v's frame F)."""
-    s1 = _unit(v1)
-    c = rot.cross(s1, v2)
-    n = rot.norm(c)
-    if n < MIN_CROSS * rot.norm(v2):
+    x1, y1, z1 = _unit(v1)
+    x2, y2, z2 = v2
+    cx, cy, cz = y1 * z2 - z1 * y2, z1 * x2 - x1 * z2, x1 * y2 - y1 * x2   # s1 x v2
+    n = math.sqrt(cx * cx + cy * cy + cz * cz)
+    if n < MIN_CROSS * math.sqrt(x2 * x2 + y2 * y2 + z2 * z2):
         raise ValueError("TRIAD: the two vectors are parallel (no attitude from them)")
-    s2 = (c[0] / n, c[1] / n, c[2] / n)
-    return (s1, s2, rot.cross(s1, s2))
+    cx, cy, cz = cx / n, cy / n, cz / n
+    return ((x1, y1, z1), (cx, cy, cz), (y1 * cz - z1 * cy, z1 * cx - x1 * cz, x1 * cy - y1 * cx))
 
 
 def triad(b1, b2, r1, r2):
     """C_BR with b_i = C_BR r_i; the pair (b1, r1) is reproduced exactly (the trusted one)."""
-    return rot.mm(rot.transpose(triad_frame(b1, b2)), triad_frame(r1, r2))
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = triad_frame(b1, b2)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = triad_frame(r1, r2)
+    # C_SB^T C_SR
+    return ((b00 * r00 + b10 * r10 + b20 * r20, b00 * r01 + b10 * r11 + b20 * r21,
+             b00 * r02 + b10 * r12 + b20 * r22),
+            (b01 * r00 + b11 * r10 + b21 * r20, b01 * r01 + b11 * r11 + b21 * r21,
+             b01 * r02 + b11 * r12 + b21 * r22),
+            (b02 * r00 + b12 * r10 + b22 * r20, b02 * r01 + b12 * r11 + b22 * r21,
+             b02 * r02 + b12 * r12 + b22 * r22))
 
 
 def davenport_k(b_list, r_list, weights):

@@ -60,60 +60,119 @@ def _diag3(x, name):
     return (v[0], 0.0, 0.0, 0.0, v[1], 0.0, 0.0, 0.0, v[2])
 
 
-def _mm(a, b):
-    """a @ b, flat 3x3."""
+def _propagated_blocks(lam, kst, a, b, d, qd):
+    """(A-, B-, D-) of P- = Phi~ P^ Phi~^T + Qd (eq. 17), Phi~ = [[Lambda, K*], [0, I]]:
+    G = Lambda B, B- = G + K* D, A- = Lambda A Lambda^T + G K*^T + K* B-^T (symmetric: the
+    upper triangle, mirrored), D- = D; then Qd's diagonals qd = (A's, B's, D's) are added.
+    Written out on flat 3x3s: function calls and tuples cost more than the arithmetic here."""
+    l0, l1, l2, l3, l4, l5, l6, l7, l8 = lam
+    k0, k1, k2, k3, k4, k5, k6, k7, k8 = kst
     a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
     b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
-    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
-            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
-            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
+    d0, d1, d2, d3, d4, d5, d6, d7, d8 = d
+    na0, na1, na2, nb0, nb1, nb2, nd0, nd1, nd2 = qd
+    # G = Lambda B
+    g0 = l0 * b0 + l1 * b3 + l2 * b6
+    g1 = l0 * b1 + l1 * b4 + l2 * b7
+    g2 = l0 * b2 + l1 * b5 + l2 * b8
+    g3 = l3 * b0 + l4 * b3 + l5 * b6
+    g4 = l3 * b1 + l4 * b4 + l5 * b7
+    g5 = l3 * b2 + l4 * b5 + l5 * b8
+    g6 = l6 * b0 + l7 * b3 + l8 * b6
+    g7 = l6 * b1 + l7 * b4 + l8 * b7
+    g8 = l6 * b2 + l7 * b5 + l8 * b8
+    # B- = G + K* D (before Qd)
+    m0 = g0 + (k0 * d0 + k1 * d3 + k2 * d6)
+    m1 = g1 + (k0 * d1 + k1 * d4 + k2 * d7)
+    m2 = g2 + (k0 * d2 + k1 * d5 + k2 * d8)
+    m3 = g3 + (k3 * d0 + k4 * d3 + k5 * d6)
+    m4 = g4 + (k3 * d1 + k4 * d4 + k5 * d7)
+    m5 = g5 + (k3 * d2 + k4 * d5 + k5 * d8)
+    m6 = g6 + (k6 * d0 + k7 * d3 + k8 * d6)
+    m7 = g7 + (k6 * d1 + k7 * d4 + k8 * d7)
+    m8 = g8 + (k6 * d2 + k7 * d5 + k8 * d8)
+    # C = Lambda A
+    c0 = l0 * a0 + l1 * a3 + l2 * a6
+    c1 = l0 * a1 + l1 * a4 + l2 * a7
+    c2 = l0 * a2 + l1 * a5 + l2 * a8
+    c3 = l3 * a0 + l4 * a3 + l5 * a6
+    c4 = l3 * a1 + l4 * a4 + l5 * a7
+    c5 = l3 * a2 + l4 * a5 + l5 * a8
+    c6 = l6 * a0 + l7 * a3 + l8 * a6
+    c7 = l6 * a1 + l7 * a4 + l8 * a7
+    c8 = l6 * a2 + l7 * a5 + l8 * a8
+    # A- = C Lambda^T + (G K*^T + K* B-^T)
+    x01 = (c0 * l3 + c1 * l4 + c2 * l5) + (g0 * k3 + g1 * k4 + g2 * k5 + k0 * m3 + k1 * m4 + k2 * m5)
+    x02 = (c0 * l6 + c1 * l7 + c2 * l8) + (g0 * k6 + g1 * k7 + g2 * k8 + k0 * m6 + k1 * m7 + k2 * m8)
+    x12 = (c3 * l6 + c4 * l7 + c5 * l8) + (g3 * k6 + g4 * k7 + g5 * k8 + k3 * m6 + k4 * m7 + k5 * m8)
+    a_new = ((c0 * l0 + c1 * l1 + c2 * l2) + (g0 * k0 + g1 * k1 + g2 * k2 + k0 * m0 + k1 * m1 + k2 * m2) + na0,
+             x01, x02, x01,
+             (c3 * l3 + c4 * l4 + c5 * l5) + (g3 * k3 + g4 * k4 + g5 * k5 + k3 * m3 + k4 * m4 + k5 * m5) + na1,
+             x12, x02, x12,
+             (c6 * l6 + c7 * l7 + c8 * l8) + (g6 * k6 + g7 * k7 + g8 * k8 + k6 * m6 + k7 * m7 + k8 * m8) + na2)
+    b_new = (m0 + nb0, m1, m2, m3, m4 + nb1, m5, m6, m7, m8 + nb2)
+    d_new = (d0 + nd0, d1, d2, d3, d4 + nd1, d5, d6, d7, d8 + nd2)
+    return a_new, b_new, d_new
 
 
-def _tm(a, b):
-    """a^T @ b, flat 3x3."""
+def _updated_blocks(a, b, d, r, bias, z1, z2, z3):
+    """The 3-dimensional update (eq. 20 reduced, module doc) on flat 3x3s, written out:
+    W = (A + R3)^-1 (symmetric, by cofactors), the corrections de = (W A)^T z, db = (W B)^T z,
+    and A+ = R3 W A, B+ = R3 W B, D+ = D - B^T W B (A+, D+ symmetrised).
+    Returns (de, bias + db, A+, B+, D+)."""
     a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
     b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
-    return (a0 * b0 + a3 * b3 + a6 * b6, a0 * b1 + a3 * b4 + a6 * b7, a0 * b2 + a3 * b5 + a6 * b8,
-            a1 * b0 + a4 * b3 + a7 * b6, a1 * b1 + a4 * b4 + a7 * b7, a1 * b2 + a4 * b5 + a7 * b8,
-            a2 * b0 + a5 * b3 + a8 * b6, a2 * b1 + a5 * b4 + a8 * b7, a2 * b2 + a5 * b5 + a8 * b8)
-
-
-def _sym_mt(a, b):
-    """Symmetric part of a @ b^T when it is known to be symmetric: upper triangle, mirrored."""
-    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
-    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
-    x01 = a0 * b3 + a1 * b4 + a2 * b5
-    x02 = a0 * b6 + a1 * b7 + a2 * b8
-    x12 = a3 * b6 + a4 * b7 + a5 * b8
-    return (a0 * b0 + a1 * b1 + a2 * b2, x01, x02,
-            x01, a3 * b3 + a4 * b4 + a5 * b5, x12,
-            x02, x12, a6 * b6 + a7 * b7 + a8 * b8)
-
-
-def _sym_gk(g, k, m):
-    """g @ k^T + k @ m^T, known symmetric: upper triangle, mirrored."""
-    g0, g1, g2, g3, g4, g5, g6, g7, g8 = g
-    k0, k1, k2, k3, k4, k5, k6, k7, k8 = k
-    m0, m1, m2, m3, m4, m5, m6, m7, m8 = m
-    x01 = g0 * k3 + g1 * k4 + g2 * k5 + k0 * m3 + k1 * m4 + k2 * m5
-    x02 = g0 * k6 + g1 * k7 + g2 * k8 + k0 * m6 + k1 * m7 + k2 * m8
-    x12 = g3 * k6 + g4 * k7 + g5 * k8 + k3 * m6 + k4 * m7 + k5 * m8
-    return (g0 * k0 + g1 * k1 + g2 * k2 + k0 * m0 + k1 * m1 + k2 * m2, x01, x02,
-            x01, g3 * k3 + g4 * k4 + g5 * k5 + k3 * m3 + k4 * m4 + k5 * m5, x12,
-            x02, x12, g6 * k6 + g7 * k7 + g8 * k8 + k6 * m6 + k7 * m7 + k8 * m8)
-
-
-def _inv_sym(s):
-    """Inverse of a symmetric positive-definite flat 3x3 by cofactors."""
-    s0, s1, s2, _, s4, s5, _, _, s8 = s
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = r
+    # W = (A + R3)^-1 (A + R3 symmetric positive definite)
+    s0, s1, s2, s4, s5, s8 = a0 + r0, a1 + r1, a2 + r2, a4 + r4, a5 + r5, a8 + r8
     c0 = s4 * s8 - s5 * s5
     c1 = s2 * s5 - s1 * s8
     c2 = s1 * s5 - s2 * s4
-    c4 = s0 * s8 - s2 * s2
-    c5 = s1 * s2 - s0 * s5
-    c8 = s0 * s4 - s1 * s1
     f = 1.0 / (s0 * c0 + s1 * c1 + s2 * c2)
-    return (c0 * f, c1 * f, c2 * f, c1 * f, c4 * f, c5 * f, c2 * f, c5 * f, c8 * f)
+    w0, w1, w2 = c0 * f, c1 * f, c2 * f
+    w4, w5, w8 = (s0 * s8 - s2 * s2) * f, (s1 * s2 - s0 * s5) * f, (s0 * s4 - s1 * s1) * f
+    # W A = (A W)^T and W B = (B^T W)^T, the gains transposed
+    wa0 = w0 * a0 + w1 * a3 + w2 * a6
+    wa1 = w0 * a1 + w1 * a4 + w2 * a7
+    wa2 = w0 * a2 + w1 * a5 + w2 * a8
+    wa3 = w1 * a0 + w4 * a3 + w5 * a6
+    wa4 = w1 * a1 + w4 * a4 + w5 * a7
+    wa5 = w1 * a2 + w4 * a5 + w5 * a8
+    wa6 = w2 * a0 + w5 * a3 + w8 * a6
+    wa7 = w2 * a1 + w5 * a4 + w8 * a7
+    wa8 = w2 * a2 + w5 * a5 + w8 * a8
+    wb0 = w0 * b0 + w1 * b3 + w2 * b6
+    wb1 = w0 * b1 + w1 * b4 + w2 * b7
+    wb2 = w0 * b2 + w1 * b5 + w2 * b8
+    wb3 = w1 * b0 + w4 * b3 + w5 * b6
+    wb4 = w1 * b1 + w4 * b4 + w5 * b7
+    wb5 = w1 * b2 + w4 * b5 + w5 * b8
+    wb6 = w2 * b0 + w5 * b3 + w8 * b6
+    wb7 = w2 * b1 + w5 * b4 + w8 * b7
+    wb8 = w2 * b2 + w5 * b5 + w8 * b8
+    de = (wa0 * z1 + wa3 * z2 + wa6 * z3, wa1 * z1 + wa4 * z2 + wa7 * z3, wa2 * z1 + wa5 * z2 + wa8 * z3)
+    bx, by, bz = bias
+    bias = (bx + wb0 * z1 + wb3 * z2 + wb6 * z3, by + wb1 * z1 + wb4 * z2 + wb7 * z3,
+            bz + wb2 * z1 + wb5 * z2 + wb8 * z3)
+    # A+ = R3 W A, symmetrised
+    x01 = 0.5 * ((r0 * wa1 + r1 * wa4 + r2 * wa7) + (r3 * wa0 + r4 * wa3 + r5 * wa6))
+    x02 = 0.5 * ((r0 * wa2 + r1 * wa5 + r2 * wa8) + (r6 * wa0 + r7 * wa3 + r8 * wa6))
+    x12 = 0.5 * ((r3 * wa2 + r4 * wa5 + r5 * wa8) + (r6 * wa1 + r7 * wa4 + r8 * wa7))
+    a_new = (r0 * wa0 + r1 * wa3 + r2 * wa6, x01, x02,
+             x01, r3 * wa1 + r4 * wa4 + r5 * wa7, x12,
+             x02, x12, r6 * wa2 + r7 * wa5 + r8 * wa8)
+    b_new = (r0 * wb0 + r1 * wb3 + r2 * wb6, r0 * wb1 + r1 * wb4 + r2 * wb7, r0 * wb2 + r1 * wb5 + r2 * wb8,
+             r3 * wb0 + r4 * wb3 + r5 * wb6, r3 * wb1 + r4 * wb4 + r5 * wb7, r3 * wb2 + r4 * wb5 + r5 * wb8,
+             r6 * wb0 + r7 * wb3 + r8 * wb6, r6 * wb1 + r7 * wb4 + r8 * wb7, r6 * wb2 + r7 * wb5 + r8 * wb8)
+    # D+ = D - B^T W B, symmetrised
+    d0, d1, d2, d3, d4, d5, d6, d7, d8 = d
+    x01 = 0.5 * ((d1 - (b0 * wb1 + b3 * wb4 + b6 * wb7)) + (d3 - (b1 * wb0 + b4 * wb3 + b7 * wb6)))
+    x02 = 0.5 * ((d2 - (b0 * wb2 + b3 * wb5 + b6 * wb8)) + (d6 - (b2 * wb0 + b5 * wb3 + b8 * wb6)))
+    x12 = 0.5 * ((d5 - (b1 * wb2 + b4 * wb5 + b7 * wb8)) + (d7 - (b2 * wb1 + b5 * wb4 + b8 * wb7)))
+    d_new = (d0 - (b0 * wb0 + b3 * wb3 + b6 * wb6), x01, x02,
+             x01, d4 - (b1 * wb1 + b4 * wb4 + b7 * wb7), x12,
+             x02, x12, d8 - (b2 * wb2 + b5 * wb5 + b8 * wb8))
+    return de, bias, a_new, b_new, d_new
 
 
 def _sym(a):
@@ -148,15 +207,17 @@ class Mekf:
         self._qb = (qb[0], qb[4], qb[8])
         self._R = _diag3(R, "R")
         self._w_meas = (0.0, 0.0, 0.0)
+        self._qd_dt = self._qd = None    # Qd is the same every step of a fixed dt
 
     # ------------------------------------------------------------------ propagation
     def propagate(self, w_meas, dt: float) -> None:
         """Advance q, b and P^r over dt with the gyro reading w_meas (rad/s) held (eqs. 10-19)."""
         if not dt > 0.0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
-        self._w_meas = (float(w_meas[0]), float(w_meas[1]), float(w_meas[2]))
+        mx, my, mz = float(w_meas[0]), float(w_meas[1]), float(w_meas[2])
+        self._w_meas = (mx, my, mz)
         bx, by, bz = self._b
-        wx, wy, wz = self._w_meas[0] - bx, self._w_meas[1] - by, self._w_meas[2] - bz
+        wx, wy, wz = mx - bx, my - by, mz - bz
         wn2 = wx * wx + wy * wy + wz * wz
         wn = math.sqrt(wn2)
         th = wn * dt
@@ -166,12 +227,12 @@ class Mekf:
         # increment phi = (k w, c); q- = phi (x) q^ = Phi_q(w) q^ (eq. 11)
         p1, p2, p3 = k * wx, k * wy, k * wz
         e1, e2, e3, eta = self._q
-        q = (c * e1 + eta * p1 - (p2 * e3 - p3 * e2),
-             c * e2 + eta * p2 - (p3 * e1 - p1 * e3),
-             c * e3 + eta * p3 - (p1 * e2 - p2 * e1),
-             c * eta - (p1 * e1 + p2 * e2 + p3 * e3))
-        n = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        self._q = (q[0] * n, q[1] * n, q[2] * n, q[3] * n)
+        q1 = c * e1 + eta * p1 - (p2 * e3 - p3 * e2)
+        q2 = c * e2 + eta * p2 - (p3 * e1 - p1 * e3)
+        q3 = c * e3 + eta * p3 - (p1 * e2 - p2 * e1)
+        q4 = c * eta - (p1 * e1 + p2 * e2 + p3 * e3)
+        n = 1.0 / math.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
+        self._q = (q1 * n, q2 * n, q3 * n, q4 * n)
         # Lambda = C(phi) = exp(-[w x] dt)
         cc = c * c
         lam = (cc + p1 * p1 - p2 * p2 - p3 * p3, 2.0 * (p1 * p2 + c * p3), 2.0 * (p1 * p3 - c * p2),
@@ -191,22 +252,17 @@ class Mekf:
                -0.5 * (bxy - az), -0.5 * (d0 + beta * wy * wy), -0.5 * (byz + ax),
                -0.5 * (bxz + ay), -0.5 * (byz - ax), -0.5 * (d0 + beta * wz * wz))
         # P- = Phi~ P^ Phi~^T + Qd (eq. 17), blockwise
-        g = _mm(lam, self._B)
-        m = _mm(kst, self._D)
-        m = tuple(x + y for x, y in zip(g, m))
-        a1 = _sym_mt(_mm(lam, self._A), lam)
-        a2 = _sym_gk(g, kst, m)
+        if dt != self._qd_dt:
+            self._qd_dt, self._qd = dt, self._noise(dt)
+        self._A, self._B, self._D = _propagated_blocks(lam, kst, self._A, self._B, self._D, self._qd)
+
+    def _noise(self, dt):
+        """Diagonals of Qd's blocks (module doc) for step dt: A's, B's, D's."""
         qq, qb = self._qq, self._qb
         dt2 = dt * dt
-        qa = tuple(qq[i] * dt + qb[i] * dt2 * dt / 12.0 for i in range(3))
-        qc = tuple(-0.25 * qb[i] * dt2 for i in range(3))
-        a = [x + y for x, y in zip(a1, a2)]
-        a[0] += qa[0]; a[4] += qa[1]; a[8] += qa[2]
-        m = list(m)
-        m[0] += qc[0]; m[4] += qc[1]; m[8] += qc[2]
-        dd = list(self._D)
-        dd[0] += qb[0] * dt; dd[4] += qb[1] * dt; dd[8] += qb[2] * dt
-        self._A, self._B, self._D = tuple(a), tuple(m), tuple(dd)
+        return (tuple(qq[i] * dt + qb[i] * dt2 * dt / 12.0 for i in range(3))
+                + tuple(-0.25 * qb[i] * dt2 for i in range(3))
+                + tuple(qb[i] * dt for i in range(3)))
 
     # ------------------------------------------------------------------ measurement update
     def update(self, q_meas, R=None) -> None:
@@ -221,30 +277,15 @@ class Mekf:
         if m4 * eta + m1 * e1 + m2 * e2 + m3 * e3 < 0.0:
             z1, z2, z3 = -z1, -z2, -z3
         r = self._R if R is None else _sym(tuple(float(x) for row in R for x in row))
-        a, b = self._A, self._B
-        w = _inv_sym(tuple(x + y for x, y in zip(a, r)))
-        wa = _mm(w, a)  # = (A W)^T, the attitude gain transposed
-        wb = _mm(w, b)  # = (B^T W)^T, the bias gain transposed
-        # de = (W A)^T z, db = (W B)^T z
-        d1 = wa[0] * z1 + wa[3] * z2 + wa[6] * z3
-        d2 = wa[1] * z1 + wa[4] * z2 + wa[7] * z3
-        d3 = wa[2] * z1 + wa[5] * z2 + wa[8] * z3
-        bx, by, bz = self._b
-        self._b = (bx + wb[0] * z1 + wb[3] * z2 + wb[6] * z3,
-                   by + wb[1] * z1 + wb[4] * z2 + wb[7] * z3,
-                   bz + wb[2] * z1 + wb[5] * z2 + wb[8] * z3)
+        (d1, d2, d3), self._b, self._A, self._B, self._D = _updated_blocks(
+            self._A, self._B, self._D, r, self._b, z1, z2, z3)
         # q^ = normalised (de, 1) (x) q- = q- + Xi(q-) de (eq. 12)
-        q = (e1 + eta * d1 + (e2 * d3 - e3 * d2),
-             e2 + eta * d2 + (e3 * d1 - e1 * d3),
-             e3 + eta * d3 + (e1 * d2 - e2 * d1),
-             eta - (e1 * d1 + e2 * d2 + e3 * d3))
-        n = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        self._q = (q[0] * n, q[1] * n, q[2] * n, q[3] * n)
-        d = self._D
-        bwb = _tm(b, wb)
-        self._A = _sym(_mm(r, wa))
-        self._B = _mm(r, wb)
-        self._D = _sym(tuple(x - y for x, y in zip(d, bwb)))
+        q1 = e1 + eta * d1 + (e2 * d3 - e3 * d2)
+        q2 = e2 + eta * d2 + (e3 * d1 - e1 * d3)
+        q3 = e3 + eta * d3 + (e1 * d2 - e2 * d1)
+        q4 = eta - (e1 * d1 + e2 * d2 + e3 * d3)
+        n = 1.0 / math.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
+        self._q = (q1 * n, q2 * n, q3 * n, q4 * n)
 
     # ------------------------------------------------------------------ outputs
     @property
@@ -283,4 +324,5 @@ class Mekf:
 
     def converged(self, sigma3_deg: float) -> bool:
         """True when the 3-sigma attitude uncertainty of every axis is below sigma3_deg."""
-        return 3.0 * math.sqrt(max(self.P_att_diag())) < math.radians(sigma3_deg)
+        a = self._A
+        return 3.0 * math.sqrt(max(4.0 * a[0], 4.0 * a[4], 4.0 * a[8])) < math.radians(sigma3_deg)

@@ -106,6 +106,8 @@ class FswModel:
         self.css_normals = tuple(tuple(n) for n in p["css_normals_B"])
         if not all(abs(rot.norm(n) - 1.0) < 1e-6 for n in self.css_normals):
             raise ParameterError("css_normals_B", p["css_normals_B"], "six unit vectors")
+        if self.css_normals == sun_sensing.CUBE_NORMALS:
+            self.css_normals = sun_sensing.CUBE_NORMALS   # sun_vector's fast path tests identity
         for name in ("mekf_R", "mekf_P0_q", "mekf_P0_b"):
             _check(p, name, pos, "> 0")
         for name in ("mekf_Q_q", "mekf_Q_b"):
@@ -248,19 +250,19 @@ class FswModel:
         (x, y, z), (vx, vy, vz) = self.r, self.v
         j2, g = self.onboard_j2, orbit.gravity_accel
         for _ in range(n):
-            a1 = g((x, y, z), j2)
-            v2x, v2y, v2z = vx + hd * a1[0], vy + hd * a1[1], vz + hd * a1[2]
-            a2 = g((x + hd * vx, y + hd * vy, z + hd * vz), j2)
-            v3x, v3y, v3z = vx + hd * a2[0], vy + hd * a2[1], vz + hd * a2[2]
-            a3 = g((x + hd * v2x, y + hd * v2y, z + hd * v2z), j2)
-            v4x, v4y, v4z = vx + dt * a3[0], vy + dt * a3[1], vz + dt * a3[2]
-            a4 = g((x + dt * v3x, y + dt * v3y, z + dt * v3z), j2)
+            a1x, a1y, a1z = g((x, y, z), j2)
+            v2x, v2y, v2z = vx + hd * a1x, vy + hd * a1y, vz + hd * a1z
+            a2x, a2y, a2z = g((x + hd * vx, y + hd * vy, z + hd * vz), j2)
+            v3x, v3y, v3z = vx + hd * a2x, vy + hd * a2y, vz + hd * a2z
+            a3x, a3y, a3z = g((x + hd * v2x, y + hd * v2y, z + hd * v2z), j2)
+            v4x, v4y, v4z = vx + dt * a3x, vy + dt * a3y, vz + dt * a3z
+            a4x, a4y, a4z = g((x + dt * v3x, y + dt * v3y, z + dt * v3z), j2)
             x += sd * (vx + 2.0 * (v2x + v3x) + v4x)
             y += sd * (vy + 2.0 * (v2y + v3y) + v4y)
             z += sd * (vz + 2.0 * (v2z + v3z) + v4z)
-            vx += sd * (a1[0] + 2.0 * (a2[0] + a3[0]) + a4[0])
-            vy += sd * (a1[1] + 2.0 * (a2[1] + a3[1]) + a4[1])
-            vz += sd * (a1[2] + 2.0 * (a2[2] + a3[2]) + a4[2])
+            vx += sd * (a1x + 2.0 * (a2x + a3x) + a4x)
+            vy += sd * (a1y + 2.0 * (a2y + a3y) + a4y)
+            vz += sd * (a1z + 2.0 * (a2z + a3z) + a4z)
         self.r, self.v, self.t_orbit = (x, y, z), (vx, vy, vz), tc
 
     def _field_I(self, k, jd):
@@ -317,11 +319,12 @@ class FswModel:
         if not self._take_fix(u, tc):
             self._propagate_orbit(tc)
         r, v = self.r, self.v
-        C_OI = frames.orbit_frame(r, v)
-        q_OI = rot.quat_from_dcm(C_OI)
+        q_OI = rot.quat_from_dcm(frames.orbit_frame(r, v))
         q_TI = q_OI if self.target == 0 else rot.quat_from_dcm(frames.lvlh_frame(r, v))
-        rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
-        w_OI_I = rot.scale(1.0 / rr, rot.cross(r, v))     # rate of O (and L) w.r.t. I
+        # rate of O (and L) w.r.t. I: (r x v) / |r|^2
+        (x, y, z), (vx, vy, vz) = r, v
+        f = 1.0 / (x * x + y * y + z * z)
+        w_OI_I = (f * (y * vz - z * vy), f * (z * vx - x * vz), f * (x * vy - y * vx))
         # 2. references
         B_I = self._field_I(k, self.jd0 + tc / SECONDS_PER_DAY)
         # 3. measurements and single-frame attitude
@@ -361,12 +364,17 @@ class FswModel:
             w_fd is None or max(abs(w_fd[0]), abs(w_fd[1]), abs(w_fd[2])) < thr)
         wheels, active = self._wheel_config(u["wheel_failed_tc"])
         q_att = mekf.q if mekf is not None else q_meas     # never a stale attitude
-        q_BT = qmul(q_att, qconj(q_TI)) if q_att is not None else None
+        q_BT = att_err = None
+        if q_att is not None:
+            q_BT = qmul(q_att, qconj(q_TI))
+            att_err = rot.euler_from_quat(123, q_BT)
         h_B, h_k = control.wheel_momentum(self.axes, self.wheel_J, u["tach_w_wheel"], self.n_w)
-        frac = 0.0
+        frac, h_max = 0.0, self.h_max
         for i in range(self.n_w):
             if active[i]:
-                frac = max(frac, abs(h_k[i]) / self.h_max[i])
+                f_i = abs(h_k[i]) / h_max[i]
+                if f_i > frac:
+                    frac = f_i
         converged = mekf is not None and mekf.converged(self.conv_deg)
         mode = self.logic.update(
             u["mode_request"], rates_low, converged, wheels,
@@ -430,7 +438,7 @@ class FswModel:
             w_BT = rot.sub(w_gyro, rot.rotate(q_att, w_OI_I))
             if mode == modes.NOMINAL:
                 alloc = self.alloc
-                torque = self.pid.command(rot.euler_from_quat(123, q_BT), w_BT, P,
+                torque = self.pid.command(att_err, w_BT, P,
                                           lambda x: alloc.saturates(x, active))
                 tau, _ = alloc.allocate(torque, active)
                 if self.dump_on and use_mtq and self.dumping.update(frac):
@@ -442,7 +450,7 @@ class FswModel:
         o = self._out
         if q_att is not None:
             o["q_BI_est"] = q_att
-            o["att_err_euler123"] = rot.euler_from_quat(123, q_BT)
+            o["att_err_euler123"] = att_err
         o["tau_w_cmd"] = tau
         o["m_cmd_B"] = m
         o["mode"] = mode

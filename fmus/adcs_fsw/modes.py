@@ -28,6 +28,8 @@ MODE_NAMES = ("STANDBY", "ACQUISITION", "NOMINAL", "TWO_AXIS")
 
 # Wheel configurations the model reports each cycle
 WHEELS_3AXIS, WHEELS_XY, WHEELS_NONE = 0, 1, 2
+# Faults of NOMINAL and TWO_AXIS, in the order of ModeLogic.update's arguments
+FAULTS = ("pointing", "wheel_saturation", "filter", "sensors")
 
 
 def cycles(persistence: float, period: float) -> int:
@@ -60,10 +62,10 @@ class ModeLogic:
         self.n_sep = cycles(separation_delay, period)
         self.rates_low = Persistence(cycles(acq_persistence, period))
         n_safe = cycles(safe_persistence, period)
-        self.faults = {name: Persistence(n_safe) for name in
-                       ("pointing", "wheel_saturation", "filter", "sensors")}
+        self.faults = tuple(Persistence(n_safe) for _ in FAULTS)   # in FAULTS order
         self.two_axis_pointing = Persistence(cycles(safe_persistence if two_axis_persistence is None
                                                     else two_axis_persistence, period))
+        self.faults_two_axis = (self.two_axis_pointing,) + self.faults[1:]
         self.cycles_in_mode = 0
         self.last_reason = "initial"
         self.last_faults: tuple[str, ...] = ()   # faults behind the latest transition
@@ -75,7 +77,7 @@ class ModeLogic:
             self.last_faults = faults
         self.cycles_in_mode = 0
         self.rates_low.reset()
-        for p in self.faults.values():
+        for p in self.faults:
             p.reset()
         self.two_axis_pointing.reset()
 
@@ -108,12 +110,10 @@ class ModeLogic:
         elif (NOMINAL if wheels == WHEELS_3AXIS else TWO_AXIS) != mode:
             self._enter(NOMINAL if wheels == WHEELS_3AXIS else TWO_AXIS, "wheel configuration changed")
         else:
-            f = dict(self.faults, pointing=self.two_axis_pointing) if mode == TWO_AXIS else self.faults
+            pointing, saturation, filter_, sensors = self.faults_two_axis if mode == TWO_AXIS else self.faults
             # update every counter on every cycle (no short-circuit)
-            fired = [name for name, cond in (("pointing", pointing_fault),
-                                             ("wheel_saturation", wheel_saturation),
-                                             ("filter", filter_fault),
-                                             ("sensors", sensor_fault))
-                     if f[name].update(cond)]
-            if fired:
-                self._enter(ACQUISITION, "persistent fault: " + ", ".join(fired), tuple(fired))
+            fired = (pointing.update(pointing_fault), saturation.update(wheel_saturation),
+                     filter_.update(filter_fault), sensors.update(sensor_fault))
+            if True in fired:
+                names = tuple(name for name, f in zip(FAULTS, fired) if f)
+                self._enter(ACQUISITION, "persistent fault: " + ", ".join(names), names)

@@ -19,6 +19,8 @@ Eclipse: the sum of the currents is below `min_current` (albedo is not modelled)
 """
 from __future__ import annotations
 
+import math
+
 from ..common import rotation as rot
 
 CUBE_NORMALS = ((1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
@@ -40,16 +42,19 @@ def sun_vector(css_I, normals=CUBE_NORMALS, min_current: float = 0.1):
     if sum(css_I) < min_current:
         return _INVALID
     if normals is CUBE_NORMALS or tuple(map(tuple, normals)) == CUBE_NORMALS:
-        i1, i2, i3, i4, i5, i6 = (c if c > 0.0 else 0.0 for c in css_I)
-        s = (i1 - i2, i3 - i4, i5 - i6)
+        i1, i2, i3, i4, i5, i6 = css_I
+        s = ((i1 if i1 > 0.0 else 0.0) - (i2 if i2 > 0.0 else 0.0),
+             (i3 if i3 > 0.0 else 0.0) - (i4 if i4 > 0.0 else 0.0),
+             (i5 if i5 > 0.0 else 0.0) - (i6 if i6 > 0.0 else 0.0))
     else:
         s = _least_squares(css_I, normals)
         if s is None:
             return _INVALID
-    n = rot.norm(s)
+    x, y, z = s
+    n = math.sqrt(x * x + y * y + z * z)
     if n == 0.0:
         return _INVALID
-    return (s[0] / n, s[1] / n, s[2] / n), True
+    return (x / n, y / n, z / n), True
 
 
 def _least_squares(css_I, normals):

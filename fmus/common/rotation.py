@@ -79,8 +79,14 @@ def mtv(m: Mat, v: Vec) -> Vec:
 
 def mm(a: Mat, b: Mat) -> Mat:
     """a @ b."""
-    return tuple(tuple(a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]
-                       for j in range(3)) for i in range(3))
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = b
+    return ((a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21,
+             a00 * b02 + a01 * b12 + a02 * b22),
+            (a10 * b00 + a11 * b10 + a12 * b20, a10 * b01 + a11 * b11 + a12 * b21,
+             a10 * b02 + a11 * b12 + a12 * b22),
+            (a20 * b00 + a21 * b10 + a22 * b20, a20 * b01 + a21 * b11 + a22 * b21,
+             a20 * b02 + a21 * b12 + a22 * b22))
 
 
 def transpose(m: Mat) -> Mat:
@@ -142,30 +148,48 @@ def dcm(q: Quat) -> Mat:
 
 def rotate(q: Quat, v: Vec) -> Vec:
     """dcm(q) @ v without forming the matrix: v_B from v_A for q = q_BA."""
-    return mv(dcm(q), v)
+    e1, e2, e3, n = q
+    x, y, z = v
+    return ((n * n + e1 * e1 - e2 * e2 - e3 * e3) * x + 2.0 * (e1 * e2 + n * e3) * y
+            + 2.0 * (e1 * e3 - n * e2) * z,
+            2.0 * (e1 * e2 - n * e3) * x + (n * n - e1 * e1 + e2 * e2 - e3 * e3) * y
+            + 2.0 * (e2 * e3 + n * e1) * z,
+            2.0 * (e1 * e3 + n * e2) * x + 2.0 * (e2 * e3 - n * e1) * y
+            + (n * n - e1 * e1 - e2 * e2 + e3 * e3) * z)
 
 
 def quat_from_dcm(c: Mat) -> Quat:
     """Inverse of dcm(), by Shepperd's method (numerically safe for every attitude)."""
-    tr = c[0][0] + c[1][1] + c[2][2]
-    k = max(range(4), key=lambda i: (c[0][0], c[1][1], c[2][2], tr)[i])
+    (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = c
+    tr = c00 + c11 + c22
+    # the largest of c00, c11, c22, tr (the first of equal ones) picks the component solved for
+    k, big = 0, c00
+    if c11 > big:
+        k, big = 1, c11
+    if c22 > big:
+        k, big = 2, c22
+    if tr > big:
+        k = 3
     if k == 3:
-        n = 0.5 * math.sqrt(max(0.0, 1.0 + tr))
-        f = 0.25 / n
-        q = ((c[1][2] - c[2][1]) * f, (c[2][0] - c[0][2]) * f, (c[0][1] - c[1][0]) * f, n)
+        q4 = 0.5 * math.sqrt(max(0.0, 1.0 + tr))
+        f = 0.25 / q4
+        q1, q2, q3 = (c12 - c21) * f, (c20 - c02) * f, (c01 - c10) * f
     elif k == 0:
-        e1 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * c[0][0] - tr))
-        f = 0.25 / e1
-        q = (e1, (c[0][1] + c[1][0]) * f, (c[0][2] + c[2][0]) * f, (c[1][2] - c[2][1]) * f)
+        q1 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * c00 - tr))
+        f = 0.25 / q1
+        q2, q3, q4 = (c01 + c10) * f, (c02 + c20) * f, (c12 - c21) * f
     elif k == 1:
-        e2 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * c[1][1] - tr))
-        f = 0.25 / e2
-        q = ((c[0][1] + c[1][0]) * f, e2, (c[1][2] + c[2][1]) * f, (c[2][0] - c[0][2]) * f)
+        q2 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * c11 - tr))
+        f = 0.25 / q2
+        q1, q3, q4 = (c01 + c10) * f, (c12 + c21) * f, (c20 - c02) * f
     else:
-        e3 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * c[2][2] - tr))
-        f = 0.25 / e3
-        q = ((c[0][2] + c[2][0]) * f, (c[1][2] + c[2][1]) * f, e3, (c[0][1] - c[1][0]) * f)
-    return qpositive(qnormalize(q))
+        q3 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * c22 - tr))
+        f = 0.25 / q3
+        q1, q2, q4 = (c02 + c20) * f, (c12 + c21) * f, (c01 - c10) * f
+    # qpositive(qnormalize(q)), written out
+    n = math.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
+    q1, q2, q3, q4 = q1 / n, q2 / n, q3 / n, q4 / n
+    return (q1, q2, q3, q4) if q4 >= 0.0 else (-q1, -q2, -q3, -q4)
 
 
 def quat_from_axis_angle(axis: Vec, angle: float) -> Quat:
@@ -210,6 +234,17 @@ def _axes(seq: int) -> tuple[int, int, int]:
     return seq // 100, (seq // 10) % 10, seq % 10
 
 
+def _euler_indices(seq: int):
+    """(Tait-Bryan?, a, b, c, sgn) for euler_from_dcm: a, b the first two axes (0-based); c the
+    third axis (Tait-Bryan) or the one not in the sequence (proper); sgn +1 for cyclic order."""
+    i, j, k = _axes(seq)
+    a, b = i - 1, j - 1
+    return i != k, a, b, (k - 1 if i != k else 3 - a - b), (1.0 if (b - a) % 3 == 1 else -1.0)
+
+
+_EULER_INDICES = {seq: _euler_indices(seq) for seq in EULER_SEQUENCES}   # per call: hot path
+
+
 def dcm_from_euler(seq: int, angles: Vec) -> Mat:
     """C = R_k(t3) R_j(t2) R_i(t1) for seq = ijk, angles (t1, t2, t3) in rad."""
     i, j, k = _axes(seq)
@@ -219,11 +254,8 @@ def dcm_from_euler(seq: int, angles: Vec) -> Mat:
 def euler_from_dcm(seq: int, c: Mat) -> Vec:
     """Inverse of dcm_from_euler. Angles t1, t3 in (-pi, pi]; t2 in [-pi/2, pi/2] for
     Tait-Bryan sequences, [0, pi] for proper ones. At the singularity t3 is set to 0."""
-    i, j, k = _axes(seq)
-    a, b = i - 1, j - 1
-    if i != k:  # Tait-Bryan, e.g. 1-2-3
-        kk = k - 1
-        sgn = 1.0 if (b - a) % 3 == 1 else -1.0  # +1 for cyclic (123, 231, 312)
+    tait_bryan, a, b, kk, sgn = _EULER_INDICES.get(seq) or _euler_indices(seq)  # the latter raises
+    if tait_bryan:  # e.g. 1-2-3; sgn = +1 for cyclic (123, 231, 312)
         c2 = math.hypot(c[kk][b], c[kk][kk])  # atan2 keeps t2 exact next to the singularity
         t2 = math.atan2(sgn * c[kk][a], c2)
         if c2 > 1e-15:
@@ -233,9 +265,8 @@ def euler_from_dcm(seq: int, c: Mat) -> Vec:
             t3 = 0.0
             t1 = math.atan2(sgn * c[b][kk], c[b][b])
         return (t1, t2, t3)
-    # proper, e.g. 1-2-1 or 3-1-3: the third axis index is the one not in the sequence
-    o = 3 - a - b
-    sgn = 1.0 if (b - a) % 3 == 1 else -1.0
+    # proper, e.g. 1-2-1 or 3-1-3: the third axis index o is the one not in the sequence
+    o = kk
     s2 = math.hypot(c[a][b], c[a][o])
     t2 = math.atan2(s2, c[a][a])
     if s2 > 1e-15:
