@@ -189,7 +189,9 @@ class PlantModel:
         # C_BO = C_BI C_OI^T (9 floats): row i holds C_BI's row i in O axes
         C_OI = frames.orbit_frame(r, v)
         bo = _times_transpose(c, C_OI)
-        q_BO = _quat_from_dcm(*bo)
+        a1, a2, a3, b1, b2, b3, c1, c2, c3 = bo
+        C_BO = ((a1, a2, a3), (b1, b2, b3), (c1, c2, c3))
+        q_BO = rot.quat_from_dcm(C_BO)
         # nadir angle of the axis a: nadir = -x_O, and x_O in B (z) is C_BO's first column
         ax, ay, az = self.nadir_axis
         zx, zy, zz = bo[0], bo[3], bo[6]
@@ -205,10 +207,11 @@ class PlantModel:
             "m_B": m_B, "tau_mtq_B": rot.cross(m_B, B_B),
             "tau_dist_B": dyn.external_torque(c, self.e, self.m_res, cfg),
             "H_I": dyn.to_inertial(c, (y[4], y[5], y[6])), "E_kin": dyn.kinetic_energy(y, w, cfg),
-            "q_BO": q_BO, "euler123_BO": _euler123(*bo),
+            "q_BO": q_BO, "euler123_BO": rot.euler_from_dcm(123, C_BO),
             "w_BO_B": rot.sub(w, dyn.to_body(bo, _orbit_frame_rate(r, v, C_OI, self.j2_on))),
             "q_BL": rot.qpositive(rot.qmul(q_BO, _Q_OL)),
-            "euler121_BL": _euler121_BL(*bo),
+            # C_BL = C_BO C_LO^T relabels the columns (x_L = y_O, y_L = -z_O, z_L = -x_O)
+            "euler121_BL": rot.euler_from_dcm(121, ((a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1))),
             "nadir_angle": math.atan2(math.sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zz)),
         }
 
@@ -217,60 +220,6 @@ def _clip(x: float, limit: float) -> float:
     """max(-limit, min(limit, x)), signed zeros included, without the builtins' call cost."""
     x = x if x < limit else limit
     return x if x > -limit else -limit
-
-
-def _quat_from_dcm(a1, a2, a3, b1, b2, b3, c1, c2, c3):
-    """rot.quat_from_dcm (Shepperd's method, eta >= 0) of the matrix with rows (a, b, c): the
-    same operations in the same order, so the same bits, without its generic branch selection
-    (a max() over a key function, half its cost)."""
-    tr = a1 + b2 + c3
-    k, big = 0, a1             # the first largest of (C_11, C_22, C_33, trace), as max() picks
-    if b2 > big:
-        k, big = 1, b2
-    if c3 > big:
-        k, big = 2, c3
-    if tr > big:
-        k = 3
-    if k == 3:
-        n = 0.5 * math.sqrt(max(0.0, 1.0 + tr))
-        f = 0.25 / n
-        q1, q2, q3, q4 = (b3 - c2) * f, (c1 - a3) * f, (a2 - b1) * f, n
-    elif k == 0:
-        e1 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * a1 - tr))
-        f = 0.25 / e1
-        q1, q2, q3, q4 = e1, (a2 + b1) * f, (a3 + c1) * f, (b3 - c2) * f
-    elif k == 1:
-        e2 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * b2 - tr))
-        f = 0.25 / e2
-        q1, q2, q3, q4 = (a2 + b1) * f, e2, (b3 + c2) * f, (c1 - a3) * f
-    else:
-        e3 = 0.5 * math.sqrt(max(0.0, 1.0 + 2.0 * c3 - tr))
-        f = 0.25 / e3
-        q1, q2, q3, q4 = (a3 + c1) * f, (b3 + c2) * f, e3, (a2 - b1) * f
-    n = math.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
-    q1, q2, q3, q4 = q1 / n, q2 / n, q3 / n, q4 / n
-    return (q1, q2, q3, q4) if q4 >= 0.0 else (-q1, -q2, -q3, -q4)
-
-
-def _euler123(a1, a2, a3, b1, b2, b3, c1, c2, c3):
-    """rot.euler_from_dcm(123, C) of the matrix with rows (a, b, c), written out for this
-    sequence: the same operations, so the same bits."""
-    s = math.hypot(c2, c3)
-    t2 = math.atan2(c1, s)
-    if s > 1e-15:
-        return (math.atan2(-c2, c3), t2, math.atan2(-b1, a1))
-    return (math.atan2(b3, b2), t2, 0.0)       # gimbal lock: t1 + t3 all in t1
-
-
-def _euler121_BL(a1, a2, a3, b1, b2, b3, c1, c2, c3):
-    """rot.euler_from_dcm(121, C_BL) from C_BO (rows a, b, c), written out as _euler123: LVLH
-    relabels the orbit frame (x_L = y_O, y_L = -z_O, z_L = -x_O), so C_BL = C_BO C_LO^T has the
-    rows (a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1)."""
-    s = math.hypot(a3, a1)
-    t2 = math.atan2(s, a2)
-    if s > 1e-15:
-        return (math.atan2(-a3, a1), t2, math.atan2(b2, c2))
-    return (math.atan2(-b1, -b3), t2, 0.0)
 
 
 def _times_transpose(c, f):
