@@ -118,3 +118,26 @@ def test_eclipse_repeat_period_with_j2_matches_seed_001():
     spacing = np.diff(sol.t_events[0])
     assert len(spacing) == 2
     assert spacing == pytest.approx([5825.0, 5825.0], abs=3.0)
+
+
+def test_full_sun_exactly_where_the_discs_do_not_overlap():
+    """The sunward fast path (no trigonometry) and the angle formulas agree with the geometry:
+    full sun exactly when the angle c between the Earth's and the sun's centres, seen from r,
+    is at least the sum of their angular radii a + b (computed here independently in numpy).
+    100 000 random LEO-to-GEO positions, sun at 1 AU in random directions."""
+    rng = np.random.default_rng(11)
+    n = 100_000
+    dirs = rng.standard_normal((n, 3))
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    r = dirs * rng.uniform(R_E + 200e3, 42_200e3, n)[:, None]
+    sun_dir = rng.standard_normal((n, 3))
+    r_sun = sun_dir / np.linalg.norm(sun_dir, axis=1)[:, None] * AU
+    d = r_sun - r
+    dn, rn = np.linalg.norm(d, axis=1), np.linalg.norm(r, axis=1)
+    c = np.arccos(np.clip(np.einsum("ij,ij->i", -r, d) / (rn * dn), -1.0, 1.0))
+    margin = c - (np.arcsin(sun.R_SUN / dn) + np.arcsin(R_E / rn))
+    got = np.array([shadow.illumination(tuple(p), tuple(s)) for p, s in zip(r.tolist(), r_sun.tolist())])
+    clear = np.abs(margin) > 1e-9                     # away from the rim, where rounding decides
+    assert clear.mean() > 0.999
+    assert np.array_equal(got[clear] == 1.0, margin[clear] > 0.0)
+    assert (got[margin > 1e-9] == 1.0).all() and (got[margin < -1e-9] < 1.0).all()
