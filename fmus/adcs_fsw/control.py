@@ -37,10 +37,10 @@ def clip_vector(v, limits):
     """v scaled by the largest factor <= 1 that puts every |v_i| within limits_i."""
     s = 1.0
     for x, lim in zip(v, limits):
-        ax = abs(x)
-        if ax > lim:
-            s = min(s, lim / ax)
-    return v if s == 1.0 else tuple(s * x for x in v)
+        ax = x if x >= 0.0 else -x
+        if ax > lim and lim / ax < s:
+            s = lim / ax
+    return v if s == 1.0 else tuple([s * x for x in v])
 
 
 def clip_axes(v, limits):
@@ -112,12 +112,12 @@ class DipoleIntegral:
 
 def dump_dipole(h_B, B, gain, m_max):
     """m = k (h x B) / |B|^2: its torque m x B = -k h_perp unloads the wheels."""
-    b2 = rot.dot(B, B)
+    (hx, hy, hz), (bx, by, bz) = h_B, B
+    b2 = bx * bx + by * by + bz * bz
     if b2 == 0.0:
         return ZERO3
-    c = rot.cross(h_B, B)
     k = gain / b2
-    return clip_vector((c[0] * k, c[1] * k, c[2] * k), m_max)
+    return clip_vector(((hy * bz - hz * by) * k, (hz * bx - hx * bz) * k, (hx * by - hy * bx) * k), m_max)
 
 
 class MomentumDumping:
@@ -167,13 +167,20 @@ class Pid:
         whether the actuators can deliver u (None: never saturated)."""
         old = self.integral
         lim = self.i_max
-        new = tuple(max(-lim, min(lim, old[j] + theta[j] * dt)) for j in range(3))
+        new = (_clamp(old[0] + theta[0] * dt, lim), _clamp(old[1] + theta[1] * dt, lim),
+               _clamp(old[2] + theta[2] * dt, lim))
         u = self._law(theta, w, new)
         if saturates is not None and saturates(u):
-            new = tuple(new[j] if abs(new[j]) < abs(old[j]) else old[j] for j in range(3))
+            new = tuple([n if abs(n) < abs(o) else o for n, o in zip(new, old)])
             u = self._law(theta, w, new)
         self.integral = new
         return u
+
+
+def _clamp(x: float, lim: float) -> float:
+    """max(-lim, min(lim, x)) without the builtins' call cost."""
+    x = x if x < lim else lim
+    return x if x > -lim else -lim
 
 
 class WheelAllocator:
@@ -186,6 +193,7 @@ class WheelAllocator:
         self.tmax = tuple(torque_max[:n_wheels])
         self.n, self.slots = n_wheels, n_slots
         self._cache: dict[tuple[bool, ...], tuple] = {}
+        self._last = (None, None, ())   # (u, active, raw(u, active))
 
     def rows(self, active: tuple[bool, ...]):
         """Rows of -pinv(A) for the active wheels (zero rows for the others), cached."""
@@ -209,15 +217,25 @@ class WheelAllocator:
         return int(np.linalg.matrix_rank(np.array([self.axes[k] for k in idx], dtype=float)))
 
     def raw(self, u, active):
-        return tuple(rot.dot(r, u) for r in self.rows(active))
+        """-pinv(A_active) u; the last result is kept, as allocate() usually asks for the u
+        that saturates() has just been asked about."""
+        if u is self._last[0] and active is self._last[1]:
+            return self._last[2]
+        ux, uy, uz = u
+        tau = tuple([r[0] * ux + r[1] * uy + r[2] * uz for r in self.rows(active)])
+        self._last = (u, active, tau)
+        return tau
 
     def saturates(self, u, active) -> bool:
-        return any(abs(t) > m for t, m in zip(self.raw(u, active), self.tmax))
+        for t, m in zip(self.raw(u, active), self.tmax):
+            if abs(t) > m:
+                return True
+        return False
 
     def allocate(self, u, active):
         """(tau for all slots, saturated flag)."""
         tau = self.raw(u, active)
-        saturated = any(abs(t) > m for t, m in zip(tau, self.tmax))
+        saturated = self.saturates(u, active)
         if saturated:
             tau = clip_vector(tau, self.tmax)
         return tuple(tau) + (0.0,) * (self.slots - self.n), saturated
