@@ -299,8 +299,11 @@ def acquisition_metrics(sig) -> dict:
     t5 = None
     if t_nom is not None:
         t5 = kpi.settle_time(t[after], err[after], 5.0)
+    t10_first = kpi.first_time(t, err < 10.0)
     return {"t_rates_low_s": kpi.settle_time(t, w, 1.0), "t_nominal_s": t_nom,
             "t_within_5deg_s": t5, "t_within_10deg_s": kpi.settle_time(t, err, 10.0),
+            "t_first_10deg_s": t10_first,
+            "max_error_after_first_10deg_deg": float(err[t >= t10_first].max()) if t10_first is not None else None,
             "switches": int(np.count_nonzero(np.diff(mode))), "final_mode": int(mode[-1]),
             "final_error_deg": float(err[-1]), "reached_s": float(t[-1])}
 
@@ -361,7 +364,8 @@ def validate_acquisition(reuse=False, runs=50, workers=2):
             f"{b['torque_for_2h_Nm'] * 1e6:.2f} uN.m", _margin_h(2.0, h["t_rates_low_s"]),
             h["t_rates_low_s"] is not None and h["t_rates_low_s"] <= 2.0 * 3600, held.command),
         Row("attitude within 10 deg, magnetic only (mode held)", "after about 8 h",
-            f"{_fmt(hours(h['t_within_10deg_s']), ' h')}", _margin_h(8.0, h["t_within_10deg_s"]),
+            f"{_fmt(hours(h['t_within_10deg_s']), ' h')} ({_first_10deg(h)})",
+            _margin_h(8.0, h["t_within_10deg_s"]),
             h["t_within_10deg_s"] is not None and h["t_within_10deg_s"] <= 8.0 * 3600, held.command),
         Row("automatic switch to NOMINAL (beyond the paper)", "NOMINAL only after the filter has converged",
             f"at {_fmt(hours(a['t_nominal_s']), ' h')}; {a['switches']} mode switch(es)",
@@ -386,6 +390,16 @@ def validate_acquisition(reuse=False, runs=50, workers=2):
     if camp:
         figs.append(_campaign_figure(camp))
     return rows, figs
+
+
+def _first_10deg(m) -> str:
+    """When the error first dipped below 10 deg (maybe in passing, while tumbling), the worst
+    error from then on and the error at the end."""
+    end = f"{m['final_error_deg']:.1f} deg at {m['reached_s'] / 3600:.1f} h"
+    if m["t_first_10deg_s"] is None:
+        return f"never below 10 deg; {end}"
+    return (f"first below 10 deg at {m['t_first_10deg_s'] / 3600:.2f} h, max "
+            f"{m['max_error_after_first_10deg_deg']:.1f} deg after that; {end}")
 
 
 def _margin_h(limit_h, t_s):
@@ -578,7 +592,10 @@ NOTES = {
                "paper has none) and off in the comparison run.",
     "acquisition": "From the 1-2-3 attitude (60, 30, 40) deg and 5 rpm about (1, -1, 1)/sqrt(3): "
                    "B-dot in eclipse, magnetic PD on TRIAD and the finite-difference rate in "
-                   "sunlight (seed eqs. 26-32), no wheels, no gyro in the control. Two runs: the "
+                   "sunlight (seed eqs. 26-32) until every rate is below 1 rpm, then (the MEKF "
+                   "running) the safe-mode pointing PD on the filter's attitude and the gyro, with the "
+                   "residual dipole estimated from the gyro and cancelled (fmus/adcs_fsw/README.md); "
+                   "no wheels. Two runs: the "
                    "mode held in ACQUISITION by telecommand for the paper's comparison, and the "
                    "automatic mode logic (NOMINAL once every rate is below 1 rpm for 300 s and the "
                    "MEKF has converged), stopped 600 s after the error has stayed below 5 deg in "
@@ -623,14 +640,19 @@ DISCUSSION = {
                    "tumble, tests/test_validation_acquisition.py). Suggested fix in the flight software: "
                    "judge `rates_low` by the bias-corrected gyro alone (its 50 deg/h bias is 1/400 of "
                    "1 rpm), or low-pass the finite-difference rate.\n\n"
-                   "**Magnetic-only pointing with the seed's gains does not reach 10 deg.** With the mode "
-                   "held in ACQUISITION (kp = 0.0008 N.m/rad, kd = 5 N.m.s/rad as printed, 5 deg dead "
-                   "zone) the error still wanders between 20 and 180 deg after 10 h, with either dipole "
-                   "projection (B x u/|B|^2, or the seed's B x u/|B|: both 36000 s runs measured the "
-                   "same). kd/kp = 6250 s: the derivative term dominates, so the law damps the rate but "
-                   "hardly steers the attitude. The paper's 8 h cannot be reproduced with these gains; "
-                   "the automatic mode logic does better by handing over to the wheels once the rates "
-                   "are low (the rows above).\n\n"
+                   "**Magnetic-only pointing reaches 10 deg only after 9.5 h or later.** The seed's law "
+                   "(kp = 0.0008 N.m/rad, kd = 5 N.m.s/rad as printed, with B-dot in every eclipse) never "
+                   "settled: after 10 h the body still turned at ~4 times the orbit rate relative to the "
+                   "orbit frame and the error wandered over 20-180 deg (B-dot damps the rate relative "
+                   "to the field, which turns at ~2n). The safe-mode pointing law damps the rate "
+                   "relative to the orbit frame to ~1e-4 rad/s, but a magnetic PD is stable in this "
+                   "field only with wn below the orbit rate (0.85 n here), and the residual dipole "
+                   "(4.5e-7 N.m, ten times kp x 1 rad) has to be cancelled to ~1 % (its estimate: within "
+                   "2 %). Measured, mode held, 10 h: the scenario's start 16.0 deg at 10 h (12.7 deg "
+                   "the lowest in the last 2 h), campaign draw 0 within 10 deg from 9.48 h (8.5 deg at "
+                   "10 h), draw 1 20.0 deg at 10 h: the seed's 8 h is not reached. Detumbling to 1 rpm "
+                   "takes 2.6-3.3 h (authority-limited, next paragraph); the automatic mode logic does "
+                   "better by handing over to the wheels once the rates are low (the rows above).\n\n"
                    "**Detumbling, 3.3 h against the paper's 2 h, is actuator-bound.** The first row's "
                    "budget: the dipole is saturated almost all the time (B-dot in eclipse and the PD in "
                    "sunlight both ask for far more than 0.07 A.m2 at these rates), most of the torque "

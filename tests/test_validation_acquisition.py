@@ -4,8 +4,12 @@ switch to NOMINAL once the rates have been low for acq_persistence (300 s) and t
 converged, exactly once, and then point within 5 deg; the run stops early (AcquisitionStop)
 300 s after the error has stayed below 5 deg. The 5 rpm detumbling and the 50-run campaign
 are `make validate`."""
+import math
+
+import numpy as np
+
 from orchestration.api import run_scenario
-from orchestration.validation import AcquisitionStop, acquisition_metrics
+from orchestration.validation import AcquisitionStop, _first_10deg, acquisition_metrics
 
 
 class FakeMaster:
@@ -47,3 +51,24 @@ def test_switches_to_nominal_once_and_points_within_5_deg(tmp_path):
     assert m["switches"] == 1 and m["final_mode"] == 2
     assert 300.0 <= m["t_nominal_s"] <= 400.0       # the 300 s persistence, the filter converged
     assert m["t_within_5deg_s"] is not None and m["t_within_5deg_s"] < 1000.0
+
+
+def test_metrics_report_the_first_dip_below_10_deg_and_the_worst_error_after_it():
+    """A 40 deg error dipping to 8 deg at t = 2, back to 30 deg, settling at 6 deg from t = 5:
+    first below 10 deg at 2, max 30 deg after that, within 10 deg (for good) from 5."""
+    err_deg = [40.0, 20.0, 8.0, 30.0, 12.0, 6.0, 6.0]
+    names = ["time", "fsw.mode"] + [f"plant.w_BI_B[{k}]" for k in (1, 2, 3)] + \
+        [f"plant.q_BO[{k}]" for k in (1, 2, 3, 4)]
+    sig = np.zeros(len(err_deg), dtype=[(n, float) for n in names])
+    sig["time"] = np.arange(len(err_deg))
+    sig["fsw.mode"] = 1
+    half = np.radians(err_deg) / 2.0
+    sig["plant.q_BO[1]"], sig["plant.q_BO[4]"] = np.sin(half), np.cos(half)
+    m = acquisition_metrics(sig)
+    assert m["t_first_10deg_s"] == 2.0 and m["t_within_10deg_s"] == 5.0
+    assert math.isclose(m["max_error_after_first_10deg_deg"], 30.0, rel_tol=1e-12)
+    assert _first_10deg(m) == "first below 10 deg at 0.00 h, max 30.0 deg after that; 6.0 deg at 0.0 h"
+    sig["plant.q_BO[1]"], sig["plant.q_BO[4]"] = np.sin(np.radians(20.0)), np.cos(np.radians(20.0))
+    m = acquisition_metrics(sig)
+    assert m["t_first_10deg_s"] is None and m["max_error_after_first_10deg_deg"] is None
+    assert _first_10deg(m) == "never below 10 deg; 40.0 deg at 0.0 h"

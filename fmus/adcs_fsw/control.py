@@ -12,6 +12,10 @@ Laws (equation numbers of seed 001):
   torque m x B is the part of u perpendicular to B, m = B x u / |B|^2 ((B x u) x B = |B|^2 u
   - (u.B) B). The seed prints m = B x u / |B| (its torque is |B| u_perp): kept as an option.
   Off inside a dead zone on the principal error angle (seed: 5 deg).
+- Safe-mode pointing (not in the seed): the same eq. 30 dipole on the quaternion error
+  theta = 2 sign(eta) eps (attitude_error) with small gains (wn below the orbit rate, see the
+  README), and the residual dipole estimated from the gyro (ResidualDipoleEstimator) and
+  cancelled.
 - Wheel PID, eq. 25: u_k = -kp theta_k - ki sum_{i<=k} theta_i dt - kd w_k, with
   conditional-integration anti-windup and a clamped integral.
 - Momentum dumping (not in the seed): m = k (h x B) / |B|^2 gives m x B = -k h_perp, a torque
@@ -89,6 +93,76 @@ def mag_pd_dipole(theta, error_angle, w, B, kp, kd, deadzone, projection, m_max,
 
 
 _NO_LIMIT = (math.inf,) * 3
+
+
+def attitude_error(q):
+    """theta = 2 sign(eta) eps of the error quaternion q: the rotation vector to first order
+    and, unlike Euler angles, continuous up to 180 deg (the PD of Lovera and Astolfi)."""
+    s = 2.0 if q[3] >= 0.0 else -2.0
+    return (s * q[0], s * q[1], s * q[2])
+
+
+class ResidualDipoleEstimator:
+    """Least squares of the spacecraft's residual dipole m_res (constant in body axes) from the
+    gyro. Over a block of n cycles Euler's equation (seed eq. 7, wheels not driven in
+    ACQUISITION) integrates to
+        J (w_end - w_start) - sum_i (m_i x B_i - w_i x (J w_i + h_i)) P = m_res x S,  S = sum_i B_i P
+    (m_i, B_i, h_i: dipole commanded, field measured and wheel momentum on cycle i, held to the
+    next), i.e. y = -[S x] m_res, whose normal equations accumulate M += |S|^2 I - S S^T and
+    c += S x y, both first multiplied by `forget` per block (old blocks fade). A block with a
+    rate component above `rate_max` is dropped: there the gyroscopic term and a gyro-bias
+    estimate still converging outweigh the residual torque (5e-7 N.m). The part of m_res along
+    a field direction that never turns is unobservable and harmless; a small ridge keeps it at
+    zero. A block of 60 s makes the gyro's endpoint noise (5 deg/h) 1/14 of the residual
+    torque's impulse."""
+
+    def __init__(self, J, period, block_cycles, min_blocks, forget, rate_max):
+        self.J, self.P, self.n, self.min_blocks, self.forget = J, period, block_cycles, min_blocks, forget
+        self.rate_max = rate_max
+        self.M = [[0.0] * 3 for _ in range(3)]
+        self.c = [0.0] * 3
+        self.blocks = 0
+        self.estimate = ZERO3
+        self.reset()
+
+    def reset(self):
+        """Start a new block on the next sample (the rate history was interrupted)."""
+        self.w0 = None
+        self.count = 0
+        self.tau = self.S = ZERO3
+        self.calm = True
+
+    def update(self, w, m, B, h):
+        """w: rate measured this cycle; m, B, h: dipole commanded, field measured and wheel
+        momentum (body axes) this cycle."""
+        if self.w0 is not None and self.count == self.n:
+            if self.calm:
+                self._accumulate(rot.sub(rot.mv(self.J, rot.sub(w, self.w0)), self.tau), self.S)
+            self.w0 = None
+        if self.w0 is None:
+            self.w0, self.count, self.tau, self.S, self.calm = w, 0, ZERO3, ZERO3, True
+        self.calm = self.calm and max(abs(w[0]), abs(w[1]), abs(w[2])) <= self.rate_max
+        P = self.P
+        g = rot.sub(rot.cross(m, B), rot.cross(w, rot.add(rot.mv(self.J, w), h)))
+        self.tau = (self.tau[0] + g[0] * P, self.tau[1] + g[1] * P, self.tau[2] + g[2] * P)
+        self.S = (self.S[0] + B[0] * P, self.S[1] + B[1] * P, self.S[2] + B[2] * P)
+        self.count += 1
+        return self.estimate
+
+    def _accumulate(self, y, S):
+        s2 = rot.dot(S, S)
+        M, c, f = self.M, self.c, self.forget
+        for i in range(3):
+            for j in range(3):
+                M[i][j] = f * M[i][j] + (s2 if i == j else 0.0) - S[i] * S[j]
+        sy = rot.cross(S, y)
+        for i in range(3):
+            c[i] = f * c[i] + sy[i]
+        self.blocks += 1
+        if self.blocks >= self.min_blocks:
+            ridge = 1e-4 * (M[0][0] + M[1][1] + M[2][2]) / 3.0
+            A = tuple(tuple(M[i][j] + (ridge if i == j else 0.0) for j in range(3)) for i in range(3))
+            self.estimate = rot.mv(rot.inv3(A), tuple(c))
 
 
 class DipoleIntegral:

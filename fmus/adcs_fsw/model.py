@@ -17,7 +17,9 @@ Per cycle at t_k = t0 + k fsw_period (integer k; commands are held between cycle
     when the sun is valid (no update in eclipse);
  6. control of the mode: STANDBY none; ACQUISITION magnetic PD on the TRIAD attitude w.r.t.
     the target frame with the finite-difference rate (eqs. 26-30) in sunlight, B-dot
-    (eqs. 31-32) otherwise; NOMINAL wheel PID (eq. 25) with momentum dumping; TWO_AXIS the
+    (eqs. 31-32) otherwise, and once the MEKF runs (`acq_point_mekf`) the safe-mode pointing
+    PD on its attitude and the gyro, in sunlight and eclipse, with the residual dipole
+    estimated and cancelled (control.ResidualDipoleEstimator); NOMINAL wheel PID (eq. 25) with momentum dumping; TWO_AXIS the
     wheels on x and y with magnetic help on z (two_axis.magnetic_assist_dipole), or, without
     magnetorquers, the slew planner of two_axis.py.
 """
@@ -46,6 +48,13 @@ _E_X, _E_Y = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
 # Cycles one doStep may run (10 to 30 s of computing): beyond, the host asked for an absurd
 # step (h = 1e300) and gets an error instead of a hang.
 MAX_CYCLES_PER_STEP = 100_000
+# residual-dipole estimator: 60 s blocks, those with a rate above 0.01 rad/s (~9 times the
+# orbit rate) dropped, an estimate once 10 blocks are in, old blocks forgotten with a time
+# constant of 100 blocks (about one orbit)
+MRES_BLOCK_S = 60.0
+MRES_RATE_MAX = 0.01
+MRES_MIN_BLOCKS = 10
+MRES_FORGET = 0.99
 
 
 def _check(params, name, ok, valid):
@@ -135,6 +144,13 @@ class FswModel:
         self.ecl_rate = _check(p, "acq_eclipse_bdot_rpm", nonneg, ">= 0 rpm (0: B-dot throughout)") * RPM
         self.ecl_bdot = True
         self.ecl_mekf_pd = bool(p["acq_eclipse_mekf_pd"])
+        # pointing once the MEKF runs: gyro-aided PD in sunlight and eclipse, its own gains
+        self.point_mekf = bool(p["acq_point_mekf"])
+        self.point_kp = _check(p, "acq_point_kp", nonneg, ">= 0 (a gain)")
+        self.point_kd = _check(p, "acq_point_kd", nonneg, ">= 0 (a gain)")
+        self.mres = (control.ResidualDipoleEstimator(J, P, max(1, round(MRES_BLOCK_S / P)), MRES_MIN_BLOCKS,
+                                                     MRES_FORGET, MRES_RATE_MAX)
+                     if p["acq_mres_estimate"] else None)
         self.dipole_int = control.DipoleIntegral(_check(p, "mag_ki_dipole", nonneg, ">= 0 1/s (a gain)"),
                                                  tuple(0.5 * x for x in self.m_max))
         self.alloc = control.WheelAllocator(axes, p["wheel_torque_max"], nw, MAX_WHEELS)
@@ -399,6 +415,7 @@ class FswModel:
         # 6. control
         tau, m = (0.0,) * MAX_WHEELS, ZERO3
         w_est = w_gyro
+        mres_fed = False
         if mode == modes.ACQUISITION and use_mtq:
             if w_fd is not None and self.bdot_rate > 0.0:
                 w_max = max(abs(w_fd[0]), abs(w_fd[1]), abs(w_fd[2]))
@@ -409,7 +426,16 @@ class FswModel:
             if q_meas is None and self.ecl_rate > 0.0:
                 w_max = max(abs(w_gyro[0]), abs(w_gyro[1]), abs(w_gyro[2]))
                 self.ecl_bdot = w_max > (self.ecl_rate if self.ecl_bdot else 2.0 * self.ecl_rate)
-            if q_meas is not None and not self.acq_bdot:
+            if self.point_mekf and mekf is not None:
+                if self.mres is not None:
+                    bias_m = rot.sub(bias_m, self.mres.estimate)
+                m, m_pd = self._mekf_mag_pd(control.attitude_error(q_BT), q_BT, w_gyro, w_OI_I, B_B,
+                                            self.point_kp, self.point_kd, bias_m)
+                self.dipole_int.update(m_pd, P)
+                if self.mres is not None:   # it estimates what the calibration leaves over
+                    self.mres.update(w_gyro, rot.sub(m, self.m_comp), B_B, h_B)
+                    mres_fed = True
+            elif q_meas is not None and not self.acq_bdot:
                 q_BT_meas = qmul(q_meas, qconj(q_TI))
                 w_BO = w_fd if w_fd is not None else ZERO3
                 m, m_pd = control.mag_pd_dipole(rot.euler_from_quat(123, q_BT_meas),
@@ -422,12 +448,8 @@ class FswModel:
             elif q_meas is None and not self.ecl_bdot:
                 # eclipse at low rates: keep the attitude instead of B-dot's spin-up to ~2n
                 if self.ecl_mekf_pd and mekf is not None:
-                    w_BT = rot.sub(w_gyro, rot.rotate(mekf.q, w_OI_I))
-                    m, _ = control.mag_pd_dipole(rot.euler_from_quat(123, q_BT),
-                                                 rot.rotation_angle(q_BT), w_BT, B_B,
-                                                 self.mag_kp, self.mag_kd, self.deadzone,
-                                                 self.projection, self.m_max, self.clip_axes,
-                                                 bias_m)
+                    m, _ = self._mekf_mag_pd(rot.euler_from_quat(123, q_BT), q_BT, w_gyro, w_OI_I, B_B,
+                                             self.mag_kp, self.mag_kd, bias_m)
                 else:
                     m = control.clip_axes(bias_m, self.m_max)
             elif self.B_prev is not None:
@@ -445,6 +467,8 @@ class FswModel:
                     m = control.dump_dipole(h_B, B_B, self.dump_gain, self.m_max)
             else:
                 tau, m = self._two_axis(tc, q_BT, w_BT, B_B if use_mtq else None, active, h_k)
+        if self.mres is not None and not mres_fed:
+            self.mres.reset()          # a block must not span cycles it did not see
         self.B_prev = B_B if mag_valid else None
         # 7. outputs
         o = self._out
@@ -463,6 +487,14 @@ class FswModel:
         o["sun_valid"] = sun_valid
         o["eclipse"] = ecl
         o["filter_converged"] = converged
+
+    def _mekf_mag_pd(self, theta, q_BT, w_gyro, w_OI_I, B_B, kp, kd, bias_m):
+        """Magnetic PD (eq. 30) on the attitude error theta from the MEKF's q_BT and the gyro
+        rate relative to the target frame: (m, unclipped PD dipole)."""
+        w_BT = rot.sub(w_gyro, rot.rotate(self.mekf.q, w_OI_I))
+        return control.mag_pd_dipole(theta, rot.rotation_angle(q_BT), w_BT, B_B,
+                                     kp, kd, self.deadzone, self.projection, self.m_max, self.clip_axes,
+                                     bias_m)
 
     def _two_axis(self, tc, q_BT, w_BT, B_B, active, h_k):
         """Wheel torques and dipole of TWO_AXIS (B_B None: no usable magnetorquer).
