@@ -360,7 +360,8 @@ def validate_acquisition(reuse=False, runs=50, workers=2):
         Row("rates below 1 rpm (each axis), magnetic only", "after about 2 h",
             f"{_fmt(hours(h['t_rates_low_s']), ' h')}: a dipole component at its 0.07 A.m2 limit "
             f"{b['saturated_fraction'] * 100:.1f} % of the time, mean torque {b['mean_torque_Nm'] * 1e6:.2f} uN.m, "
-            f"{b['efficiency'] * 100:.0f} % of it removing momentum; 2 h would need "
+            f"{b['efficiency'] * 100:.0f} % of it removing momentum "
+            f"({b['mean_torque_Nm'] * b['efficiency'] * 1e6:.2f} uN.m); 2 h would need "
             f"{b['torque_for_2h_Nm'] * 1e6:.2f} uN.m", _margin_h(2.0, h["t_rates_low_s"]),
             h["t_rates_low_s"] is not None and h["t_rates_low_s"] <= 2.0 * 3600, held.command),
         Row("attitude within 10 deg, magnetic only (mode held)", "after about 8 h",
@@ -579,6 +580,90 @@ def wheel_failure_metrics(sig, t_fail: float) -> dict:
 SECTIONS = {
     "nominal": ("1. conasat-nominal (seed 001 §5)", validate_nominal),
     "acquisition": ("2. conasat-acquisition (seed 001 §6)", validate_acquisition),
+    "goliat": ("3. goliat-case1, goliat-case2 (seed 000 Table 1)", validate_goliat),
+    "wheel_failure": ("4. conasat-wheel-failure (beyond the papers)", validate_wheel_failure),
+}
+
+NOTES = {
+    "nominal": "NOMINAL from t = 0 with the seed's initial state; realistic sensors (gyro bias "
+               "(50, 50, 50) deg/h and 5 deg/h noise, magnetometer bias and 100 nT noise, six sun "
+               "sensors), MEKF on TRIAD with the seed's tuning, no filter update in eclipse, IGRF-13 "
+               "truth against the onboard IGRF-8. Epoch and RAAN are fitted to the paper's eclipse "
+               "times (orchestration/eclipse_fit.py). Momentum dumping is on in the main run (the "
+               "paper has none) and off in the comparison run.",
+    "acquisition": "From the 1-2-3 attitude (60, 30, 40) deg and 5 rpm about (1, -1, 1)/sqrt(3): "
+                   "B-dot in eclipse, magnetic PD on TRIAD and the finite-difference rate in "
+                   "sunlight (seed eqs. 26-32) until every rate is below 1 rpm, then (the MEKF "
+                   "running) the safe-mode pointing PD on the filter's attitude and the gyro, with the "
+                   "residual dipole estimated from the gyro and cancelled (fmus/adcs_fsw/README.md); "
+                   "no wheels. Two runs: the "
+                   "mode held in ACQUISITION by telecommand for the paper's comparison, and the "
+                   "automatic mode logic (NOMINAL once every rate is below 1 rpm for 300 s and the "
+                   "MEKF has converged), stopped 600 s after the error has stayed below 5 deg in "
+                   "NOMINAL. The campaign draws the attitude uniformly on SO(3), the 5 rpm rate "
+                   "axis uniformly on the sphere and the sensor noise seed.",
+    "goliat": "Goliat 1U (seed 000): two wheels on body x and y (|T| <= 0.12 mN.m), x-y-x Euler "
+              "angles relative to LVLH. **'From rest' is taken relative to LVLH**: the body starts "
+              "with w_BI = C_BL w_LI (the paper's rates are relative to LVLH and its dynamics treat "
+              "LVLH as inertial); scenarios/goliat-case*.toml hold these rates, checked in "
+              "tests/test_validation_goliat.py against the plant's own w_BO_B(0) = 0. The paper "
+              "assumes perfect attitude knowledge; ours estimates it (MEKF) from a star tracker "
+              "(20/200 arcsec) and the gyro; a second row shows the CONASAT suite (sun sensors and "
+              "magnetometer) instead. Disturbance torques are off as in the paper; the rows give the "
+              "magnetorquer dipole used. The controller itself is checked against an ideal "
+              "rigid body from 1000 random attitudes in tests/test_fsw_two_axis.py (all converge "
+              "in < 35 s); here the two paper cases and a random set run through the FMUs.",
+    "wheel_failure": "As conasat-nominal; at t = 6000 s wheel 3 (z) fails in the plant and the "
+                     "failure is **telecommanded** to the flight software at the same time "
+                     "(fsw.wheel_failed_tc[3]): the flight software does not detect a wheel "
+                     "failure by itself. It then controls x and y with the wheels and z with the "
+                     "magnetorquers (TWO_AXIS).",
+}
+
+
+# Findings that the numbers alone do not say (evidence: the runs named, out/validation/).
+DISCUSSION = {
+    "nominal": "The pointing error and the estimation error lie on top of each other: the wheel PID "
+               "follows the estimate closely, and what is left is the determination error of "
+               "TRIAD + MEKF with the seed's tuning (R = 1e-4, 1.15 deg per axis; Q_q = 1e-4 /s), which "
+               "in eclipse grows with the residual gyro-bias error while the filter only propagates. "
+               "The margin to 2 deg is therefore set by the determination, not by the control.",
+    "acquisition": "**Finite-difference rate noise (fixed here by a scenario parameter; the flight "
+                   "software's default is affected).** fmus/adcs_fsw/model.py forms `rates_low` from "
+                   "the bias-corrected gyro AND the finite-difference rate of eq. 28, and the mode logic "
+                   "needs it on every cycle for acq_persistence (300 s = 3000 cycles). With the seed's "
+                   "fd_dtheta_deg = 0.6 deg and TRIAD errors of about 1 deg the finite-difference rate "
+                   "is as noisy as the rate itself: from a 0.3 rpm tumble its error exceeded 1 rpm on "
+                   "2 % of the samples (p99 1.37 rpm), so the switch to NOMINAL came at 2224 s instead of "
+                   "300 s, and from 5 rpm at 5.25 h although every rate was below 1 rpm from 3.3 h. The "
+                   "same noise, times kd = 5 N.m.s/rad, saturates the magnetic PD on noise. The scenario "
+                   "sets fd_dtheta_deg = 6 deg (then the switch comes at exactly 300 s from a slow "
+                   "tumble, tests/test_validation_acquisition.py). Suggested fix in the flight software: "
+                   "judge `rates_low` by the bias-corrected gyro alone (its 50 deg/h bias is 1/400 of "
+                   "1 rpm), or low-pass the finite-difference rate.\n\n"
+                   "**Magnetic-only pointing (mode held) does not reach the seed's 10 deg after 8 h.** "
+                   "The seed's law (kp = 0.0008 N.m/rad, kd = 5 N.m.s/rad as printed, with B-dot in "
+                   "every eclipse) never settles: after 10 h the body still turns at ~4 times the orbit "
+                   "rate relative to the orbit frame and the error wanders over 20-180 deg (B-dot damps "
+                   "the rate relative to the field, which turns at ~2n). The safe-mode pointing law "
+                   "damps the rate relative to the orbit frame to ~1e-4 rad/s, but a magnetic PD is "
+                   "stable in this field only with wn below the orbit rate (0.85 n here: diverging at "
+                   "2-3 n in the rigid-body study of fmus/adcs_fsw/README.md), and the residual dipole "
+                   "(4.5e-7 N.m, ten times kp x 1 rad) has to be cancelled to ~1 % (its estimate gets "
+                   "within 2 %). So after the authority-limited detumble (next paragraph) the slow PD "
+                   "needs another 5-7 h to turn a large error: the held run's row above, and two more "
+                   "starts in fmus/adcs_fsw/README.md (within 10 deg from 9.5 h in one, 20 deg at 10 h in "
+                   "the other). The automatic mode logic does better by handing over to the wheels once "
+                   "the rates are low (the rows above). Untried: periodic LQR on the field along the "
+                   "orbit (Psiaki 2001).\n\n"
+                   "**Detumbling is slower than the paper's 2 h because it is actuator-bound.** The first "
+                   "row's budget: a dipole component is at its 0.07 A.m2 limit nearly all the time (B-dot "
+                   "in eclipse and the PD in sunlight both ask for far more at these rates), and the "
+                   "paper's 2 h would need a mean momentum-removing torque (the row's last figure) above "
+                   "what the saturated coils deliver in the IGRF-13 field along this orbit (the row's "
+                   "figure in brackets: the mean torque times the share of it removing momentum). No "
+                   "gain change can close that; the paper's field or coil model must have been stronger, "
+                   "or its \"low enough\" looser than every axis below 1 rpm.",
     "goliat": ("3. goliat-case1, goliat-case2 (seed 000 Table 1)", validate_goliat),
     "wheel_failure": ("4. conasat-wheel-failure (beyond the papers)", validate_wheel_failure),
 }
