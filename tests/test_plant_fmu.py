@@ -92,6 +92,8 @@ BAD_PARAMETERS = [
     ("orbit_e", {"orbit_e": -0.1}, "-0.1"),
     ("orbit_a", {"orbit_a": 6000e3}, "6000000"),
     ("orbit_a", {"orbit_a": 7000e3, "orbit_e": 0.2}, "7000000"),          # perigee 5600 km
+    ("orbit_a", {"orbit_a": 1.7976931348623157e308}, "1.797"),          # r^2 overflows
+    ("orbit_a", {"orbit_a": 1e9, "orbit_e": 0.6}, "1e+09"),                # apogee beyond the Hill sphere
     ("att0_euler_seq", {"att0_euler_seq": 124}, "124"),
     ("q0", {"att0_euler_seq": 0, "q0[4]": 0.0}, "(0, 0, 0, 0)"),
     ("field_model", {"field_model": 2}, "2"),

@@ -27,6 +27,8 @@ from .environment_grid import EnvironmentGrid
 from .interface import MAX_WHEELS
 
 _DEG = math.pi / 180.0
+# the Earth's Hill sphere, a (m_E / 3 m_S)^(1/3) with a = 1 AU: 1.5e9 m
+_HILL_RADIUS = 1.5e9
 _RPM = 2.0 * math.pi / 60.0
 _FRAMES = (0, 1, 2)  # orbit frame, inertial, LVLH
 _MULTIPLE = 1e-9     # relative tolerance on "h is a whole number of sub-steps" (float rounding)
@@ -268,6 +270,9 @@ def _initial_orbit(p):
     if a <= 0.0 or a * (1.0 - e) <= orbit.R_EARTH:
         raise ParameterError("orbit_a", a, f"a (1 - e) > R_EARTH = {orbit.R_EARTH:.0f} m "
                              f"(perigee above the Earth's surface; e = {e:g})")
+    if a * (1.0 + e) >= _HILL_RADIUS:
+        raise ParameterError("orbit_a", a, f"a (1 + e) < {_HILL_RADIUS:.3g} m (apogee inside the Earth's "
+                             f"Hill sphere, where a two-body + J2 orbit means something; e = {e:g})")
     if not 0.0 <= inc <= 180.0:
         raise ParameterError("orbit_i_deg", inc, "0 to 180 deg")
     return orbit.elements_to_rv(a, e, inc * _DEG, p["orbit_raan_deg"] * _DEG,
