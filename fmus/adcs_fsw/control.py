@@ -126,11 +126,10 @@ class ResidualDipoleEstimator:
         self.reset()
 
     def reset(self):
-        """Start a new block on the next sample (the rate history was interrupted)."""
+        """Start a new block on the next sample (the rate history was interrupted): update()
+        then sets the block's start, count and sums afresh. Cheap, as the flight software calls
+        it on every cycle it does not feed the estimator."""
         self.w0 = None
-        self.count = 0
-        self.tau = self.S = ZERO3
-        self.calm = True
 
     def update(self, w, m, B, h):
         """w: rate measured this cycle; m, B, h: dipole commanded, field measured and wheel
@@ -241,20 +240,15 @@ class Pid:
         whether the actuators can deliver u (None: never saturated)."""
         old = self.integral
         lim = self.i_max
-        new = (_clamp(old[0] + theta[0] * dt, lim), _clamp(old[1] + theta[1] * dt, lim),
-               _clamp(old[2] + theta[2] * dt, lim))
+        clamp = rot.clamp
+        new = (clamp(old[0] + theta[0] * dt, lim), clamp(old[1] + theta[1] * dt, lim),
+               clamp(old[2] + theta[2] * dt, lim))
         u = self._law(theta, w, new)
         if saturates is not None and saturates(u):
             new = tuple([n if abs(n) < abs(o) else o for n, o in zip(new, old)])
             u = self._law(theta, w, new)
         self.integral = new
         return u
-
-
-def _clamp(x: float, lim: float) -> float:
-    """max(-lim, min(lim, x)) without the builtins' call cost."""
-    x = x if x < lim else lim
-    return x if x > -lim else -lim
 
 
 class WheelAllocator:

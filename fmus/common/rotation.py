@@ -46,6 +46,12 @@ def norm(a: Vec) -> float:
     return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
 
 
+def clamp(x: float, limit: float) -> float:
+    """max(-limit, min(limit, x)), signed zeros included, without the builtins' call cost."""
+    x = x if x < limit else limit
+    return x if x > -limit else -limit
+
+
 def unit(a: Vec) -> Vec:
     n = norm(a)
     return (a[0] / n, a[1] / n, a[2] / n)

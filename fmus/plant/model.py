@@ -178,7 +178,7 @@ class PlantModel:
 
     def _dipole(self, m_cmd):
         (x, y, z), (mx, my, mz) = m_cmd, self.mtq_max
-        return (_clip(x, mx), _clip(y, my), _clip(z, mz))
+        return (rot.clamp(x, mx), rot.clamp(y, my), rot.clamp(z, mz))
 
     # ---------------------------------------------------------------- outputs
     def outputs(self) -> dict:
@@ -216,12 +216,6 @@ class PlantModel:
             "euler121_BL": rot.euler_from_dcm(121, ((a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1))),
             "nadir_angle": math.atan2(math.sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zz)),
         }
-
-
-def _clip(x: float, limit: float) -> float:
-    """max(-limit, min(limit, x)), signed zeros included, without the builtins' call cost."""
-    x = x if x < limit else limit
-    return x if x > -limit else -limit
 
 
 def _times_transpose(c, f):
