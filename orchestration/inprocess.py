@@ -178,13 +178,13 @@ class InProcessSlave:
                                               _runs(vrs))
         return plan
 
-    def _read(self, c, vr, n, values, code, function, method, convert):
+    def _read(self, vr, n, values, code, function, method, convert):
         _, _, vrs, fmt, buf, take, _ = self._plan(vr, n, values, code)
         got = take(self.values) if self.values is not None else self._call(function, method, vrs)
         fmt.pack_into(buf, 0, *(got if convert is None else [convert(x) for x in got]))
         return _OK
 
-    def _write(self, c, vr, n, values, code, function, method, convert):
+    def _write(self, vr, n, values, code, function, method, convert):
         _, _, vrs, fmt, buf, _, runs = self._plan(vr, n, values, code)
         x = fmt.unpack_from(buf) if convert is None else [convert(v) for v in fmt.unpack_from(buf)]
         if self.values is None:
@@ -196,22 +196,22 @@ class InProcessSlave:
         return _OK
 
     def fmi2GetReal(self, c, vr, n, values):
-        return self._read(c, vr, n, values, "d", "fmi2GetReal", c.get_real, None)
+        return self._read(vr, n, values, "d", "fmi2GetReal", c.get_real, None)
 
     def fmi2GetInteger(self, c, vr, n, values):
-        return self._read(c, vr, n, values, "i", "fmi2GetInteger", c.get_integer, None)
+        return self._read(vr, n, values, "i", "fmi2GetInteger", c.get_integer, None)
 
     def fmi2GetBoolean(self, c, vr, n, values):
-        return self._read(c, vr, n, values, "i", "fmi2GetBoolean", c.get_boolean, _truth)
+        return self._read(vr, n, values, "i", "fmi2GetBoolean", c.get_boolean, _truth)
 
     def fmi2SetReal(self, c, vr, n, values):
-        return self._write(c, vr, n, values, "d", "fmi2SetReal", c.set_real, None)
+        return self._write(vr, n, values, "d", "fmi2SetReal", c.set_real, None)
 
     def fmi2SetInteger(self, c, vr, n, values):
-        return self._write(c, vr, n, values, "i", "fmi2SetInteger", c.set_integer, None)
+        return self._write(vr, n, values, "i", "fmi2SetInteger", c.set_integer, None)
 
     def fmi2SetBoolean(self, c, vr, n, values):
-        return self._write(c, vr, n, values, "i", "fmi2SetBoolean", c.set_boolean, bool)
+        return self._write(vr, n, values, "i", "fmi2SetBoolean", c.set_boolean, bool)
 
     def fmi2DoStep(self, c, t, h, no_set_fmu_state_prior):
         if not self._call("fmi2DoStep", c.do_step, t, h):
