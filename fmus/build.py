@@ -40,7 +40,7 @@ def _sources(folder: str) -> list[Path]:
     for base in (HERE / "common", HERE / folder):
         files += [p for p in sorted(base.rglob("*"))
                   if p.is_file() and not (_SKIP & set(p.relative_to(HERE).parts))
-                  and p.suffix in (".py", ".txt", ".shc", ".json", ".csv", ".npz")]
+                  and p.suffix in (".py", ".c", ".txt", ".shc", ".json", ".csv", ".npz")]
     return files
 
 
@@ -115,10 +115,11 @@ def build_fmu(model_identifier: str, out_dir: Path = DEFAULT_OUT) -> Path:
                                "1970-01-01T00:00:00Z", slave_cls.fmu_version)
         md_bytes = parseString(tostring(md, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
         doc = _documentation(model_identifier, folder, slave_cls.interface).encode()
-        # linux64: our loader (fmus/native) in front of pythonfmu's binary; win64 stays pythonfmu's
+        # linux64: our loader (fmus/native) in front of pythonfmu's binary, and the model's
+        # compiled kernels (their C sources travel in resources/ too); win64 stays pythonfmu's
         from fmus.native.loader import linux64_binaries
         _rewrite(raw, target, {"modelDescription.xml": md_bytes, "documentation/index.html": doc,
-                               **linux64_binaries(model_identifier)})
+                               **linux64_binaries(model_identifier, HERE / folder)})
     return target
 
 

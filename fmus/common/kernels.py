@@ -1,0 +1,50 @@
+"""Compiled kernels: C versions of a model's hot path, loaded with ctypes when their shared
+library is there, the Python code running otherwise.
+
+A kernel does the same arithmetic as the Python it stands in for, in the same order, so the
+two give the same bits: ISO C (`-std=c11`, so no contraction of a*b+c into a fused
+multiply-add), no -ffast-math, and the libm that Python's `math` module calls. Tests run both
+on the same inputs and compare them bit for bit (tests/test_kernels.py).
+
+Where a kernel is looked for:
+  * `$ADCS_KERNEL_DIR/<name>.so` when that variable is set (the tests build them there);
+  * inside an FMU, `binaries/linux64/<name>.so` next to `resources/` (the build compiles
+    `fmus/<model>/<name>.c` there; fmus/native/loader.py).
+`ADCS_KERNELS=off` makes every model use its Python code (both are the product: the Python
+is what runs on a platform without the binary).
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import os
+import sys
+from pathlib import Path
+
+
+def _dirs() -> list[Path]:
+    dirs = []
+    if os.environ.get("ADCS_KERNEL_DIR"):
+        dirs.append(Path(os.environ["ADCS_KERNEL_DIR"]))
+    here = Path(__file__).resolve().parents
+    # resources/<package>/common/kernels.py inside an unzipped FMU
+    if len(here) > 3 and here[2].name == "resources" and sys.platform.startswith("linux") \
+            and sys.maxsize > 2 ** 32:
+        dirs.append(here[3] / "binaries" / "linux64")
+    return dirs
+
+
+def load(name: str):
+    """The kernel `name` (a ctypes.CDLL), or None when it is switched off or absent."""
+    if os.environ.get("ADCS_KERNELS", "on").lower() == "off":
+        return None
+    for d in _dirs():
+        path = d / f"{name}.so"
+        if path.is_file():
+            return _open(str(path))
+    return None
+
+
+@functools.lru_cache(maxsize=None)
+def _open(path: str):
+    return ctypes.CDLL(path)
