@@ -41,8 +41,16 @@ def load(name: str):
     for d in _dirs():
         path = d / f"{name}.so"
         if path.is_file():
-            return _open(str(path))
-    return None
+            _loaded[name] = _open(str(path))
+            break
+    # An FMU's package is imported once per process under a name unique to its sources
+    # (fmus/build.py), so a later instance, unzipped elsewhere, runs this module from the first
+    # unzip directory, which its host may have deleted since: the kernel loaded then is the
+    # same binary (same sources, deterministic build).
+    return _loaded.get(name)
+
+
+_loaded: dict[str, ctypes.CDLL] = {}
 
 
 @functools.lru_cache(maxsize=None)

@@ -9,6 +9,8 @@ communication step h must be a whole number n of sub-steps; inputs are held over
 environment lives on its own grid of period env_period = m dt, computed ahead of the attitude.
 Nothing depends on how the master groups the sub-steps into communication steps, so any
 communication step that is a multiple of dt gives the same trajectory, bit for bit.
+The sub-step loop and the outputs run in the compiled kernel plant_kernel.c when it is there
+(kernel.py; the same bits as the Python below, which runs otherwise).
 Per sub-step:
   * wheel motor torques and Coulomb friction are set at its start;
   * the attitude takes one RK4 step, with the field, gravity-gradient and drag terms
@@ -25,6 +27,7 @@ from . import dynamics as dyn
 from . import wheels as whl
 from .environment_grid import EnvironmentGrid
 from .interface import MAX_WHEELS
+from .kernel import PlantKernel
 
 _DEG = math.pi / 180.0
 # the Earth's Hill sphere, a (m_E / 3 m_S)^(1/3) with a = 1 AU: 1.5e9 m
@@ -104,6 +107,18 @@ class PlantModel:
         self.tau_avg = tuple(whl.motor_torque(inputs["tau_w_cmd"][i], inputs["wheel_failed"][i], self.tau_max[i],
                                               self.y[dyn.N_BASE + i], self.h_max[i], dt) for i in range(n))
         self.m_B = self._dipole(inputs["m_cmd_B"])
+        self.kernel = PlantKernel.load(self, _Q_OL)
+
+    # The kernel's state is the model's while it runs: copy it back for pickling (FMU state),
+    # and bind a kernel again on restoring, so either restores the other's state.
+    def __getstate__(self):
+        if self.kernel is not None:
+            self.kernel.to_model(self)
+        return {k: v for k, v in self.__dict__.items() if k != "kernel"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.kernel = PlantKernel.load(self, _Q_OL)
 
     # ---------------------------------------------------------------- stepping
     def step(self, t: float, h: float, inputs: dict) -> dict:
@@ -115,6 +130,12 @@ class PlantModel:
             raise InputError("communication step size", h, f"a whole multiple (1 to {MAX_SUBSTEPS}) of the "
                              f"RK4 sub-step integrator_step = {dt:g} s")
         self.m_B = m_B = self._dipole(inputs["m_cmd_B"])
+        if self.kernel is not None:
+            finite, self.N = self.kernel.step(self.grid, m_B, inputs["tau_w_cmd"], inputs["wheel_failed"], n_sub)
+            if not finite:
+                self._diverged(t)
+            self.t = self.t0 + self.N * dt
+            return self.outputs()
         mr = self.m_res
         m_tot = (m_B[0] + mr[0], m_B[1] + mr[1], m_B[2] + mr[2])
         cfg, n, grid, m, has_coulomb = self.cfg, self.n, self.grid, self.m, self.has_coulomb
@@ -147,13 +168,16 @@ class PlantModel:
             if has_coulomb:
                 self._stick(y, om0, tau)
         if not math.isfinite(sum(y)):  # diverged (e.g. a stiff friction or absurd rate): say so
-            raise FmuError(f"parameter integrator_step = {dt!r} s is too large for this motion: the "
-                           f"attitude integration diverged in the step from t = {t!r} s (reduce it, the "
-                           "wheel friction wheel_viscous / wheel_coulomb or the initial rate w0_BI_B_rpm)")
+            self._diverged(t)
         self.y, self.N, self.e = y, N, e
         self.tau_avg = tuple(tau) if constant else tuple([a / n_sub for a in acc])
         self.t = self.t0 + N * dt
         return self.outputs()
+
+    def _diverged(self, t):
+        raise FmuError(f"parameter integrator_step = {self.dt!r} s is too large for this motion: the "
+                       f"attitude integration diverged in the step from t = {t!r} s (reduce it, the "
+                       "wheel friction wheel_viscous / wheel_coulomb or the initial rate w0_BI_B_rpm)")
 
     def _motor_torques(self, y, cmd, failed):
         """wheels.motor_torque of each wheel for the commands cmd at the state y."""
@@ -182,6 +206,8 @@ class PlantModel:
 
     # ---------------------------------------------------------------- outputs
     def outputs(self) -> dict:
+        if self.kernel is not None:
+            return _kernel_outputs(self.kernel.outputs())
         y, cfg, pad = self.y, self.cfg, self.pad
         r, v, B_I, r_sun = self.grid.state(2 * (self.N - self.grid.k * self.m))
         q = (y[0], y[1], y[2], y[3])
@@ -216,6 +242,22 @@ class PlantModel:
             "euler121_BL": rot.euler_from_dcm(121, ((a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1))),
             "nadir_angle": math.atan2(math.sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zz)),
         }
+
+
+def _kernel_outputs(o) -> dict:
+    """outputs() from plant_kernel.c's array; the Euler angles here (math.hypot is Python's own)."""
+    a1, a2, a3, b1, b2, b3, c1, c2, c3 = o[57:66]
+    return {
+        "q_BI": tuple(o[0:4]), "w_BI_B": tuple(o[4:7]), "r_I": tuple(o[7:10]), "v_I": tuple(o[10:13]),
+        "B_B": tuple(o[13:16]), "sun_B": tuple(o[16:19]), "illumination": o[19],
+        "w_wheel": tuple(o[20:24]), "h_wheel": tuple(o[24:28]), "tau_wheel": tuple(o[28:32]),
+        "m_B": tuple(o[32:35]), "tau_mtq_B": tuple(o[35:38]), "tau_dist_B": tuple(o[38:41]),
+        "H_I": tuple(o[41:44]), "E_kin": o[44],
+        "q_BO": tuple(o[45:49]), "euler123_BO": rot.euler_from_dcm(123, ((a1, a2, a3), (b1, b2, b3), (c1, c2, c3))),
+        "w_BO_B": tuple(o[49:52]), "q_BL": tuple(o[52:56]),
+        "euler121_BL": rot.euler_from_dcm(121, ((a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1))),
+        "nadir_angle": o[56],
+    }
 
 
 def _times_transpose(c, f):
