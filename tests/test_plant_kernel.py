@@ -87,6 +87,11 @@ def test_kernel_bit_identical_to_python(with_kernel, case, scale):
     a, b = _run(fast, 300, 7, scale), _run(slow, 300, 7, scale)
     assert a == b
     assert a[-1]["q_BI"] != a[0]["q_BI"]
+    # the FMU adapter's path: one list in the interface's order
+    u = {x.name: x.start for x in PLANT.of("input")}
+    flat = fast.step_flat(fast.t, 0.2, u)
+    assert flat == slow.step_flat(slow.t, 0.2, u) == PLANT.flatten_outputs(slow.outputs())
+    assert len(flat) == sum(v.size for v in PLANT.of("output"))
 
 
 def test_divergence_named_alike(with_kernel):

@@ -79,3 +79,14 @@ def test_star_tracker_noise_across_and_about_a_tilted_boresight():
     r2 = np.sum(across**2, axis=1) / (20 * arcsec) ** 2
     lo2, hi2 = chi2.ppf([0.005, 0.995], 2 * n) / n  # the mean of r2 is 2
     assert lo2 <= r2.mean() <= hi2
+
+
+def test_flat_step_is_step_in_interface_order():
+    """step_flat (the FMU adapter's path) gives step()'s outputs as one list in table order."""
+    p = dict(PARAMS, st_on=True, gyro_period=0.05)
+    u = dict(INPUTS, w_BI_B=(0.01, -0.02, 0.03), w_wheel=(10.0, -20.0, 5.0, 0.0))
+    a, b = SensorsModel(p, 0.0, u), SensorsModel(p, 0.0, u)
+    for k in range(50):
+        flat = a.step_flat(0.1 * k, 0.1, u)
+        assert flat == SENSORS.flatten_outputs(b.step(0.1 * k, 0.1, u))
+    assert SENSORS.group_outputs(flat) == b.outputs()

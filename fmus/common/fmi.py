@@ -181,7 +181,7 @@ class AdcsSlave(ModelCore, Fmi2Slave):
             if not 0.0 < step_size < math.inf:
                 raise FmuError(f"communication step size {step_size!r} s must be a finite number > 0")
             self._check_inputs()
-            self._scatter(self.model.step(current_time, step_size, self._gather()))
+            self._step(current_time, step_size)
             self._check_outputs(f"after doStep at t = {current_time!r} s")
         except Exception as err:  # noqa: BLE001
             self._fail(err, f"doStep at t = {current_time!r} s")

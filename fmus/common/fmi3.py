@@ -57,7 +57,7 @@ class AdcsSlave3(ModelCore, Fmi3Slave):
                 raise FmuError(f"doStep at t = {current_time!r} s, but the FMU is at t = "
                                f"{self.time!r} s (FMI 3.0 builds start at t = 0)")
             self._check_inputs()
-            self._scatter(self.model.step(current_time, step_size, self._gather()))
+            self._step(current_time, step_size)
             self.time = current_time + step_size
         except Exception as err:  # noqa: BLE001
             self._fail(err, f"doStep at t = {current_time!r} s")

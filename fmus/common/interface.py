@@ -144,6 +144,18 @@ class Interface:
             self.vr_of[v.name] = range(vr, vr + v.size)
             vr += v.size
 
+    def group_outputs(self, flat: list) -> dict:
+        """Every output scalar in table order -> the outputs as a model core returns them."""
+        outs, k = {}, 0
+        for v in self.of("output"):
+            outs[v.name] = v.group(flat[k:k + v.size])
+            k += v.size
+        return outs
+
+    def flatten_outputs(self, outputs: dict) -> list:
+        """The inverse of group_outputs."""
+        return [x for v in self.of("output") for x in (_flatten(outputs[v.name]) if v.shape else (outputs[v.name],))]
+
     def of(self, causality: str) -> list[Var]:
         return [v for v in self.variables if v.causality == causality]
 

@@ -42,7 +42,9 @@ class ModelCore:
 
     `model_class(params, t0, inputs)` validates its parameters (raising ParameterError) and
     builds the model; `outputs()` gives the outputs at the start time; `step(t, h, inputs)`
-    advances from t to t + h with inputs held and returns the outputs at t + h.
+    advances from t to t + h with inputs held and returns the outputs at t + h. A model may
+    also have `step_flat(t, h, inputs)`: step() with the outputs as one list of every output
+    scalar in the interface's order (Interface.flatten_outputs), written with one slice.
     """
 
     interface: Interface
@@ -61,6 +63,9 @@ class ModelCore:
         self._output_runs = _runs([i for _, _, s in self._outputs for i in range(s.start, s.stop)])
         self._input_plan = _plan(self._inputs)
         self._output_plan = _plan(self._outputs)
+        # the outputs' place in the value list, when they sit together (for step_flat)
+        span = slice(self._outputs[0][2].start, self._outputs[-1][2].stop) if self._outputs else None
+        self._output_span = span if span and len(self._output_runs) == 1 else None
 
     def _failure_message(self, err: Exception, where: str) -> str:
         if isinstance(err, FmuError):
@@ -108,6 +113,14 @@ class ModelCore:
                 if not math.isfinite(x):
                     raise FmuError(f"output {name} = {x!r} is not finite {where}: the model overflowed or "
                                    "diverged (check the parameters, the inputs and the step size)")
+
+    def _step(self, t: float, h: float):
+        """The model's step from t to t + h, its outputs into the value list."""
+        step_flat = getattr(self.model, "step_flat", None)
+        if step_flat is not None and self._output_span is not None:
+            self.values[self._output_span] = step_flat(t, h, self._gather())
+        else:
+            self._scatter(self.model.step(t, h, self._gather()))
 
     def _gather(self) -> dict:
         """The inputs as the model sees them (Var.group's values, in table order)."""

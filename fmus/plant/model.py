@@ -26,7 +26,7 @@ from ..common.interface import FmuError, InputError, ParameterError
 from . import dynamics as dyn
 from . import wheels as whl
 from .environment_grid import EnvironmentGrid
-from .interface import MAX_WHEELS
+from .interface import MAX_WHEELS, PLANT
 from .kernel import PlantKernel
 
 _DEG = math.pi / 180.0
@@ -122,6 +122,11 @@ class PlantModel:
 
     # ---------------------------------------------------------------- stepping
     def step(self, t: float, h: float, inputs: dict) -> dict:
+        self.step_state(t, h, inputs)
+        return self.outputs()
+
+    def step_state(self, t: float, h: float, inputs: dict):
+        """Advance the state from t to t + h with the inputs held."""
         if abs(t - self.t) > 1e-9 * max(1.0, abs(t)):
             raise FmuError(f"doStep at t = {t!r} s but the plant's state is at t = {self.t!r} s")
         dt = self.dt
@@ -135,7 +140,7 @@ class PlantModel:
             if not finite:
                 self._diverged(t)
             self.t = self.t0 + self.N * dt
-            return self.outputs()
+            return
         mr = self.m_res
         m_tot = (m_B[0] + mr[0], m_B[1] + mr[1], m_B[2] + mr[2])
         cfg, n, grid, m, has_coulomb = self.cfg, self.n, self.grid, self.m, self.has_coulomb
@@ -172,7 +177,6 @@ class PlantModel:
         self.y, self.N, self.e = y, N, e
         self.tau_avg = tuple(tau) if constant else tuple([a / n_sub for a in acc])
         self.t = self.t0 + N * dt
-        return self.outputs()
 
     def _diverged(self, t):
         raise FmuError(f"parameter integrator_step = {self.dt!r} s is too large for this motion: the "
@@ -205,9 +209,17 @@ class PlantModel:
         return (rot.clamp(x, mx), rot.clamp(y, my), rot.clamp(z, mz))
 
     # ---------------------------------------------------------------- outputs
+    def step_flat(self, t: float, h: float, inputs: dict) -> list:
+        """step() with every output scalar in one list, in the interface's order: the FMU
+        adapter's fast path (model_core.ModelCore._step)."""
+        if self.kernel is None:
+            return PLANT.flatten_outputs(self.step(t, h, inputs))
+        self.step_state(t, h, inputs)
+        return self.kernel.outputs()
+
     def outputs(self) -> dict:
         if self.kernel is not None:
-            return _kernel_outputs(self.kernel.outputs())
+            return PLANT.group_outputs(self.kernel.outputs())
         y, cfg, pad = self.y, self.cfg, self.pad
         r, v, B_I, r_sun = self.grid.state(2 * (self.N - self.grid.k * self.m))
         q = (y[0], y[1], y[2], y[3])
@@ -242,22 +254,6 @@ class PlantModel:
             "euler121_BL": rot.euler_from_dcm(121, ((a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1))),
             "nadir_angle": math.atan2(math.sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zz)),
         }
-
-
-def _kernel_outputs(o) -> dict:
-    """outputs() from plant_kernel.c's array; the Euler angles here (math.hypot is Python's own)."""
-    a1, a2, a3, b1, b2, b3, c1, c2, c3 = o[57:66]
-    return {
-        "q_BI": tuple(o[0:4]), "w_BI_B": tuple(o[4:7]), "r_I": tuple(o[7:10]), "v_I": tuple(o[10:13]),
-        "B_B": tuple(o[13:16]), "sun_B": tuple(o[16:19]), "illumination": o[19],
-        "w_wheel": tuple(o[20:24]), "h_wheel": tuple(o[24:28]), "tau_wheel": tuple(o[28:32]),
-        "m_B": tuple(o[32:35]), "tau_mtq_B": tuple(o[35:38]), "tau_dist_B": tuple(o[38:41]),
-        "H_I": tuple(o[41:44]), "E_kin": o[44],
-        "q_BO": tuple(o[45:49]), "euler123_BO": rot.euler_from_dcm(123, ((a1, a2, a3), (b1, b2, b3), (c1, c2, c3))),
-        "w_BO_B": tuple(o[49:52]), "q_BL": tuple(o[52:56]),
-        "euler121_BL": rot.euler_from_dcm(121, ((a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1))),
-        "nadir_angle": o[56],
-    }
 
 
 def _times_transpose(c, f):

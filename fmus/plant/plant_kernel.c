@@ -17,7 +17,7 @@
 #define EXPORT __attribute__((visibility("default")))
 #define MAXW 4            /* interface.MAX_WHEELS */
 #define NB 7              /* dynamics.N_BASE: q (4), H_B (3) */
-#define N_OUT 66          /* kernel.py OUT */
+#define N_OUT 72          /* the interface's 63 output scalars, then C_BO */
 #define R_EARTH 6378137.0 /* orbit.R_EARTH */
 #define MU_EARTH 3.986004418e14
 #define J2 1.0826261738522e-3
@@ -374,9 +374,10 @@ static void gravity_accel(const double *r, int j2_on, double *a) {  /* orbit.gra
     a[2] = k * z + kj * (3.0 - z2) * z;
 }
 
-/* Output layout (kernel.py OUT): q_BI 0, w_BI_B 4, r_I 7, v_I 10, B_B 13, sun_B 16,
-   illumination 19, w_wheel 20, h_wheel 24, tau_wheel 28, m_B 32, tau_mtq_B 35, tau_dist_B 38,
-   H_I 41, E_kin 44, q_BO 45, w_BO_B 49, q_BL 52, nadir_angle 56, C_BO (row-major) 57. */
+/* Output layout: the interface's output scalars in their order (q_BI 0, w_BI_B 4, r_I 7, v_I 10,
+   B_B 13, sun_B 16, illumination 19, w_wheel 20, h_wheel 24, tau_wheel 28, m_B 32, tau_mtq_B 35,
+   tau_dist_B 38, H_I 41, E_kin 44, q_BO 45, euler123_BO 49, w_BO_B 52, q_BL 55, euler121_BL 59,
+   nadir_angle 62), then C_BO (row-major) at 63, from which model.py fills the Euler slots. */
 void plant_outputs(plant_ws *w) {
     double *o = w->out;
     const double *y = w->y;
@@ -415,7 +416,7 @@ void plant_outputs(plant_ws *w) {
     double z1 = hx / hn, z2 = hy / hn, z3 = hz / hn;
     double y1 = z2 * x3 - z3 * x2, y2 = z3 * x1 - z1 * x3, y3 = z1 * x2 - z2 * x1;
     /* model._times_transpose: C_BO = C_BI C_OI^T */
-    double *bo = o + 57;
+    double *bo = o + 63;
     for (int i = 0; i < 3; i++) {
         const double a0 = c[3 * i], a1 = c[3 * i + 1], a2 = c[3 * i + 2];
         bo[3 * i] = x1 * a0 + x2 * a1 + x3 * a2;
@@ -492,7 +493,7 @@ void plant_outputs(plant_ws *w) {
         gravity_accel(r, w->j2_on, a);
         double vy = v[0] * y1 + v[1] * y2 + v[2] * y3;
         double wo0 = (a[0] * z1 + a[1] * z2 + a[2] * z3) / vy, wo1 = 0.0, wo2 = vy / rn;
-        for (int i = 0; i < 3; i++) o[49 + i] = wr[i] - TO_BODY(bo, wo0, wo1, wo2, i);
+        for (int i = 0; i < 3; i++) o[52 + i] = wr[i] - TO_BODY(bo, wo0, wo1, wo2, i);
     }
     { /* q_BL = qpositive(qmul(q_BO, q_OL)) */
         const double *p = w->q_OL;
@@ -501,8 +502,9 @@ void plant_outputs(plant_ws *w) {
         double b3 = qbo[3] * p[2] + p[3] * qbo[2] - (qbo[0] * p[1] - qbo[1] * p[0]);
         double b4 = qbo[3] * p[3] - (qbo[0] * p[0] + qbo[1] * p[1] + qbo[2] * p[2]);
         const double sg = b4 >= 0.0 ? 1.0 : -1.0;
-        o[52] = sg * b1; o[53] = sg * b2; o[54] = sg * b3; o[55] = sg * b4;
+        o[55] = sg * b1; o[56] = sg * b2; o[57] = sg * b3; o[58] = sg * b4;
     }
-    o[56] = atan2(sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zzz));
+    o[49] = o[50] = o[51] = o[59] = o[60] = o[61] = 0.0;  /* model.py's */
+    o[62] = atan2(sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zzz));
 #undef TO_BODY
 }

@@ -46,13 +46,24 @@ class SensorsModel:
                 "tach_w_wheel": self.tach.out, "st_q_BI": self.st.out, "st_valid": self.st.valid}
 
     def step(self, t: float, h: float, inputs: dict) -> dict:
+        self._sample(t + h, inputs)
+        return self.outputs()
+
+    def step_flat(self, t: float, h: float, inputs: dict) -> list:
+        """step() with every output scalar in one list, in the interface's order (the FMU
+        adapter's fast path, model_core.ModelCore._step)."""
+        self._sample(t + h, inputs)
+        g, st = self.gnss, self.st
+        return [*self.gyro.out, *self.mag.out, *self.css.out, *g.out[0], *g.out[1], g.valid,
+                *self.tach.out, *st.out, st.valid]
+
+    def _sample(self, t_end: float, inputs: dict):
+        """Every sensor's samples before t_end."""
         self._check(inputs)
-        t_end = t + h
         for s in self.sensors:
             k = s.last_sample(t_end)
             if k >= 0:
                 s.update(k, inputs, inputs[s.fault_input])
-        return self.outputs()
 
     def _check(self, u: dict):
         """Domain checks beyond finiteness (which the FMI adapter checks for every Real)."""
