@@ -96,13 +96,50 @@ static void wheel_speeds(const plant_ws *w, const double *y, const double *rate,
         out[i] = y[NB + i] / w->jw[i] - (w->ax[i] * rate[0] + w->ay[i] * rate[1] + w->az[i] * rate[2]);
 }
 
+/* dynamics.external_torque (diag = 0) and its copy written out in dynamics.rk4 (diag = J_diag,
+   where a diagonal J_B takes the gg_diag form): the torque of the dipole m, the gravity
+   gradient and the drag for the attitude matrix c (row-major) and the environment e. */
+static void external_torque(const plant_ws *w, const double *c, const double *e, const double *m, int diag, double *g) {
+    const double mx = m[0], my = m[1], mz = m[2], *J = w->J, *K = w->gg_diag, *cp = w->cp;
+    double gx = 0.0, gy = 0.0, gz = 0.0;
+    if (mx != 0.0 || my != 0.0 || mz != 0.0) {
+        double Bx = c[0] * e[0] + c[1] * e[1] + c[2] * e[2];
+        double By = c[3] * e[0] + c[4] * e[1] + c[5] * e[2];
+        double Bz = c[6] * e[0] + c[7] * e[1] + c[8] * e[2];
+        gx = my * Bz - mz * By; gy = mz * Bx - mx * Bz; gz = mx * By - my * Bx;
+    }
+    if (w->gg_on) {
+        double ux = c[0] * e[3] + c[1] * e[4] + c[2] * e[5];
+        double uy = c[3] * e[3] + c[4] * e[4] + c[5] * e[5];
+        double uz = c[6] * e[3] + c[7] * e[4] + c[8] * e[5];
+        if (diag) {
+            gx += K[0] * uy * uz;
+            gy += K[1] * uz * ux;
+            gz += K[2] * ux * uy;
+        } else {
+            double jx = J[0] * ux + J[1] * uy + J[2] * uz;
+            double jy = J[3] * ux + J[4] * uy + J[5] * uz;
+            double jz = J[6] * ux + J[7] * uy + J[8] * uz;
+            gx += uy * jz - uz * jy;
+            gy += uz * jx - ux * jz;
+            gz += ux * jy - uy * jx;
+        }
+    }
+    if (w->aero_k != 0.0) {
+        double fx = c[0] * e[6] + c[1] * e[7] + c[2] * e[8];
+        double fy = c[3] * e[6] + c[4] * e[7] + c[5] * e[8];
+        double fz = c[6] * e[6] + c[7] * e[7] + c[8] * e[8];
+        gx += cp[1] * fz - cp[2] * fy;
+        gy += cp[2] * fx - cp[0] * fz;
+        gz += cp[0] * fy - cp[1] * fx;
+    }
+    g[0] = gx; g[1] = gy; g[2] = gz;
+}
+
 static void rk4(plant_ws *w, const double *tau_w, const double *e0, const double *e1, const double *e2) {
     double *y = w->y;
-    const int nw = w->n, visc = w->viscous, gg = w->gg_on, aero = w->aero_k != 0.0;
-    const int J_diag = w->J_diag, Jp_diag = w->Jp_diag;
-    const double dt = w->dt, *J = w->J, *I = w->Jpi, *K = w->gg_diag, *cp = w->cp;
-    const double mx = w->m_tot[0], my = w->m_tot[1], mz = w->m_tot[2];
-    const int mag = mx != 0.0 || my != 0.0 || mz != 0.0;
+    const int nw = w->n, visc = w->viscous, J_diag = w->J_diag, Jp_diag = w->Jp_diag;
+    const double dt = w->dt, *I = w->Jpi;
     double q1 = y[0], q2 = y[1], q3 = y[2], q4 = y[3], H1 = y[4], H2 = y[5], H3 = y[6];
     const double *hs = y + NB;
     double Hwx = 0.0, Hwy = 0.0, Hwz = 0.0, Twx = 0.0, Twy = 0.0, Twz = 0.0;
@@ -163,40 +200,10 @@ static void rk4(plant_ws *w, const double *tau_w, const double *e0, const double
         double c0 = ww + xx - yy - zz, c4 = ww - xx + yy - zz, c8 = ww - xx - yy + zz;
         double c1 = xy2 + zw2, c2 = xz2 - yw2, c3 = xy2 - zw2;
         double c5 = yz2 + xw2, c6 = xz2 + yw2, c7 = yz2 - xw2;
-        double gx, gy, gz;
-        if (mag) {
-            double Bx = c0 * e[0] + c1 * e[1] + c2 * e[2];
-            double By = c3 * e[0] + c4 * e[1] + c5 * e[2];
-            double Bz = c6 * e[0] + c7 * e[1] + c8 * e[2];
-            gx = my * Bz - mz * By; gy = mz * Bx - mx * Bz; gz = mx * By - my * Bx;
-        } else {
-            gx = gy = gz = 0.0;
-        }
-        if (gg) {
-            double ux = c0 * e[3] + c1 * e[4] + c2 * e[5];
-            double uy = c3 * e[3] + c4 * e[4] + c5 * e[5];
-            double uz = c6 * e[3] + c7 * e[4] + c8 * e[5];
-            if (J_diag) {
-                gx += K[0] * uy * uz;
-                gy += K[1] * uz * ux;
-                gz += K[2] * ux * uy;
-            } else {
-                double jx = J[0] * ux + J[1] * uy + J[2] * uz;
-                double jy = J[3] * ux + J[4] * uy + J[5] * uz;
-                double jz = J[6] * ux + J[7] * uy + J[8] * uz;
-                gx += uy * jz - uz * jy;
-                gy += uz * jx - ux * jz;
-                gz += ux * jy - uy * jx;
-            }
-        }
-        if (aero) {
-            double fx = c0 * e[6] + c1 * e[7] + c2 * e[8];
-            double fy = c3 * e[6] + c4 * e[7] + c5 * e[8];
-            double fz = c6 * e[6] + c7 * e[7] + c8 * e[8];
-            gx += cp[1] * fz - cp[2] * fy;
-            gy += cp[2] * fx - cp[0] * fz;
-            gz += cp[0] * fy - cp[1] * fx;
-        }
+        const double cm[9] = {c0, c1, c2, c3, c4, c5, c6, c7, c8};
+        double g[3];
+        external_torque(w, cm, e, w->m_tot, J_diag, g);
+        const double gx = g[0], gy = g[1], gz = g[2];
         d1 = b3 * a2 - b2 * a3 + b1 * a4;
         d2 = b1 * a3 - b3 * a1 + b2 * a4;
         d3 = b2 * a1 - b1 * a2 + b3 * a4;
@@ -449,34 +456,7 @@ void plant_outputs(plant_ws *w) {
     o[35] = mB[1] * BB[2] - mB[2] * BB[1];
     o[36] = mB[2] * BB[0] - mB[0] * BB[2];
     o[37] = mB[0] * BB[1] - mB[1] * BB[0];
-    { /* dynamics.external_torque(c, e, m_res) */
-        const double *e = w->e, *J = w->J, *cp = w->cp;
-        const double mx = w->m_res[0], my = w->m_res[1], mz = w->m_res[2];
-        double gx = 0.0, gy = 0.0, gz = 0.0;
-        if (mx != 0.0 || my != 0.0 || mz != 0.0) {
-            double Bx = TO_BODY(c, e[0], e[1], e[2], 0), By = TO_BODY(c, e[0], e[1], e[2], 1),
-                   Bz = TO_BODY(c, e[0], e[1], e[2], 2);
-            gx = my * Bz - mz * By; gy = mz * Bx - mx * Bz; gz = mx * By - my * Bx;
-        }
-        if (w->gg_on) {
-            double ux = TO_BODY(c, e[3], e[4], e[5], 0), uy = TO_BODY(c, e[3], e[4], e[5], 1),
-                   uz = TO_BODY(c, e[3], e[4], e[5], 2);
-            double jx = J[0] * ux + J[1] * uy + J[2] * uz;
-            double jy = J[3] * ux + J[4] * uy + J[5] * uz;
-            double jz = J[6] * ux + J[7] * uy + J[8] * uz;
-            gx += uy * jz - uz * jy;
-            gy += uz * jx - ux * jz;
-            gz += ux * jy - uy * jx;
-        }
-        if (w->aero_k != 0.0) {
-            double Fx = TO_BODY(c, e[6], e[7], e[8], 0), Fy = TO_BODY(c, e[6], e[7], e[8], 1),
-                   Fz = TO_BODY(c, e[6], e[7], e[8], 2);
-            gx += cp[1] * Fz - cp[2] * Fy;
-            gy += cp[2] * Fx - cp[0] * Fz;
-            gz += cp[0] * Fy - cp[1] * Fx;
-        }
-        o[38] = gx; o[39] = gy; o[40] = gz;
-    }
+    external_torque(w, c, w->e, w->m_res, 0, o + 38);  /* dynamics.external_torque */
     for (int i = 0; i < 3; i++)  /* dynamics.to_inertial */
         o[41 + i] = c[i] * y[4] + c[3 + i] * y[5] + c[6 + i] * y[6];
     { /* dynamics.kinetic_energy */
