@@ -261,8 +261,11 @@ def euler_from_dcm(seq: int, c: Mat) -> Vec:
     """Inverse of dcm_from_euler. Angles t1, t3 in (-pi, pi]; t2 in [-pi/2, pi/2] for
     Tait-Bryan sequences, [0, pi] for proper ones. At the singularity t3 is set to 0."""
     tait_bryan, a, b, kk, sgn = _EULER_INDICES.get(seq) or _euler_indices(seq)  # the latter raises
+    # sqrt(x^2 + y^2) rather than math.hypot (Python's own algorithm): the two agree to an ulp
+    # for direction cosines, and the compiled kernels (fmus/common/kernels.py) can give its bits
     if tait_bryan:  # e.g. 1-2-3; sgn = +1 for cyclic (123, 231, 312)
-        c2 = math.hypot(c[kk][b], c[kk][kk])  # atan2 keeps t2 exact next to the singularity
+        x, y = c[kk][b], c[kk][kk]
+        c2 = math.sqrt(x * x + y * y)  # atan2 keeps t2 exact next to the singularity
         t2 = math.atan2(sgn * c[kk][a], c2)
         if c2 > 1e-15:
             t1 = math.atan2(-sgn * c[kk][b], c[kk][kk])
@@ -273,7 +276,8 @@ def euler_from_dcm(seq: int, c: Mat) -> Vec:
         return (t1, t2, t3)
     # proper, e.g. 1-2-1 or 3-1-3: the third axis index o is the one not in the sequence
     o = kk
-    s2 = math.hypot(c[a][b], c[a][o])
+    x, y = c[a][b], c[a][o]
+    s2 = math.sqrt(x * x + y * y)
     t2 = math.atan2(s2, c[a][a])
     if s2 > 1e-15:
         t1 = math.atan2(c[a][b], -sgn * c[a][o])

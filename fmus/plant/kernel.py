@@ -12,7 +12,6 @@ import ctypes
 from ctypes import c_double, c_int, c_int32, c_int64, c_void_p
 
 from ..common import kernels
-from ..common.rotation import euler_from_dcm
 from .interface import MAX_WHEELS
 
 NAME = "plant_kernel"
@@ -41,7 +40,7 @@ class Workspace(ctypes.Structure):
         ("N", c_int64), ("y", _d(_N_BASE + _W)), ("e", _d(9)),
         ("m_B", _d(3)), ("cmd", _d(_W)), ("failed", c_int32 * _W), ("sub", c_int32), ("constant", c_int32),
         ("m_tot", _d(3)), ("tau", _d(_W)), ("acc", _d(_W)), ("tau_avg", _d(_W)),
-        ("out", _d(72)),
+        ("out", _d(63)),
     ]
 
 
@@ -107,15 +106,8 @@ class PlantKernel:
         return rc > 0, self.ws.N
 
     def outputs(self) -> list[float]:
-        """Every output scalar in the interface's order, the Euler angles filled in here
-        (plant_outputs leaves them to Python: they use Python's own math.hypot)."""
-        o = self._out[:]
-        a1, a2, a3, b1, b2, b3, c1, c2, c3 = o[63:]
-        del o[63:]
-        o[49:52] = euler_from_dcm(123, ((a1, a2, a3), (b1, b2, b3), (c1, c2, c3)))
-        # C_BL = C_BO C_LO^T relabels the columns (x_L = y_O, y_L = -z_O, z_L = -x_O)
-        o[59:62] = euler_from_dcm(121, ((a2, -a3, -a1), (b2, -b3, -b1), (c2, -c3, -c1)))
-        return o
+        """Every output scalar, in the interface's order."""
+        return self._out[:]
 
     def to_model(self, model):
         """Copy the state back into the Python model."""

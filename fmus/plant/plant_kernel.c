@@ -1,8 +1,8 @@
 /* plant_kernel.c: the plant's per-step hot path in C (fmus/common/kernels.py).
 
-   The twin of model.py's sub-step loop (PlantModel._python_step: wheel torque laws of
+   The twin of model.py's sub-step loop (PlantModel.step_state: wheel torque laws of
    wheels.py, dynamics.rk4 with environment_grid.env interpolation) and of PlantModel.outputs
-   (less the two Euler-angle outputs, which use Python's own math.hypot). Same equations,
+   (with rotation.euler_from_dcm and quat_from_dcm). Same equations,
    same operations in the same order, so the same bits: each expression below is the Python
    one with its implicit left-to-right grouping made explicit where it matters. Compiled as
    ISO C11 with -ffp-contract=off (no fused multiply-add) against the libm that Python's math
@@ -17,7 +17,7 @@
 #define EXPORT __attribute__((visibility("default")))
 #define MAXW 4            /* interface.MAX_WHEELS */
 #define NB 7              /* dynamics.N_BASE: q (4), H_B (3) */
-#define N_OUT 72          /* the interface's 63 output scalars, then C_BO */
+#define N_OUT 63          /* the interface's output scalars */
 #define R_EARTH 6378137.0 /* orbit.R_EARTH */
 #define MU_EARTH 3.986004418e14
 #define J2 1.0826261738522e-3
@@ -381,10 +381,26 @@ static void gravity_accel(const double *r, int j2_on, double *a) {  /* orbit.gra
     a[2] = k * z + kj * (3.0 - z2) * z;
 }
 
+/* rotation.euler_from_dcm for the 1-2-3 (proper = 0) and 1-2-1 (proper = 1) sequences */
+static void euler(const double *c, int proper, double *t) {
+    if (!proper) {  /* a = 0, b = 1, k = 2, sgn = +1 */
+        double x = c[7], y = c[8], c2 = sqrt(x * x + y * y);
+        t[1] = atan2(c[6], c2);
+        if (c2 > 1e-15) { t[0] = atan2(-c[7], c[8]); t[2] = atan2(-c[3], c[0]); }
+        else { t[2] = 0.0; t[0] = atan2(c[5], c[4]); }
+        return;
+    }
+    /* a = 0, b = 1, o = 2, sgn = +1 */
+    double x = c[1], y = c[2], s2 = sqrt(x * x + y * y);
+    t[1] = atan2(s2, c[0]);
+    if (s2 > 1e-15) { t[0] = atan2(c[1], -c[2]); t[2] = atan2(c[3], c[6]); }
+    else { t[2] = 0.0; t[0] = atan2(c[5], c[4]); }
+}
+
 /* Output layout: the interface's output scalars in their order (q_BI 0, w_BI_B 4, r_I 7, v_I 10,
    B_B 13, sun_B 16, illumination 19, w_wheel 20, h_wheel 24, tau_wheel 28, m_B 32, tau_mtq_B 35,
    tau_dist_B 38, H_I 41, E_kin 44, q_BO 45, euler123_BO 49, w_BO_B 52, q_BL 55, euler121_BL 59,
-   nadir_angle 62), then C_BO (row-major) at 63, from which model.py fills the Euler slots. */
+   nadir_angle 62). */
 void plant_outputs(plant_ws *w) {
     double *o = w->out;
     const double *y = w->y;
@@ -423,7 +439,7 @@ void plant_outputs(plant_ws *w) {
     double z1 = hx / hn, z2 = hy / hn, z3 = hz / hn;
     double y1 = z2 * x3 - z3 * x2, y2 = z3 * x1 - z1 * x3, y3 = z1 * x2 - z2 * x1;
     /* model._times_transpose: C_BO = C_BI C_OI^T */
-    double *bo = o + 63;
+    double bo[9];
     for (int i = 0; i < 3; i++) {
         const double a0 = c[3 * i], a1 = c[3 * i + 1], a2 = c[3 * i + 2];
         bo[3 * i] = x1 * a0 + x2 * a1 + x3 * a2;
@@ -484,7 +500,11 @@ void plant_outputs(plant_ws *w) {
         const double sg = b4 >= 0.0 ? 1.0 : -1.0;
         o[55] = sg * b1; o[56] = sg * b2; o[57] = sg * b3; o[58] = sg * b4;
     }
-    o[49] = o[50] = o[51] = o[59] = o[60] = o[61] = 0.0;  /* model.py's */
+    euler(bo, 0, o + 49);
+    { /* C_BL = C_BO C_LO^T relabels the columns (x_L = y_O, y_L = -z_O, z_L = -x_O) */
+        const double bl[9] = {bo[1], -bo[2], -bo[0], bo[4], -bo[5], -bo[3], bo[7], -bo[8], -bo[6]};
+        euler(bl, 1, o + 59);
+    }
     o[62] = atan2(sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zzz));
 #undef TO_BODY
 }
