@@ -182,7 +182,7 @@ class AdcsSlave(ModelCore, Fmi2Slave):
                 raise FmuError(f"communication step size {step_size!r} s must be a finite number > 0")
             self._check_inputs()
             self._step(current_time, step_size)
-            self._check_outputs(f"after doStep at t = {current_time!r} s")
+            self._check_outputs(current_time)
         except Exception as err:  # noqa: BLE001
             self._fail(err, f"doStep at t = {current_time!r} s")
         return True

@@ -50,13 +50,15 @@ Timing (one call, degree 13 / 8 / dipole) is reported in docs/environment.md.
 """
 from __future__ import annotations
 
+import ctypes
+import functools
 import math
 import numbers
 import os
 
 import numpy as np
 
-from . import frames, timescales
+from . import frames, kernels, timescales
 
 REF_RADIUS = 6371200.0                 # m, IGRF reference radius a
 MAX_DEGREE = 13
@@ -181,6 +183,29 @@ class FieldModel:
                                                    for n in range(m + 1, n1 + 1)))
                               for m in range(n1 + 1))
         self._segments = {}
+        self._bind_kernel()
+
+    # The recursion of field_ecef runs in field_kernel.c when it is there (the same bits).
+    def _bind_kernel(self):
+        lib = kernels.load("field_kernel") if self.kind == 0 else None
+        self._vw = None
+        if lib is not None:
+            self._factors = (ctypes.c_double * sum(1 + 2 * len(col) for _, col in self._columns))(
+                *[x for c_mm, col in self._columns for x in (c_mm, *[c for pair in col for c in pair])])
+            n1 = self.degree + 1
+            self._buffer = np.zeros((n1 + 1) * (n1 + 2))
+            vw = lib.field_vw
+            vw.argtypes = (ctypes.c_double, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p) + (ctypes.c_double,) * 3
+            vw.restype = None
+            self._vw = functools.partial(vw, REF_RADIUS, self.degree,
+                                         ctypes.addressof(self._factors), self._buffer.ctypes.data)
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k not in ("_vw", "_factors", "_buffer")}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._bind_kernel()
 
     # ---------------------------------------------------------------- time
     def _segment_data(self, year: float):
@@ -212,6 +237,9 @@ class FieldModel:
             return dipole_field(self.dipole_moment(decimal_year), r_ecef)
         weights, _, _, t0 = self._segment_data(decimal_year)
         x, y, z = r_ecef
+        if self._vw is not None:
+            self._vw(x, y, z)
+            return self._weighted(weights, self._buffer, decimal_year - t0)
         r2 = x * x + y * y + z * z
         k = REF_RADIUS / r2
         xa, ya, za, a2 = x * k, y * k, z * k, REF_RADIUS * k
@@ -231,8 +259,12 @@ class FieldModel:
                 v_put(v1)
                 w_put(w1)
         vs += ws
-        bx, by, bz, rx, ry, rz = weights.dot(np.fromiter(vs, float, len(vs))).tolist()
-        dt = decimal_year - t0
+        return self._weighted(weights, np.fromiter(vs, float, len(vs)), decimal_year - t0)
+
+    @staticmethod
+    def _weighted(weights, vw, dt):
+        """B from the harmonics (V then W) and the time since the segment start."""
+        bx, by, bz, rx, ry, rz = weights.dot(vw).tolist()
         return (bx + dt * rx, by + dt * ry, bz + dt * rz)
 
     def field_I(self, r_I, jd_utc: float):

@@ -9,7 +9,7 @@ on the same inputs and compare them bit for bit (tests/test_kernels.py).
 Where a kernel is looked for:
   * `$ADCS_KERNEL_DIR/<name>.so` when that variable is set (the tests build them there);
   * inside an FMU, `binaries/linux64/<name>.so` next to `resources/` (the build compiles
-    `fmus/<model>/<name>.c` there; fmus/native/loader.py).
+    `fmus/<model>/<name>.c` and `fmus/common/<name>.c` there; fmus/native/loader.py).
 `ADCS_KERNELS=off` makes every model use its Python code (both are the product: the Python
 is what runs on a platform without the binary).
 """

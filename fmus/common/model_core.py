@@ -100,14 +100,17 @@ class ModelCore:
                 if not math.isfinite(x):
                     raise InputError(name, x)
 
-    def _check_outputs(self, where: str):
+    def _check_outputs(self, where: str | float):
         """No silent NaN: a model that overflowed or diverged fails with the first non-finite
         output named. A sum over the outputs (Integer and Boolean ones are finite) is the fast
         path, as NaN and inf propagate into it; only a non-finite sum, which finite but huge
-        values can also give, is checked element by element."""
+        values can also give, is checked element by element. `where` is a text, or the time
+        of the doStep (formatted only for the message)."""
         v = self.values
         if math.isfinite(sum([sum(v[sl]) for sl in self._output_runs])):
             return
+        if not isinstance(where, str):
+            where = f"after doStep at t = {where!r} s"
         for name, sl in self._real_outputs:
             for x in v[sl]:
                 if not math.isfinite(x):

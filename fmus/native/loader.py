@@ -2,8 +2,8 @@
 each model's compiled kernels (fmus/common/kernels.py) next to it.
 
 The loader becomes binaries/linux64/<modelIdentifier>.so and pythonfmu's own binary sits
-next to it as pythonfmu-export.so; a kernel fmus/<model>/<name>.c becomes
-binaries/linux64/<name>.so. The compile is deterministic: relative source path, no debug
+next to it as pythonfmu-export.so; a kernel fmus/<model>/<name>.c or fmus/common/<name>.c
+becomes binaries/linux64/<name>.so. The compile is deterministic: relative source path, no debug
 information, fixed flags, so one compiler gives the same bytes on every build.
 """
 from __future__ import annotations
@@ -57,8 +57,8 @@ def kernel_binary(source: Path) -> bytes:
 
 
 def kernel_sources(folder: Path) -> list[Path]:
-    """A model's kernels: every C file of its source folder."""
-    return sorted(folder.glob("*.c"))
+    """A model's kernels: every C file of fmus/common and of its source folder."""
+    return sorted((folder.parent / "common").glob("*.c")) + sorted(folder.glob("*.c"))
 
 
 def build_kernels(folder: Path, out_dir: Path) -> list[Path]:

@@ -1,0 +1,51 @@
+"""The geomagnetic synthesis' compiled recursion (fmus/common/field_kernel.c) against the Python
+loop it stands in for: the same bits (==) at random positions and dates for every degree,
+after pickling, and switched off by ADCS_KERNELS=off."""
+from __future__ import annotations
+
+import pickle
+import random
+from pathlib import Path
+
+import pytest
+
+from fmus.common.geomagnetic import MAX_DEGREE, FieldModel
+from fmus.native.loader import build_kernels
+
+
+@pytest.fixture(scope="module")
+def kernel_dir(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("kernels")
+    build_kernels(Path(__file__).resolve().parent.parent / "fmus" / "plant", d)
+    return d
+
+
+def _models(kernel_dir, monkeypatch, degree):
+    monkeypatch.setenv("ADCS_KERNEL_DIR", str(kernel_dir))
+    monkeypatch.setenv("ADCS_KERNELS", "on")
+    fast = FieldModel(0, degree)
+    monkeypatch.setenv("ADCS_KERNELS", "off")
+    slow = FieldModel(0, degree)
+    assert fast._vw is not None and slow._vw is None
+    return fast, slow
+
+
+@pytest.mark.parametrize("degree", range(1, MAX_DEGREE + 1))
+def test_field_kernel_bit_identical(kernel_dir, monkeypatch, degree):
+    fast, slow = _models(kernel_dir, monkeypatch, degree)
+    rng = random.Random(degree)
+    for _ in range(500):
+        r = [rng.uniform(-3e7, 3e7) for _ in range(3)]
+        year = rng.uniform(1965.0, 2029.9)
+        assert fast.field_ecef(r, year) == slow.field_ecef(r, year)
+        jd = 2451545.0 + rng.uniform(-9000.0, 10000.0)
+        assert fast.field_I(r, jd) == slow.field_I(r, jd)
+
+
+def test_field_kernel_survives_pickling(kernel_dir, monkeypatch):
+    fast, slow = _models(kernel_dir, monkeypatch, MAX_DEGREE)
+    monkeypatch.setenv("ADCS_KERNELS", "on")
+    restored = pickle.loads(pickle.dumps(fast))
+    assert restored._vw is not None
+    r = (6.9e6, -1.2e6, 2.4e6)
+    assert restored.field_ecef(r, 2026.4) == slow.field_ecef(r, 2026.4)
