@@ -1,7 +1,9 @@
 """Cost of one plant communication step: `python benchmarks/plant_step.py [--steps 3000]`.
 
-Prints µs per 0.1 s step for the model core (`PlantModel.step`, in-process) and for Plant.fmu's
-doStep through fmpy (build it first: `python -m fmus.build Plant`), at the default parameters
+Prints µs per 0.1 s step for the model core (`PlantModel.step`, in-process: its Python code, and
+with the compiled kernels plant_kernel.c and field_kernel.c, built here into a temporary
+directory) and for Plant.fmu's doStep through fmpy (build it first: `python -m fmus.build Plant`;
+it runs its kernels), at the default parameters
 (IGRF degree 13, residual dipole and gravity gradient on, seed 001 tumbling) and a few variants.
 Each figure is the median over --runs runs of the mean over --steps consecutive steps (after a
 warm-up), so the environment grid's once-per-env_period work is averaged in. Two clocks:
@@ -16,8 +18,10 @@ enough that the minimum is the undisturbed cost).
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -49,7 +53,8 @@ def _timed(step, steps: int, runs: int):
     return statistics.median(wall), statistics.median(cpu)
 
 
-def core_us(overrides: dict, steps: int, runs: int):
+def core_us(overrides: dict, steps: int, runs: int, kernel: bool):
+    os.environ["ADCS_KERNELS"] = "on" if kernel else "off"
     from fmus.plant.interface import PLANT
     from fmus.plant.model import PlantModel
     params = {v.name: v.start for v in PLANT.of("parameter")}
@@ -59,8 +64,10 @@ def core_us(overrides: dict, steps: int, runs: int):
     inputs = _inputs(overrides)
     model = PlantModel({**params, **overrides}, 0.0, inputs)
 
+    step_flat = getattr(model, "step_flat", model.step)  # what the FMU adapter calls
+
     def step():
-        model.step(model.t, H, inputs)
+        step_flat(model.t, H, inputs)
     for _ in range(20):
         step()
     return _timed(step, steps, runs)
@@ -122,11 +129,20 @@ def main(argv=None) -> int:
     sys.path[:0] = [str(args.root), str(ROOT / "tests")]
     print(f"µs per {H} s communication step, wall / CPU ({args.runs} runs x {args.steps} steps; "
           f"core from {args.root}, FMU {args.fmu})")
-    print(f"{'case':44s} {'model core':>17s} {'fmpy doStep':>17s}")
+    kernel_dir = tempfile.TemporaryDirectory(prefix="adcs_kernels_")
+    try:  # a tree from before the kernels has no build_kernels: its core is Python only
+        from fmus.native.loader import build_kernels
+        build_kernels(args.root / "fmus" / "plant", Path(kernel_dir.name))
+        os.environ["ADCS_KERNEL_DIR"] = kernel_dir.name
+    except ImportError:
+        pass
+    print(f"{'case':44s} {'core, Python':>17s} {'core, kernel':>17s} {'fmpy doStep':>17s}")
     for name, overrides in VARIANTS.items():
-        core = core_us(overrides, args.steps, args.runs)
+        slow = core_us(overrides, args.steps, args.runs, kernel=False)
+        fast = core_us(overrides, args.steps, args.runs, kernel=True)
         fmu = (float("nan"),) * 2 if args.no_fmu else fmu_us(args.fmu, overrides, args.steps, args.runs)
-        print(f"{name:44s} {core[0]:8.1f} /{core[1]:6.1f}  {fmu[0]:8.1f} /{fmu[1]:6.1f}")
+        print(f"{name:44s} " + "  ".join(f"{w:8.1f} /{c:6.1f}" for w, c in (slow, fast, fmu)))
+    os.environ["ADCS_KERNELS"] = "off"  # the parts are the Python code's
     if args.parts:
         print(f"\nparts at the defaults, CPU µs per call (minimum of {args.runs} runs x 2000 calls)")
         for name, us in parts_us(args.runs).items():

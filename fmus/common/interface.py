@@ -154,7 +154,17 @@ class Interface:
 
     def flatten_outputs(self, outputs: dict) -> list:
         """The inverse of group_outputs."""
-        return [x for v in self.of("output") for x in (_flatten(outputs[v.name]) if v.shape else (outputs[v.name],))]
+        flat = []
+        for v in self.of("output"):
+            x = outputs[v.name]
+            if not v.shape:
+                flat.append(x)
+            elif len(v.shape) == 1:
+                flat += x
+            else:
+                for row in x:
+                    flat += row
+        return flat
 
     def of(self, causality: str) -> list[Var]:
         return [v for v in self.variables if v.causality == causality]
