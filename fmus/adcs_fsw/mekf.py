@@ -43,7 +43,9 @@ seed P0 = 0.0025 is a 1-sigma error of 0.1 rad (5.7 deg) per axis, R = 1e-4 one 
 (1.15 deg), Q_q = 1e-4 /s an angle random walk of 0.02 rad/sqrt(s). A gyro with white noise
 sigma_v per sample at period T corresponds to Q_q = sigma_v^2 T / 4.
 
-Everything per step is plain Python floats (3x3 blocks as flat row-major 9-tuples).
+Everything per step is plain Python floats (3x3 blocks as flat row-major 9-tuples). The flight
+software runs the C twins of propagate and update (fsw_kernel.c, on flat_state) when its kernel
+is compiled; this code is their reference.
 """
 from __future__ import annotations
 
@@ -207,7 +209,7 @@ class Mekf:
         self._qb = (qb[0], qb[4], qb[8])
         self._R = _diag3(R, "R")
         self._w_meas = (0.0, 0.0, 0.0)
-        self._qd_dt = self._qd = None    # Qd is the same every step of a fixed dt
+        self._qd_dt, self._qd = 0.0, (0.0,) * 9    # Qd of step _qd_dt (none yet: dt > 0)
 
     # ------------------------------------------------------------------ propagation
     def propagate(self, w_meas, dt: float) -> None:
@@ -286,6 +288,21 @@ class Mekf:
         q4 = eta - (e1 * d1 + e2 * d2 + e3 * d3)
         n = 1.0 / math.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
         self._q = (q1 * n, q2 * n, q3 * n, q4 * n)
+
+    # ------------------------------------------------------------------ flat state
+    FLAT_VARIABLE = 47      # the floats of flat_state that propagate and update change
+
+    def flat_state(self) -> tuple:
+        """The state as one tuple of floats, laid out as the Mekf struct of fsw_kernel.c, whose
+        twins of propagate and update work on it: q, b, A, B, D, Qd, Qd's dt, w_meas (what they
+        change), then the constants R, Q_q, Q_b."""
+        return (*self._q, *self._b, *self._A, *self._B, *self._D, *self._qd, self._qd_dt, *self._w_meas,
+                *self._R, *self._qq, *self._qb)
+
+    def set_flat_state(self, x: tuple) -> None:
+        """Take the state back from a tuple of flat_state's first FLAT_VARIABLE floats."""
+        self._q, self._b, self._A, self._B, self._D = x[0:4], x[4:7], x[7:16], x[16:25], x[25:34]
+        self._qd, self._qd_dt, self._w_meas = x[34:43], x[43], x[44:47]
 
     # ------------------------------------------------------------------ outputs
     @property

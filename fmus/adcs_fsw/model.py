@@ -22,6 +22,10 @@ Per cycle at t_k = t0 + k fsw_period (integer k; commands are held between cycle
     estimated and cancelled (control.ResidualDipoleEstimator); NOMINAL wheel PID (eq. 25) with momentum dumping; TWO_AXIS the
     wheels on x and y with magnetic help on z (two_axis.magnetic_assist_dipole), or, without
     magnetorquers, the slew planner of two_axis.py.
+
+_propagate_orbit, _estimate (steps 1, 3 and 4) and _nominal (NOMINAL's control) have a C twin,
+fsw_kernel.c (bound by fsw_kernel.py), used when it is compiled: same bits, and this Python is its
+reference and what runs without it.
 """
 from __future__ import annotations
 
@@ -30,7 +34,7 @@ import math
 from ..common import frames, geomagnetic, orbit, sun, timescales
 from ..common import rotation as rot
 from ..common.interface import FmuError, InputError, ParameterError
-from . import attitude, control, modes, sun_sensing
+from . import attitude, control, fsw_kernel, modes, sun_sensing
 from .interface import MAX_WHEELS
 from .mekf import Mekf
 from .rate_fd import FiniteDifferenceRate
@@ -210,6 +214,19 @@ class FswModel:
             "att_err_euler123": ZERO3, "P_att_diag": ZERO3, "P_bias_diag": ZERO3,
             "sun_B_est": ZERO3, "sun_valid": False, "eclipse": False, "filter_converged": False,
         }
+        self._kern = fsw_kernel.attach(self)   # the C twin of the hot path, or None
+
+    # the pickle (FMU states) is the Python state: the kernel is attached again on restore
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        del state["_kern"]
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        if self.css_normals == sun_sensing.CUBE_NORMALS:
+            self.css_normals = sun_sensing.CUBE_NORMALS   # the identity sun_vector tests
+        self._kern = fsw_kernel.attach(self)
 
     # ------------------------------------------------------------------ contract
     def outputs(self) -> dict:
@@ -257,7 +274,10 @@ class FswModel:
         return True
 
     def _propagate_orbit(self, tc):
-        """RK4 on r'' = gravity_accel(r) from t_orbit to tc, in steps of at most fsw_period."""
+        """RK4 on r'' = gravity_accel(r) from t_orbit to tc, in steps of at most fsw_period
+        (C twin: fsw_propagate_orbit)."""
+        if self._kern is not None and self._kern.propagate_orbit(self, tc):
+            return
         n = math.ceil((tc - self.t_orbit) / self.P - 1e-9)
         if n <= 0:
             return
@@ -328,12 +348,20 @@ class FswModel:
         return cfg
 
     # ------------------------------------------------------------------ one FSW cycle
-    def _cycle(self, k, tc, u):
-        P = self.P
+    def _estimate(self, u, B_I, active):
+        """Steps 1 (frames), 3 and 4 of the cycle and what modes and control take from them:
+        (q_OI, q_TI, w_OI_I, s_B, sun_valid, eclipse, mag_valid, q_meas, C_BO = C(q_meas q_OI^-1),
+        innovation, bias, w_gyro, max |w_gyro_i|, q_att (the MEKF's, else q_meas),
+        q_BT = q_att q_TI^-1, C(q_BT), angle of q_BT, converged, h_B, h_k, the largest
+        |h_k| / h_max_k of the active wheels); q_meas and C_BO are None without a single-frame
+        attitude, q_att, q_BT and C(q_BT) without any. Propagates and updates the MEKF.
+        C twin: fsw_estimate (TRIAD and the cube sun sensors only)."""
+        if self._kern is not None:
+            est = self._kern.estimate(self, u, B_I, active)
+            if est is not None:       # None: QUEST, other sun sensors, or a step to redo here
+                return est
         qmul, qconj = rot.qmul, rot.qconj
-        # 1. onboard orbit and frames (quaternions: cheaper than 3x3 products in Python)
-        if not self._take_fix(u, tc):
-            self._propagate_orbit(tc)
+        # frames (quaternions: cheaper than 3x3 products in Python)
         r, v = self.r, self.v
         q_OI = rot.quat_from_dcm(frames.orbit_frame(r, v))
         q_TI = q_OI if self.target == 0 else rot.quat_from_dcm(frames.lvlh_frame(r, v))
@@ -341,49 +369,38 @@ class FswModel:
         (x, y, z), (vx, vy, vz) = r, v
         f = 1.0 / (x * x + y * y + z * z)
         w_OI_I = (f * (y * vz - z * vy), f * (z * vx - x * vz), f * (x * vy - y * vx))
-        # 2. references
-        B_I = self._field_I(k, self.jd0 + tc / SECONDS_PER_DAY)
-        # 3. measurements and single-frame attitude
+        # measurements and single-frame attitude
         css = u["css_I"]
         s_B, sun_valid = sun_sensing.sun_vector(css, self.css_normals, self.css_min)
         ecl = sun_sensing.eclipse(css, self.css_min)
         B_B = u["mag_B_B"]
         mag_valid = rot.norm(B_B) > self.mag_min
-        use_mtq = mag_valid and self.mtq
         C_meas = self._single_frame(s_B, B_B, self.sun_I, B_I) if sun_valid and mag_valid else None
         q_meas = rot.quat_from_dcm(C_meas) if C_meas is not None else None
         gyro = u["gyro_w_B"]
-        # 4. MEKF: propagate with the previous reading, update when a measurement exists
+        # MEKF: propagate with the previous reading, update when a measurement exists
         mekf = self.mekf
         innovation = 0.0
         if mekf is not None:
             if self.gyro_prev is not None:
-                mekf.propagate(self.gyro_prev, P)
+                mekf.propagate(self.gyro_prev, self.P)
             q_upd = rot.qnormalize(u["st_q_BI"]) if u["st_valid"] else q_meas
             if q_upd is not None:
                 innovation = rot.rotation_angle(qmul(q_upd, qconj(mekf.q)))
                 mekf.update(q_upd)
-        self.gyro_prev = gyro
         bias = mekf.bias if mekf is not None else ZERO3
         w_gyro = (gyro[0] - bias[0], gyro[1] - bias[1], gyro[2] - bias[2])
-        # finite-difference rate of the body w.r.t. the orbit frame (eqs. 26-29)
-        w_fd = None
-        if q_meas is not None:
-            w_fd = self.fd.update(tc, rot.dcm(qmul(q_meas, qconj(q_OI))))
-            if not self.fd.valid:
-                w_fd = None
-        else:
-            self.fd.reset()
-        # 5. modes
-        thr = self.rate_thr
-        rates_low = max(abs(w_gyro[0]), abs(w_gyro[1]), abs(w_gyro[2])) < thr and (
-            w_fd is None or max(abs(w_fd[0]), abs(w_fd[1]), abs(w_fd[2])) < thr)
-        wheels, active = self._wheel_config(u["wheel_failed_tc"])
+        w_gyro_max = max(abs(w_gyro[0]), abs(w_gyro[1]), abs(w_gyro[2]))
+        # attitude w.r.t. the orbit frame (finite-difference rate) and the target frame
+        C_BO = rot.dcm(qmul(q_meas, qconj(q_OI))) if q_meas is not None else None
         q_att = mekf.q if mekf is not None else q_meas     # never a stale attitude
-        q_BT = att_err = None
+        q_BT = C_BT = None
+        angle = 0.0
         if q_att is not None:
             q_BT = qmul(q_att, qconj(q_TI))
-            att_err = rot.euler_from_quat(123, q_BT)
+            C_BT = rot.dcm(q_BT)
+            angle = rot.rotation_angle(q_BT)
+        converged = mekf is not None and mekf.converged(self.conv_deg)
         h_B, h_k = control.wheel_momentum(self.axes, self.wheel_J, u["tach_w_wheel"], self.n_w)
         frac, h_max = 0.0, self.h_max
         for i in range(self.n_w):
@@ -391,10 +408,41 @@ class FswModel:
                 f_i = abs(h_k[i]) / h_max[i]
                 if f_i > frac:
                     frac = f_i
-        converged = mekf is not None and mekf.converged(self.conv_deg)
+        return (q_OI, q_TI, w_OI_I, s_B, sun_valid, ecl, mag_valid, q_meas, C_BO, innovation, bias,
+                w_gyro, w_gyro_max, q_att, q_BT, C_BT, angle, converged, h_B, h_k, frac)
+
+    def _cycle(self, k, tc, u):
+        P = self.P
+        qmul, qconj = rot.qmul, rot.qconj
+        # 1. onboard orbit
+        if not self._take_fix(u, tc):
+            self._propagate_orbit(tc)
+        # 2. references
+        B_I = self._field_I(k, self.jd0 + tc / SECONDS_PER_DAY)
+        # 1, 3, 4: frames, measurements, single-frame attitude, MEKF; wheel momentum
+        wheels, active = self._wheel_config(u["wheel_failed_tc"])
+        (q_OI, q_TI, w_OI_I, s_B, sun_valid, ecl, mag_valid, q_meas, C_BO, innovation, bias, w_gyro,
+         w_gyro_max, q_att, q_BT, C_BT, angle_BT, converged, h_B, h_k, frac) = self._estimate(u, B_I, active)
+        mekf = self.mekf
+        self.gyro_prev = u["gyro_w_B"]
+        B_B = u["mag_B_B"]
+        use_mtq = mag_valid and self.mtq
+        # finite-difference rate of the body w.r.t. the orbit frame (eqs. 26-29)
+        w_fd = None
+        if q_meas is not None:
+            w_fd = self.fd.update(tc, C_BO)
+            if not self.fd.valid:
+                w_fd = None
+        else:
+            self.fd.reset()
+        # 5. modes
+        thr = self.rate_thr
+        rates_low = w_gyro_max < thr and (
+            w_fd is None or max(abs(w_fd[0]), abs(w_fd[1]), abs(w_fd[2])) < thr)
+        att_err = rot.euler_from_dcm(123, C_BT) if q_BT is not None else None
         mode = self.logic.update(
             u["mode_request"], rates_low, converged, wheels,
-            pointing_fault=q_BT is not None and rot.rotation_angle(q_BT) > (
+            pointing_fault=q_BT is not None and angle_BT > (
                 self.safe_err_2ax if self.logic.mode == modes.TWO_AXIS else self.safe_err),
             wheel_saturation=frac >= self.sat_fraction,
             filter_fault=innovation > self.diverge,
@@ -424,8 +472,7 @@ class FswModel:
                 w_est = rot.add(w_fd, rot.rotate(q_meas, w_OI_I))
             bias_m = rot.add(self.dipole_int.b, self.m_comp)
             if q_meas is None and self.ecl_rate > 0.0:
-                w_max = max(abs(w_gyro[0]), abs(w_gyro[1]), abs(w_gyro[2]))
-                self.ecl_bdot = w_max > (self.ecl_rate if self.ecl_bdot else 2.0 * self.ecl_rate)
+                self.ecl_bdot = w_gyro_max > (self.ecl_rate if self.ecl_bdot else 2.0 * self.ecl_rate)
             if self.point_mekf and mekf is not None:
                 if self.mres is not None:
                     bias_m = rot.sub(bias_m, self.mres.estimate)
@@ -455,18 +502,12 @@ class FswModel:
             elif self.B_prev is not None:
                 m = control.bdot_dipole(B_B, self.B_prev, P, self.bdot_gain, self.m_max, self.clip_axes,
                                         bias_m)
-        elif mode in (modes.NOMINAL, modes.TWO_AXIS) and q_BT is not None:
-            # derivative term on the rate w.r.t. the target frame: zero when pointing steadily
+        elif mode == modes.NOMINAL and q_BT is not None:
+            dump = self.dump_on and use_mtq and self.dumping.update(frac)
+            tau, m = self._nominal(att_err, q_att, w_gyro, w_OI_I, active, dump, h_B, B_B)
+        elif mode == modes.TWO_AXIS and q_BT is not None:
             w_BT = rot.sub(w_gyro, rot.rotate(q_att, w_OI_I))
-            if mode == modes.NOMINAL:
-                alloc = self.alloc
-                torque = self.pid.command(att_err, w_BT, P,
-                                          lambda x: alloc.saturates(x, active))
-                tau, _ = alloc.allocate(torque, active)
-                if self.dump_on and use_mtq and self.dumping.update(frac):
-                    m = control.dump_dipole(h_B, B_B, self.dump_gain, self.m_max)
-            else:
-                tau, m = self._two_axis(tc, q_BT, w_BT, B_B if use_mtq else None, active, h_k)
+            tau, m = self._two_axis(tc, q_BT, w_BT, B_B if use_mtq else None, active, h_k)
         if self.mres is not None and not mres_fed:
             self.mres.reset()          # a block must not span cycles it did not see
         self.B_prev = B_B if mag_valid else None
@@ -487,6 +528,19 @@ class FswModel:
         o["sun_valid"] = sun_valid
         o["eclipse"] = ecl
         o["filter_converged"] = converged
+
+    def _nominal(self, att_err, q_att, w_gyro, w_OI_I, active, dump, h_B, B_B):
+        """NOMINAL: wheel PID (eq. 25) on att_err, its derivative term on the rate w.r.t. the
+        target frame (zero when pointing steadily), allocated to the active wheels; the
+        momentum-dumping dipole when `dump`. (tau, m); C twin: fsw_nominal."""
+        if self._kern is not None:
+            return self._kern.nominal(self, att_err, q_att, w_gyro, w_OI_I, active, dump, h_B, B_B)
+        w_BT = rot.sub(w_gyro, rot.rotate(q_att, w_OI_I))
+        alloc = self.alloc
+        torque = self.pid.command(att_err, w_BT, self.P, lambda x: alloc.saturates(x, active))
+        tau, _ = alloc.allocate(torque, active)
+        m = control.dump_dipole(h_B, B_B, self.dump_gain, self.m_max) if dump else ZERO3
+        return tau, m
 
     def _mekf_mag_pd(self, theta, q_BT, w_gyro, w_OI_I, B_B, kp, kd, bias_m):
         """Magnetic PD (eq. 30) on the attitude error theta from the MEKF's q_BT and the gyro

@@ -32,14 +32,20 @@ _INVALID = ((0.0, 0.0, 0.0), False)
 _MIN_GRAM_DET = 1e-6
 
 
+def _total(css_I) -> float:
+    """Sum of the six currents, left to right (as fsw_kernel.c adds them)."""
+    i1, i2, i3, i4, i5, i6 = css_I
+    return i1 + i2 + i3 + i4 + i5 + i6
+
+
 def eclipse(css_I, min_current: float) -> bool:
     """True when the sensors see no sun: sum of the normalised currents below `min_current`."""
-    return sum(css_I) < min_current
+    return _total(css_I) < min_current
 
 
 def sun_vector(css_I, normals=CUBE_NORMALS, min_current: float = 0.1):
     """(s_B, valid): unit sun vector in body axes from the currents, or ((0, 0, 0), False)."""
-    if sum(css_I) < min_current:
+    if _total(css_I) < min_current:
         return _INVALID
     if normals is CUBE_NORMALS or tuple(map(tuple, normals)) == CUBE_NORMALS:
         i1, i2, i3, i4, i5, i6 = css_I
