@@ -115,8 +115,9 @@ def test_standby_outputs_no_commands_then_acquisition_at_separation_delay():
 
 
 BAD_PARAMS = [
-    ({"fsw_period": 0.0}, "fsw_period", "0", "0 < fsw_period <= 10 s"),
-    ({"fsw_period": -0.1}, "fsw_period", "-0.1", "0 < fsw_period <= 10 s"),
+    ({"fsw_period": 0.0}, "fsw_period", "0", "1e-6 s <= fsw_period <= 10 s"),
+    ({"fsw_period": 5e-324}, "fsw_period", "4.94065646e-324", "1e-6 s <= fsw_period <= 10 s"),
+    ({"fsw_period": -0.1}, "fsw_period", "-0.1", "1e-6 s <= fsw_period <= 10 s"),
     ({"bdot_gain": -5.0}, "bdot_gain", "-5", ">= 0"),
     ({"mag_kp": -1e-3}, "mag_kp", "-0.001", ">= 0"),
     ({"pid_kp": -0.006}, "pid_kp", "-0.006", ">= 0"),

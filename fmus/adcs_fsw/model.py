@@ -77,7 +77,8 @@ class FswModel:
         except ValueError:
             raise ParameterError("epoch_utc", p["epoch_utc"],
                                  "an ISO 8601 UTC time 'YYYY-MM-DDTHH:MM:SS[.fff]Z'") from None
-        self.P = P = _check(p, "fsw_period", lambda x: 0.0 < x <= 10.0, "0 < fsw_period <= 10 s")
+        # a microsecond at least: the cycle counts (ref_model_period / P, ...) stay finite integers
+        self.P = P = _check(p, "fsw_period", lambda x: 1e-6 <= x <= 10.0, "1e-6 s <= fsw_period <= 10 s")
         # ---- spacecraft knowledge
         J = p["J_B"]
         if not (all(abs(J[i][j] - J[j][i]) <= 1e-12 * abs(J[i][i]) for i in range(3) for j in range(3))

@@ -84,8 +84,8 @@ class EnvironmentGrid:
         try:
             p.B = self.field.field_I(r, jd)
         except ValueError as err:  # the run has left the field model's time range
-            raise FmuError(f"geomagnetic field at the environment grid point t - t0 = {k * self.T!r} s: "
-                           f"{err}") from None
+            raise FmuError(f"geomagnetic field at the environment grid point t - t0 = {k} x env_period = "
+                           f"{k * self.T!r} s: {err}") from None
         p.r_sun = sun.sun_position_I(jd)
         p.rho_k = self.aero_k * atmosphere.density(_altitude(r)) if self.aero_k else 0.0
         rx, ry, rz = r
