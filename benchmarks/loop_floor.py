@@ -1,12 +1,12 @@
 """What the co-simulation loop costs without the models' work:
 `python benchmarks/loop_floor.py [--stop 600] [--repeat 3]`.
 
-conasat-nominal in-process with every model core's step replaced by returning its outputs()
-(so each doStep still checks its inputs, copies them in, builds and checks the outputs), the
-master, the buses, the binding and the recording as they are. The plant's outputs() (attitude
-in two frames, Euler angles, nadir angle, ...) stays in, as it is part of every doStep. The
-result is the floor below which no model speed-up can take a Python closed loop of three
-components; compare Basilisk's whole step (nominal_speed.py).
+conasat-nominal in-process with every model core's step replaced by returning the outputs it
+had at initialisation (so each doStep still checks its inputs, copies them in, writes and
+checks the outputs, by the same path as the real step: step_flat where the model has it), the
+master, the buses, the binding and the recording as they are. The result is the floor below
+which no model speed-up can take a Python closed loop of three components; compare Basilisk's
+whole step (nominal_speed.py).
 """
 from __future__ import annotations
 
@@ -26,8 +26,12 @@ _exit = inprocess.InProcessSlave.exitInitializationMode
 
 def _stub_cores(self):
     _exit(self)
-    cls = type(self.slave.model)
-    cls.step = lambda model, t, h, inputs: model.outputs()
+    model = self.slave.model
+    outputs = model.outputs()
+    model.step = lambda t, h, inputs: dict(outputs)
+    if hasattr(model, "step_flat"):
+        flat = self.slave.interface.flatten_outputs(outputs)
+        model.step_flat = lambda t, h, inputs: list(flat)
 
 
 def main(argv=None) -> int:
