@@ -5,6 +5,7 @@ finiteness checks, the per-step copies into and out of the model, and error mess
 from __future__ import annotations
 
 import math
+import operator
 import pickle
 import traceback
 
@@ -24,6 +25,26 @@ def _plan(compiled) -> list[tuple[str, int | slice | tuple[slice, ...], int]]:
             cols = var.shape[1]
             plan.append((name, tuple(slice(r, r + cols) for r in range(sl.start, sl.stop, cols)), 2))
     return plan
+
+
+def _getters(compiled) -> list[tuple[str, object]]:
+    """(name, reader of the value list) per variable, for the per-step gather: a scalar, a
+    tuple (operator.itemgetter of several indices builds it in C) or a tuple of row tuples."""
+    getters = []
+    for name, var, sl in compiled:
+        if not var.shape:
+            get = operator.itemgetter(sl.start)
+        elif var.size == 1:  # itemgetter of one index gives no tuple
+            get = (lambda i: lambda v: (v[i],))(sl.start)
+        elif len(var.shape) == 1:
+            get = operator.itemgetter(*range(sl.start, sl.stop))
+        else:
+            cols = var.shape[1]
+            rows = [operator.itemgetter(*range(r, r + cols)) if cols > 1 else (lambda i: lambda v: (v[i],))(r)
+                    for r in range(sl.start, sl.stop, cols)]
+            get = (lambda rows: lambda v: tuple([row(v) for row in rows]))(rows)
+        getters.append((name, get))
+    return getters
 
 
 def _runs(indices: list[int]) -> list[slice]:
@@ -61,7 +82,7 @@ class ModelCore:
         self._real_outputs = [(n, s) for n, v, s in self._outputs if v.type == "Real"]
         self._real_input_runs = _runs([i for _, s in self._real_inputs for i in range(s.start, s.stop)])
         self._output_runs = _runs([i for _, _, s in self._outputs for i in range(s.start, s.stop)])
-        self._input_plan = _plan(self._inputs)
+        self._input_getters = _getters(self._inputs)
         self._output_plan = _plan(self._outputs)
         # the outputs' place in the value list, when they sit together (for step_flat)
         span = slice(self._outputs[0][2].start, self._outputs[-1][2].stop) if self._outputs else None
@@ -128,8 +149,7 @@ class ModelCore:
     def _gather(self) -> dict:
         """The inputs as the model sees them (Var.group's values, in table order)."""
         v = self.values
-        return {name: v[at] if kind == 0 else tuple(v[at]) if kind == 1 else tuple([tuple(v[r]) for r in at])
-                for name, at, kind in self._input_plan}
+        return {name: get(v) for name, get in self._input_getters}
 
     def _scatter(self, outputs: dict):
         v = self.values
