@@ -49,3 +49,12 @@ def test_field_kernel_survives_pickling(kernel_dir, monkeypatch):
     assert restored._vw is not None
     r = (6.9e6, -1.2e6, 2.4e6)
     assert restored.field_ecef(r, 2026.4) == slow.field_ecef(r, 2026.4)
+
+
+def test_unloadable_kernel_falls_back_to_python(tmp_path, monkeypatch):
+    """A kernel file this host cannot load (here: not an ELF object) leaves the Python code."""
+    from fmus.common import kernels
+    (tmp_path / "no_such_kernel_abc.so").write_bytes(b"not a shared object")
+    monkeypatch.setenv("ADCS_KERNEL_DIR", str(tmp_path))
+    monkeypatch.setenv("ADCS_KERNELS", "on")
+    assert kernels.load("no_such_kernel_abc") is None

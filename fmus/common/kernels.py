@@ -41,7 +41,10 @@ def load(name: str):
     for d in _dirs():
         path = d / f"{name}.so"
         if path.is_file():
-            _loaded[name] = _open(str(path))
+            try:
+                _loaded[name] = _open(str(path))
+            except OSError:  # a binary this host cannot load (e.g. an older C library): the
+                pass         # Python code gives the same bits, only slower
             break
     # An FMU's package is imported once per process under a name unique to its sources
     # (fmus/build.py), so a later instance, unzipped elsewhere, runs this module from the first
