@@ -5,11 +5,14 @@ samples, and draws its noise from its own stream spawned from `seed` (noise.py).
 equations are in the sensor modules and README.md. Delays: a step from t to t + h takes
 the instants in [t, t + h) with the inputs held at their values at t, so a sample taken at
 an instant that is a communication point uses the truth at that very instant.
+
+The step runs in the compiled kernel sensors_kernel.c when it is there (kernel.py; the same
+bits as the Python below, which runs otherwise, and which the kernel hands anything rare to).
 """
 from __future__ import annotations
 
 from ..common.interface import InputError
-from . import checks, noise
+from . import checks, kernel, noise
 from .gnss import Gnss
 from .gyro import Gyro
 from .magnetometer import Magnetometer
@@ -38,8 +41,22 @@ class SensorsModel:
         # sample 0 again (same noise row) with the inputs at t0
         for s in self.sensors:
             s.update(0, inputs, inputs[s.fault_input])
+        self.kernel = kernel.attach(self)
+
+    # While the kernel runs, the clocks and outputs are its own: copy them back for pickling
+    # (FMU state), and bind a kernel again on restoring, so either restores the other's state.
+    def __getstate__(self):
+        if self.kernel is not None:
+            self.kernel.to_model(self)
+        return {k: v for k, v in self.__dict__.items() if k != "kernel"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.kernel = kernel.attach(self)
 
     def outputs(self) -> dict:
+        if self.kernel is not None:
+            self.kernel.to_model(self)
         g = self.gnss
         return {"gyro_w_B": self.gyro.out, "mag_B_B": self.mag.out, "css_I": self.css.out,
                 "gnss_r_I": g.out[0], "gnss_v_I": g.out[1], "gnss_valid": g.valid,
@@ -52,13 +69,47 @@ class SensorsModel:
     def step_flat(self, t: float, h: float, inputs: dict) -> list:
         """step() with every output scalar in one list, in the interface's order (the FMU
         adapter's fast path, model_core.ModelCore._step)."""
-        self._sample(t + h, inputs)
+        k = self.kernel
+        if k is not None:
+            flat = k.step(t + h, inputs)
+            if flat is not None:
+                return flat
+            self._hand_back(k, t + h, inputs)
+        else:
+            self._sample_python(t + h, inputs)
         g, st = self.gnss, self.st
         return [*self.gyro.out, *self.mag.out, *self.css.out, *g.out[0], *g.out[1], g.valid,
                 *self.tach.out, *st.out, st.valid]
 
     def _sample(self, t_end: float, inputs: dict):
-        """Every sensor's samples before t_end."""
+        """Every sensor's samples before t_end (the kernel's, or the Python's)."""
+        k = self.kernel
+        if k is None:
+            self._sample_python(t_end, inputs)
+        elif k.step(t_end, inputs) is None:
+            self._hand_back(k, t_end, inputs)
+
+    def _hand_back(self, k, t_end: float, inputs: dict):
+        """The kernel gave the step back: the Python runs it (all of it, or the updates from
+        the sensor where the kernel stopped) and raises where it raises; then a new kernel
+        starts from the Python's state."""
+        k.to_model(self, lists=True)
+        self.kernel = None
+        try:
+            if k.handback == kernel.FALLBACK:
+                self._sample_python(t_end, inputs)
+            else:
+                w = k.ws
+                for i in range(w.cur, w.n_sensors):
+                    s, k_i = self.sensors[i], w.k[i]
+                    if k_i >= 0:
+                        s.next = k_i + 1  # what last_sample commits (done for cur already)
+                        s.update(k_i, inputs, inputs[s.fault_input])
+        finally:
+            self.kernel = kernel.attach(self)
+
+    def _sample_python(self, t_end: float, inputs: dict):
+        """Every sensor's samples before t_end, in Python (the kernel's reference)."""
         self._check(inputs)
         for s in self.sensors:
             k = s.last_sample(t_end)

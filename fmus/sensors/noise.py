@@ -7,6 +7,10 @@ numpy fills blocks row-major and a Generator's output does not depend on how it 
 into calls, so row k is the same whatever the block size and whatever the communication
 step that asks for it. Blocks are converted to Python lists once (tolist) so that the
 per-sample hot path reads plain floats.
+
+The compiled kernel (kernel.py) reads a block's float64 buffer in place instead: `block(k)`
+draws exactly what `row(k)` would and keeps the numpy array as the rows. A stream pickles its
+rows as the list either way, so a saved state does not depend on who ran it.
 """
 from __future__ import annotations
 
@@ -22,6 +26,14 @@ BLOCK = 1024  # samples per numpy draw: any value gives the same rows (see modul
 def spawn_generators(seed: int) -> dict[str, np.random.Generator]:
     children = np.random.SeedSequence(seed).spawn(len(STREAMS))
     return {name: np.random.Generator(np.random.PCG64(ss)) for name, ss in zip(STREAMS, children)}
+
+
+def _rows_as_list(self):
+    """The (None, slots) state pickle takes of a slotted object, with the rows as a list."""
+    state = {name: getattr(self, name) for name in self.__slots__}
+    if isinstance(state["_rows"], np.ndarray):
+        state["_rows"] = state["_rows"].tolist()
+    return None, state
 
 
 class GaussianStream:
@@ -40,12 +52,24 @@ class GaussianStream:
         return self._rows[k - self._base]
 
     def _advance(self, k: int):
-        # skip whole blocks without converting them, then convert the block holding k
+        self._rows = self._draw(k).tolist()
+
+    def _draw(self, k: int) -> np.ndarray:
+        # skip whole blocks without converting them, then draw the block holding k
         while k >= self._end + self._block:
             self._gen.standard_normal((self._block, self._dim))
             self._end += self._block
-        self._rows = self._gen.standard_normal((self._block, self._dim)).tolist()
+        rows = self._gen.standard_normal((self._block, self._dim))
         self._base, self._end = self._end, self._end + self._block
+        return rows
+
+    def block(self, k: int) -> np.ndarray:
+        """The kernel's row(k): the block holding k (k >= the end of the current one) as a
+        C-contiguous float64 array of `dim` columns, kept as the rows."""
+        self._rows = rows = self._draw(k)
+        return rows
+
+    __getstate__ = _rows_as_list
 
 
 class RandomWalk:
@@ -65,11 +89,22 @@ class RandomWalk:
 
     def row(self, k: int) -> list[float]:
         if k >= self._end:
-            while k >= self._end:
-                w = self._gen.standard_normal((self._block, self._carry.size)) * self._sigma
-                x = np.cumsum(np.vstack([self._carry, w]), axis=0)
-                self._rows = x[:-1].tolist()
-                self._carry = x[-1]
-                self._base, self._end = self._end, self._end + self._block
+            self._rows = self._draw(k).tolist()
         return self._rows[k - self._base]
+
+    def _draw(self, k: int) -> np.ndarray:
+        while k >= self._end:
+            w = self._gen.standard_normal((self._block, self._carry.size)) * self._sigma
+            x = np.cumsum(np.vstack([self._carry, w]), axis=0)
+            rows = x[:-1]
+            self._carry = x[-1]
+            self._base, self._end = self._end, self._end + self._block
+        return rows
+
+    def block(self, k: int) -> np.ndarray:
+        """As GaussianStream.block (x[:-1] of the block's cumsum: a C-contiguous view)."""
+        self._rows = rows = self._draw(k)
+        return rows
+
+    __getstate__ = _rows_as_list
 
