@@ -106,6 +106,7 @@ BAD_PARAMETERS = [
     ("integrator_step", {"integrator_step": -0.05}, "-0.05"),
     ("env_period", {"env_period": 0.07}, "0.07"),                        # not a multiple of 0.05 s
     ("env_period", {"env_period": 0.0}, "0"),
+    ("env_period", {"env_period": 1e300}, "1e+300"),                     # beyond a minute
     ("att0_frame", {"att0_frame": 3}, "3"),
     ("wheel_h0", {"wheel_h0[1]": 0.02}, "0.02"),
     ("wheel_h_max", {"wheel_h_max[3]": 0.0}, "0"),

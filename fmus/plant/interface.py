@@ -56,7 +56,7 @@ PLANT = Interface(
         # ---- numerics and evaluation
         param("integrator_step", 0.05, "s", "RK4 sub-step; every communication step must be a whole multiple of it"),
         param("env_period", 1.0, "s", "Period of the environment grid (orbit, field, sun, shadow, density), "
-              "interpolated in between; a whole multiple of integrator_step"),
+              "interpolated in between; a whole multiple of integrator_step, at most 60 s"),
         param("nadir_axis_B", (-1.0, 0.0, 0.0), "", "Body axis whose angle to nadir is output"),
         # ---- inputs
         inp("tau_w_cmd", (0.0,) * MAX_WHEELS, "N.m", "Motor torque command on each wheel (dh_w/dt = tau; the body feels -tau)"),

@@ -36,6 +36,9 @@ _RPM = 2.0 * math.pi / 60.0
 _FRAMES = (0, 1, 2)  # orbit frame, inertial, LVLH
 _MULTIPLE = 1e-9     # relative tolerance on "h is a whole number of sub-steps" (float rounding)
 MAX_SUBSTEPS = 1_000_000  # per doStep: a bound on the work one call may do
+# the grid's orbit RK4 step and interpolation interval: B_I is off by 1.9 nT at 10 s (T^2), the
+# orbit by metres; beyond a minute the grid means nothing (and at 1e300 s it overflows)
+_ENV_PERIOD_MAX = 60.0
 # LVLH relative to the orbit frame is a fixed relabelling (frames.py): x_L = y_O, y_L = -z_O,
 # z_L = -x_O; q_BL = q_BO (x) q_OL.
 _Q_OL = rot.qconj(rot.quat_from_dcm(((0.0, 1.0, 0.0), (0.0, 0.0, -1.0), (-1.0, 0.0, 0.0))))
@@ -70,10 +73,11 @@ class PlantModel:
         dt = p["integrator_step"]
         if not dt > 0.0:
             raise ParameterError("integrator_step", dt, "> 0 s")
-        m = _whole_multiple(p["env_period"], dt)
+        m = _whole_multiple(p["env_period"], dt) if p["env_period"] <= _ENV_PERIOD_MAX else None
         if m is None:
             raise ParameterError("env_period", p["env_period"],
-                                 f"a whole multiple (1, 2, ...) of integrator_step = {dt:g} s")
+                                 f"a whole multiple (1, 2, ...) of integrator_step = {dt:g} s, at most "
+                                 f"{_ENV_PERIOD_MAX:g} s (the orbit's RK4 step and the interpolation interval)")
         self.dt, self.m = dt, m
         if rot.norm(p["nadir_axis_B"]) == 0.0:
             raise ParameterError("nadir_axis_B", p["nadir_axis_B"], "a non-zero vector")
