@@ -115,6 +115,8 @@ def test_standby_outputs_no_commands_then_acquisition_at_separation_delay():
 
 
 BAD_PARAMS = [
+    ({"epoch_utc": "9999-12-31T23:59:59.999Z"}, "epoch_utc", "'9999-12-31T23:59:59.999Z'",
+     "a date within the onboard field model's range 1900 to 2035"),
     ({"fsw_period": 0.0}, "fsw_period", "0", "1e-6 s <= fsw_period <= 10 s"),
     ({"fsw_period": 5e-324}, "fsw_period", "4.94065646e-324", "1e-6 s <= fsw_period <= 10 s"),
     ({"fsw_period": -0.1}, "fsw_period", "-0.1", "1e-6 s <= fsw_period <= 10 s"),
@@ -258,3 +260,18 @@ def test_onboard_orbit_through_gnss_outage_matches_solve_ivp():
     # the last cycle ran at t = 600.0
     assert np.linalg.norm(np.array(model.r) - sol.y[:3, -1]) < 1e-5       # m, measured 2.3e-7
     assert np.linalg.norm(np.array(model.v) - sol.y[3:, -1]) < 1e-8       # m/s, measured 8e-10
+
+
+def test_leaving_the_field_models_range_is_named():
+    """A run that crosses the onboard field model's end (2035.0) stops with an error naming
+    epoch_utc, not an internal error."""
+    from fmus.adcs_fsw.interface import ADCS_FSW
+    from fmus.adcs_fsw.model import FswModel
+    from fmus.common.interface import FmuError
+    params = {v.name: v.start for v in ADCS_FSW.of("parameter")}
+    params["epoch_utc"] = "2034-12-31T23:59:30Z"
+    inputs = {v.name: v.start for v in ADCS_FSW.of("input")}
+    model = FswModel(params, 0.0, inputs)
+    with pytest.raises(FmuError, match="epoch_utc"):
+        for k in range(1000):
+            model.step(0.1 * k, 0.1, inputs)

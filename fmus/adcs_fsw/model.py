@@ -77,6 +77,9 @@ class FswModel:
         except ValueError:
             raise ParameterError("epoch_utc", p["epoch_utc"],
                                  "an ISO 8601 UTC time 'YYYY-MM-DDTHH:MM:SS[.fff]Z'") from None
+        if not geomagnetic.YEAR_MIN <= timescales.decimal_year(self.jd0) <= geomagnetic.YEAR_MAX:
+            raise ParameterError("epoch_utc", p["epoch_utc"], f"a date within the onboard field model's range "
+                                 f"{geomagnetic.YEAR_MIN:.0f} to {geomagnetic.YEAR_MAX:.0f}")
         # a microsecond at least: the cycle counts (ref_model_period / P, ...) stay finite integers
         self.P = P = _check(p, "fsw_period", lambda x: 1e-6 <= x <= 10.0, "1e-6 s <= fsw_period <= 10 s")
         # ---- spacecraft knowledge
@@ -129,7 +132,8 @@ class FswModel:
         self.mekf_args = (p["mekf_P0_q"], p["mekf_P0_b"], p["mekf_Q_q"], p["mekf_Q_b"], p["mekf_R"])
         self.conv_deg = _check(p, "mekf_converged_deg", pos, "> 0 deg")
         self.diverge = _check(p, "mekf_diverge_deg", lambda x: 0.0 < x <= 180.0, "0 < x <= 180 deg") * DEG
-        self.fd = FiniteDifferenceRate(_check(p, "fd_dtheta_deg", pos, "> 0 deg") * DEG)
+        # > 0 once in radians (a subnormal number of degrees is 0 rad)
+        self.fd = FiniteDifferenceRate(_check(p, "fd_dtheta_deg", lambda x: x * DEG > 0.0, "> 0 deg") * DEG)
         self.mag_min = _check(p, "mag_min_field", nonneg, ">= 0 T")
         # ---- control laws
         for name in ("bdot_gain", "mag_kp", "mag_kd", "pid_kp", "pid_kd", "pid_ki", "dump_gain"):
@@ -305,7 +309,10 @@ class FswModel:
     def _field_I(self, k, jd):
         refs = self.ref_k
         if not refs or k - refs[-1][0] >= self.n_ref or k < refs[-1][0]:
-            refs.append((k, self.field.field_I(self.r, jd)))
+            try:
+                refs.append((k, self.field.field_I(self.r, jd)))
+            except ValueError as err:  # the run has left the field model's time range
+                raise FmuError(f"onboard geomagnetic field at epoch_utc + {k * self.P!r} s: {err}") from None
             if len(refs) > 2:
                 del refs[0]
             self.sun_I = sun.sun_direction_I(jd)
