@@ -40,7 +40,7 @@ def _sources(folder: str) -> list[Path]:
     for base in (HERE / "common", HERE / folder):
         files += [p for p in sorted(base.rglob("*"))
                   if p.is_file() and not (_SKIP & set(p.relative_to(HERE).parts))
-                  and p.suffix in (".py", ".c", ".txt", ".shc", ".json", ".csv", ".npz")]
+                  and p.suffix in (".py", ".c", ".h", ".txt", ".shc", ".json", ".csv", ".npz")]
     return files
 
 

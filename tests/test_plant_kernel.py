@@ -4,7 +4,6 @@ for: the same inputs give the same bits (==, no tolerance), over every branch of
 crossed inside a step), through a pickled state, and inside the built FMU."""
 from __future__ import annotations
 
-import importlib.util
 import pickle
 import random
 from pathlib import Path
@@ -16,7 +15,7 @@ from fmus.native.loader import build_kernels
 from fmus.plant.interface import PLANT
 from fmus.plant.model import PlantModel
 from orchestration.parameter_sets import PARAMETER_SETS
-from tests.fmu_harness import FmuRunner, _unzipdir, fmu_path
+from tests.fmu_harness import FmuRunner, fmu_finds_kernel
 
 FOUR = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.577, 0.577, 0.577))
 CASES = {
@@ -123,13 +122,7 @@ def test_fmu_runs_its_kernel_and_matches_python(monkeypatch):
     """The built Plant FMU carries the kernel for linux64, finds it from its resources/, and
     gives the Python code's bits."""
     monkeypatch.delenv("ADCS_KERNEL_DIR", raising=False)
-    unzipped = Path(_unzipdir(fmu_path("Plant")))
-    assert (unzipped / "binaries" / "linux64" / "plant_kernel.so").is_file()
-    [kernels_py] = (unzipped / "resources").glob("adcs_plant_*/common/kernels.py")
-    spec = importlib.util.spec_from_file_location("fmu_kernels", kernels_py)
-    fmu_kernels = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(fmu_kernels)
-    assert fmu_kernels.load("plant_kernel") is not None
+    assert fmu_finds_kernel("Plant", "plant_kernel")
     runs = []
     for on in ("on", "off"):
         monkeypatch.setenv("ADCS_KERNELS", on)

@@ -9,7 +9,6 @@ found through $ADCS_KERNEL_DIR; ADCS_KERNELS=off gives the Python model."""
 from __future__ import annotations
 
 import gc
-import importlib.util
 import math
 import pickle
 import random
@@ -24,7 +23,7 @@ from fmus.sensors.interface import SENSORS
 from fmus.sensors.model import SensorsModel
 from fmus.sensors.sensor import Sensor
 from orchestration.parameter_sets import PARAMETER_SETS
-from tests.fmu_harness import FmuRunner, _unzipdir, fmu_path
+from tests.fmu_harness import FmuRunner, fmu_finds_kernel
 
 PARAMS = {v.name: v.start for v in SENSORS.of("parameter")}
 PARAMS.update({k: x for k, x in PARAMETER_SETS["CONASAT"].items() if k in PARAMS})
@@ -321,13 +320,7 @@ def test_fmu_runs_its_kernel_and_matches_python(monkeypatch):
     gives the Python code's bits."""
     monkeypatch.delenv("ADCS_KERNEL_DIR", raising=False)
     monkeypatch.setenv("ADCS_KERNELS", "on")
-    unzipped = Path(_unzipdir(fmu_path("Sensors")))
-    assert (unzipped / "binaries" / "linux64" / "sensors_kernel.so").is_file()
-    [kernels_py] = (unzipped / "resources").glob("adcs_sensors_*/common/kernels.py")
-    spec = importlib.util.spec_from_file_location("fmu_kernels", kernels_py)
-    fmu_kernels = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(fmu_kernels)
-    assert fmu_kernels.load("sensors_kernel") is not None
+    assert fmu_finds_kernel("Sensors", "sensors_kernel")
     runs = []
     for on in ("on", "off"):
         monkeypatch.setenv("ADCS_KERNELS", on)

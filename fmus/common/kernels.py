@@ -59,3 +59,24 @@ _loaded: dict[str, ctypes.CDLL] = {}
 @functools.lru_cache(maxsize=None)
 def _open(path: str):
     return ctypes.CDLL(path)
+
+
+class KernelState:
+    """Mixin of a model core whose state lives in its kernel while it runs (`self.kernel`, None
+    without one; the kernel's `to_model(model)` copies the state back). The pickle (an FMU
+    state) is the Python model's, and restoring binds a kernel again (`_bind_kernel()`), so a
+    state saved with the kernel restores without it, and the other way round."""
+
+    kernel = None
+
+    def _bind_kernel(self):
+        raise NotImplementedError
+
+    def __getstate__(self):
+        if self.kernel is not None:
+            self.kernel.to_model(self)
+        return {k: v for k, v in self.__dict__.items() if k != "kernel"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.kernel = self._bind_kernel()

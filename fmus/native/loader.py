@@ -51,8 +51,9 @@ def kernel_binary(source: Path) -> bytes:
         raise RuntimeError(f"building the FMUs needs a C compiler (cc, or $CC) for {source.name}")
     with tempfile.TemporaryDirectory(prefix="adcs_kernel_") as tmp:
         out = Path(tmp) / "kernel.so"
-        subprocess.run([cc, *KERNEL_CFLAGS, "-o", str(out), source.name, *KERNEL_LIBS],
-                       cwd=source.parent, check=True)
+        # fmus/common's headers (rotation_kernel.h) hold what several kernels share
+        subprocess.run([cc, *KERNEL_CFLAGS, "-I", str(HERE.parent / "common"), "-o", str(out), source.name,
+                        *KERNEL_LIBS], cwd=source.parent, check=True)
         return out.read_bytes()
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from ..common import frames, geomagnetic, orbit, shadow, timescales
+from ..common import frames, geomagnetic, kernels, orbit, shadow, timescales
 from ..common import rotation as rot
 from ..common.interface import FmuError, InputError, ParameterError
 from . import dynamics as dyn
@@ -44,7 +44,7 @@ _ENV_PERIOD_MAX = 60.0
 _Q_OL = rot.qconj(rot.quat_from_dcm(((0.0, 1.0, 0.0), (0.0, 0.0, -1.0), (-1.0, 0.0, 0.0))))
 
 
-class PlantModel:
+class PlantModel(kernels.KernelState):
     def __init__(self, params: dict, t0: float, inputs: dict):
         p = params
         J = _inertia(p["J_B"])
@@ -111,18 +111,10 @@ class PlantModel:
         self.tau_avg = tuple(whl.motor_torque(inputs["tau_w_cmd"][i], inputs["wheel_failed"][i], self.tau_max[i],
                                               self.y[dyn.N_BASE + i], self.h_max[i], dt) for i in range(n))
         self.m_B = self._dipole(inputs["m_cmd_B"])
-        self.kernel = PlantKernel.load(self, _Q_OL)
+        self.kernel = self._bind_kernel()
 
-    # The kernel's state is the model's while it runs: copy it back for pickling (FMU state),
-    # and bind a kernel again on restoring, so either restores the other's state.
-    def __getstate__(self):
-        if self.kernel is not None:
-            self.kernel.to_model(self)
-        return {k: v for k, v in self.__dict__.items() if k != "kernel"}
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self.kernel = PlantKernel.load(self, _Q_OL)
+    def _bind_kernel(self):
+        return PlantKernel.load(self, _Q_OL)
 
     # ---------------------------------------------------------------- stepping
     def step(self, t: float, h: float, inputs: dict) -> dict:

@@ -11,6 +11,7 @@ bits as the Python below, which runs otherwise, and which the kernel hands anyth
 """
 from __future__ import annotations
 
+from ..common import kernels
 from ..common.interface import InputError
 from . import checks, kernel, noise
 from .gnss import Gnss
@@ -24,7 +25,7 @@ from .tachometer import Tachometers
 _FAULT_INPUTS = ("gyro_fault", "mag_fault", "css_fault", "gnss_fault", "tach_fault", "st_fault")
 
 
-class SensorsModel:
+class SensorsModel(kernels.KernelState):
     def __init__(self, params: dict, t0: float, inputs: dict):
         gens = noise.spawn_generators(checks.seed(params))
         self.gyro = Gyro(params, t0, gens)
@@ -41,18 +42,10 @@ class SensorsModel:
         # sample 0 again (same noise row) with the inputs at t0
         for s in self.sensors:
             s.update(0, inputs, inputs[s.fault_input])
-        self.kernel = kernel.attach(self)
+        self.kernel = self._bind_kernel()
 
-    # While the kernel runs, the clocks and outputs are its own: copy them back for pickling
-    # (FMU state), and bind a kernel again on restoring, so either restores the other's state.
-    def __getstate__(self):
-        if self.kernel is not None:
-            self.kernel.to_model(self)
-        return {k: v for k, v in self.__dict__.items() if k != "kernel"}
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self.kernel = kernel.attach(self)
+    def _bind_kernel(self):  # while it runs, the clocks and outputs are the kernel's
+        return kernel.attach(self)
 
     def outputs(self) -> dict:
         if self.kernel is not None:
@@ -106,7 +99,7 @@ class SensorsModel:
                         s.next = k_i + 1  # what last_sample commits (done for cur already)
                         s.update(k_i, inputs, inputs[s.fault_input])
         finally:
-            self.kernel = kernel.attach(self)
+            self.kernel = self._bind_kernel()
 
     def _sample_python(self, t_end: float, inputs: dict):
         """Every sensor's samples before t_end, in Python (the kernel's reference)."""
