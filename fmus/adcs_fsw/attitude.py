@@ -66,15 +66,7 @@ def triad_frame(v1, v2):
 
 def triad(b1, b2, r1, r2):
     """C_BR with b_i = C_BR r_i; the pair (b1, r1) is reproduced exactly (the trusted one)."""
-    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = triad_frame(b1, b2)
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = triad_frame(r1, r2)
-    # C_SB^T C_SR
-    return ((b00 * r00 + b10 * r10 + b20 * r20, b00 * r01 + b10 * r11 + b20 * r21,
-             b00 * r02 + b10 * r12 + b20 * r22),
-            (b01 * r00 + b11 * r10 + b21 * r20, b01 * r01 + b11 * r11 + b21 * r21,
-             b01 * r02 + b11 * r12 + b21 * r22),
-            (b02 * r00 + b12 * r10 + b22 * r20, b02 * r01 + b12 * r11 + b22 * r21,
-             b02 * r02 + b12 * r12 + b22 * r22))
+    return rot.mm(rot.transpose(triad_frame(b1, b2)), triad_frame(r1, r2))   # C_SB^T C_SR
 
 
 def davenport_k(b_list, r_list, weights):
