@@ -5,34 +5,24 @@ from __future__ import annotations
 
 import pickle
 import random
-from pathlib import Path
 
 import pytest
 
 from fmus.common.geomagnetic import MAX_DEGREE, FieldModel
-from fmus.native.loader import build_kernels
 
 
-@pytest.fixture(scope="module")
-def kernel_dir(tmp_path_factory) -> Path:
-    d = tmp_path_factory.mktemp("kernels")
-    build_kernels(Path(__file__).resolve().parent.parent / "fmus" / "plant", d)
-    return d
-
-
-def _models(kernel_dir, monkeypatch, degree):
-    monkeypatch.setenv("ADCS_KERNEL_DIR", str(kernel_dir))
-    monkeypatch.setenv("ADCS_KERNELS", "on")
+def _models(use_kernel, degree):
+    use_kernel(True)
     fast = FieldModel(0, degree)
-    monkeypatch.setenv("ADCS_KERNELS", "off")
+    use_kernel(False)
     slow = FieldModel(0, degree)
     assert fast._vw is not None and slow._vw is None
     return fast, slow
 
 
 @pytest.mark.parametrize("degree", range(1, MAX_DEGREE + 1))
-def test_field_kernel_bit_identical(kernel_dir, monkeypatch, degree):
-    fast, slow = _models(kernel_dir, monkeypatch, degree)
+def test_field_kernel_bit_identical(use_kernel, degree):
+    fast, slow = _models(use_kernel, degree)
     rng = random.Random(degree)
     for _ in range(500):
         r = [rng.uniform(-3e7, 3e7) for _ in range(3)]
@@ -42,9 +32,9 @@ def test_field_kernel_bit_identical(kernel_dir, monkeypatch, degree):
         assert fast.field_I(r, jd) == slow.field_I(r, jd)
 
 
-def test_field_kernel_survives_pickling(kernel_dir, monkeypatch):
-    fast, slow = _models(kernel_dir, monkeypatch, MAX_DEGREE)
-    monkeypatch.setenv("ADCS_KERNELS", "on")
+def test_field_kernel_survives_pickling(use_kernel):
+    fast, slow = _models(use_kernel, MAX_DEGREE)
+    use_kernel(True)
     restored = pickle.loads(pickle.dumps(fast))
     assert restored._vw is not None
     r = (6.9e6, -1.2e6, 2.4e6)

@@ -2,8 +2,8 @@
 mirrors, bit for bit: each piece on thousands of random and edge-case inputs, the whole model
 core over closed-loop runs with injected events (every output of every cycle, and the state at
 the end), a pickle round trip in the middle of a run, and the Python's exceptions where its
-arithmetic raises. The kernel is built here (fmus.native.loader.build_kernels) and found
-through $ADCS_KERNEL_DIR; ADCS_KERNELS=off gives the Python model."""
+arithmetic raises. The kernels are built by tests/conftest.py (fmus.native.loader.build_kernels)
+and found through $ADCS_KERNEL_DIR; ADCS_KERNELS=off gives the Python model."""
 from __future__ import annotations
 
 import copy
@@ -11,7 +11,6 @@ import ctypes
 import math
 import pickle
 import random
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,7 +20,6 @@ from fmus.adcs_fsw.interface import ADCS_FSW
 from fmus.adcs_fsw.mekf import Mekf
 from fmus.adcs_fsw.model import FswModel
 from fmus.common import rotation as rot
-from fmus.native.loader import build_kernels
 from fmus.plant.interface import PLANT
 from fmus.plant.model import PlantModel
 from fmus.sensors.interface import SENSORS
@@ -30,25 +28,6 @@ from orchestration.parameter_sets import PARAMETER_SETS
 
 H = 0.1
 Doubles = ctypes.c_double
-
-
-@pytest.fixture(scope="module")
-def kernel_dir(tmp_path_factory):
-    d = tmp_path_factory.mktemp("fsw_kernel")
-    build_kernels(Path(fsw_kernel.__file__).parent, d)
-    return d
-
-
-@pytest.fixture
-def use_kernel(kernel_dir, monkeypatch):
-    """use_kernel(True / False): what is built or unpickled next gets the kernel / the Python."""
-    def switch(on: bool):
-        monkeypatch.setenv("ADCS_KERNEL_DIR", str(kernel_dir))
-        if on:
-            monkeypatch.delenv("ADCS_KERNELS", raising=False)
-        else:
-            monkeypatch.setenv("ADCS_KERNELS", "off")
-    return switch
 
 
 @pytest.fixture

@@ -6,12 +6,10 @@ from __future__ import annotations
 
 import pickle
 import random
-from pathlib import Path
 
 import pytest
 
 from fmus.common.interface import FmuError
-from fmus.native.loader import build_kernels
 from fmus.plant.interface import PLANT
 from fmus.plant.model import PlantModel
 from orchestration.parameter_sets import PARAMETER_SETS
@@ -29,23 +27,6 @@ CASES = {
     "near-saturation": {"wheel_h0": (0.0117, -0.0117, 0.0, 0.0)},
     "dipole-field-two-wheels": {"field_model": 1, "n_wheels": 2, "gravity_gradient_on": False},
 }
-
-
-@pytest.fixture(scope="module")
-def kernel_dir(tmp_path_factory) -> Path:
-    d = tmp_path_factory.mktemp("kernels")
-    build_kernels(Path(__file__).resolve().parent.parent / "fmus" / "plant", d)
-    return d
-
-
-@pytest.fixture
-def with_kernel(kernel_dir, monkeypatch):
-    """Switch between the kernel and the Python code per model construction."""
-    monkeypatch.setenv("ADCS_KERNEL_DIR", str(kernel_dir))
-
-    def use(on: bool):
-        monkeypatch.setenv("ADCS_KERNELS", "on" if on else "off")
-    return use
 
 
 def _params(over):
@@ -76,11 +57,11 @@ def _model(over):
 
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("scale", (2e-3, 5e-6))  # wheels driven hard; commands below the Coulomb torque
-def test_kernel_bit_identical_to_python(with_kernel, case, scale):
-    with_kernel(True)
+def test_kernel_bit_identical_to_python(use_kernel, case, scale):
+    use_kernel(True)
     fast = _model(CASES[case])
     assert fast.kernel is not None
-    with_kernel(False)
+    use_kernel(False)
     slow = _model(CASES[case])
     assert slow.kernel is None
     a, b = _run(fast, 300, 7, scale), _run(slow, 300, 7, scale)
@@ -93,10 +74,10 @@ def test_kernel_bit_identical_to_python(with_kernel, case, scale):
     assert len(flat) == sum(v.size for v in PLANT.of("output"))
 
 
-def test_divergence_named_alike(with_kernel):
+def test_divergence_named_alike(use_kernel):
     errors = []
     for on in (True, False):
-        with_kernel(on)
+        use_kernel(on)
         m = _model({"w0_BI_B_rpm": (1e8, 0.0, 0.0), "integrator_step": 1.0, "env_period": 1.0})
         with pytest.raises(FmuError) as err:
             for _ in range(50):
@@ -105,16 +86,16 @@ def test_divergence_named_alike(with_kernel):
     assert errors[0] == errors[1] and "diverged" in errors[0]
 
 
-@pytest.mark.parametrize("restore_with_kernel", (True, False))
-def test_pickled_state_continues_bit_identically(with_kernel, restore_with_kernel):
-    with_kernel(True)
+@pytest.mark.parametrize("restore_use_kernel", (True, False))
+def test_pickled_state_continues_bit_identically(use_kernel, restore_use_kernel):
+    use_kernel(True)
     m = _model(CASES["friction-drag-4-wheels"])
     _run(m, 120, 3)
     state = pickle.dumps(m)
     reference = _run(m, 150, 4)
-    with_kernel(restore_with_kernel)
+    use_kernel(restore_use_kernel)
     restored = pickle.loads(state)
-    assert (restored.kernel is not None) == restore_with_kernel
+    assert (restored.kernel is not None) == restore_use_kernel
     assert _run(restored, 150, 4) == reference
 
 

@@ -4,20 +4,18 @@ long random runs with every fault code on every sensor switching on and off, GNS
 star tracker on and off, every deterministic sensor error, communication steps that do and do
 not divide the sample periods, and noise blocks crossed and skipped; a pickled state restores
 with or without the kernel and continues bit-identically; bad inputs raise the same errors; the
-built FMU carries the kernel. The kernel is built here (fmus.native.loader.build_kernels) and
-found through $ADCS_KERNEL_DIR; ADCS_KERNELS=off gives the Python model."""
+built FMU carries the kernel. The kernels are built by tests/conftest.py
+(fmus.native.loader.build_kernels) and found through $ADCS_KERNEL_DIR; ADCS_KERNELS=off gives the Python model."""
 from __future__ import annotations
 
 import gc
 import math
 import pickle
 import random
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from fmus.native.loader import build_kernels
 from fmus.sensors import kernel as sensors_kernel
 from fmus.sensors.interface import SENSORS
 from fmus.sensors.model import SensorsModel
@@ -58,22 +56,6 @@ CASES = {
                    "css_fov_deg": 180.0},
 }
 STEPS = (0.05, 0.1, 0.3, 1.0, "mixed")
-
-
-@pytest.fixture(scope="module")
-def kernel_dir(tmp_path_factory) -> Path:
-    d = tmp_path_factory.mktemp("sensors_kernel")
-    build_kernels(Path(sensors_kernel.__file__).parent, d)
-    return d
-
-
-@pytest.fixture
-def use_kernel(kernel_dir, monkeypatch):
-    """use_kernel(True / False): what is built or unpickled next gets the kernel / the Python."""
-    def switch(on: bool):
-        monkeypatch.setenv("ADCS_KERNEL_DIR", str(kernel_dir))
-        monkeypatch.setenv("ADCS_KERNELS", "on" if on else "off")
-    return switch
 
 
 def _model(use_kernel, on: bool, over: dict, block: int | None = None, t0: float = 0.0) -> SensorsModel:
