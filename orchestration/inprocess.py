@@ -1,5 +1,6 @@
 """The in-process binding: the master drives each FMU's own Python slave directly, with no
-FMI in between.
+FMI in between (and, where it can, runs its loop in C over the models' compiled steps:
+orchestration/fused.py, which starts from the slaves this binding initialised).
 
 `InProcessSlave(info)` stands in for fmpy's FMU2Slave in orchestration.master: the same list
 calls (initialisation and events) and the same low-level calls on ctypes arrays (the loop),

@@ -33,8 +33,12 @@ Initialisation runs in the order plant, sensors, fsw: each FMU is initialised wi
 of those initialised before it (the plant's inputs keep their start values, zero commands).
 
 Engines: "fmi" loads each FMU's binary with fmpy; "inprocess" (orchestration.inprocess) calls
-each FMU's own Python slave directly behind the same calls, so this loop, the buses and the
-sweep order are shared and the results are bit-identical; only the FMI layer is left out.
+each FMU's own Python slave directly behind the same calls, so the buses and the sweep order
+are shared and the results are bit-identical; only the FMI layer is left out. With the
+Gauss-Seidel sweep and every multiple 1, "inprocess" runs this loop in C
+(orchestration/fused.py): the same sweep over the models' compiled steps, with Python only
+where a model needs it; otherwise (jacobi, multiples, no C compiler, ADCS_KERNELS=off) this
+loop. timing()["loop"] says which ran.
 """
 from __future__ import annotations
 
@@ -53,6 +57,7 @@ from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
 from fmpy.logging import addLoggerProxy
 
 from .errors import FmuCallError, ScenarioError
+from .fused import FusedLoop
 from .inprocess import InProcessSlave
 from .scenario import SWEEP_ORDER
 
@@ -210,6 +215,7 @@ class Master:
         self.applied: list[tuple[float, float, str]] = []   # (requested, applied time, label)
         self.wall_time = 0.0
         self.cpu_time = 0.0   # s of this process's CPU time in run(): robust on a loaded machine
+        self._fused = None    # the C loop of engine "inprocess" (a FusedLoop), False: this one
         self._build_buses()
 
     # ------------------------------------------------------------------ exchange plan
@@ -330,37 +336,66 @@ class Master:
         n_steps = self.n_steps
         end = n_steps if steps is None else min(n_steps, self.steps_done + int(steps))
         jacobi = self.algorithm == "jacobi"
+        if self._fused is None:
+            self._fused = FusedLoop.for_master(self) or False
         wall0, cpu0 = _time.perf_counter(), _time.process_time()
         try:
-            for n in range(self.steps_done, end):
-                t = t0 + n * h
-                self.time = t
-                while actions and actions[0].step == n:
-                    self._apply(actions.popleft(), t)
-                if jacobi:
+            if self._fused:
+                self._run_fused(actions, end, progress, progress_every)
+            else:
+                for n in range(self.steps_done, end):
+                    t = t0 + n * h
+                    self.time = t
+                    while actions and actions[0].step == n:
+                        self._apply(actions.popleft(), t)
+                    if jacobi:
+                        if record_every and n % record_every == 0:
+                            self._record(t)
+                        self._step_jacobi(sweep, t, h)
+                        self.steps_done = n + 1
+                        if progress is not None and self.steps_done % progress_every == 0:
+                            progress(t0 + self.steps_done * h)
+                        continue
+                    for inst in head:
+                        if n % inst.multiple == 0:
+                            self._step(inst, t, min(inst.multiple, n_steps - n) * h)
                     if record_every and n % record_every == 0:
                         self._record(t)
-                    self._step_jacobi(sweep, t, h)
+                    if n % last.multiple == 0:
+                        self._step(last, t, min(last.multiple, n_steps - n) * h)
                     self.steps_done = n + 1
                     if progress is not None and self.steps_done % progress_every == 0:
                         progress(t0 + self.steps_done * h)
-                    continue
-                for inst in head:
-                    if n % inst.multiple == 0:
-                        self._step(inst, t, min(inst.multiple, n_steps - n) * h)
-                if record_every and n % record_every == 0:
-                    self._record(t)
-                if n % last.multiple == 0:
-                    self._step(last, t, min(last.multiple, n_steps - n) * h)
-                self.steps_done = n + 1
-                if progress is not None and self.steps_done % progress_every == 0:
-                    progress(t0 + self.steps_done * h)
             self.time = t0 + end * h
         finally:
             self.wall_time += _time.perf_counter() - wall0
             self.cpu_time += _time.process_time() - cpu0
         if progress is not None:
             progress(self.time)
+
+    def _run_fused(self, actions, end, progress, progress_every):
+        """The loop of run() in C (orchestration/fused.py): stretches of steps between the
+        events and the progress points, each event applied before its step as in run()."""
+        h, t0 = self.step, self.start_time
+        n = self.steps_done
+        while n < end:
+            self.time = t0 + n * h
+            while actions and actions[0].step == n:
+                self._apply(actions.popleft(), self.time)
+            stop = min(end, actions[0].step if actions else end)
+            if progress is not None:
+                stop = min(stop, (n // progress_every + 1) * progress_every)
+            self._fused.run(n, stop)
+            n = stop
+            if progress is not None and n % progress_every == 0:
+                progress(t0 + n * h)
+
+    def _read_outputs(self, inst):
+        """Every output of inst on the bus into the bus, as after its doStep (and a row)."""
+        c = inst.fmu.component
+        for getter, vr, n, ptr in inst.gets + inst.rec_gets:
+            if (status := getter(c, vr, n, ptr)) > _WARNING:
+                _fail(getter, status)
 
     def _step(self, inst, t, H):
         c = inst.fmu.component
@@ -465,12 +500,15 @@ class Master:
     def timing(self) -> dict:
         """Wall time per communication step: inside each FMU's doStep, in the get/set calls
         (FMI call plus the FMU's own conversion), and the master's own work (loop, numpy
-        takes, events, recording, progress): master_overhead_us = the rest."""
+        takes, events, recording, progress): master_overhead_us = the rest. `loop` says which
+        loop ran: "master" (this one), or "fused" (the C loop of engine "inprocess", whose
+        steps are not split: doStep and get/set times are 0 there, the whole in the rest)."""
         steps = max(self.steps_done, 1)
         fmu = {n: i.step_time for n, i in self.instances.items()}
         exchange = sum(i.exchange_time for i in self.instances.values())
         return {
             "steps": self.steps_done,
+            "loop": "fused" if self._fused else "master",
             "wall_s": self.wall_time,
             "cpu_s": self.cpu_time,
             "per_step_us": 1e6 * self.wall_time / steps,

@@ -41,6 +41,7 @@ class Workspace(ctypes.Structure):
         ("m_B", _d(3)), ("cmd", _d(_W)), ("failed", c_int32 * _W), ("sub", c_int32), ("constant", c_int32),
         ("m_tot", _d(3)), ("tau", _d(_W)), ("acc", _d(_W)), ("tau_avg", _d(_W)),
         ("out", _d(63)),
+        ("mtq_max", _d(3)), ("fused_n_sub", c_int32), ("fused_pad", c_int32),
     ]
 
 
@@ -61,6 +62,7 @@ class PlantKernel:
         self._run.argtypes, self._run.restype = (c_void_p, c_int), c_int
         self._outputs = lib.plant_outputs
         self._outputs.argtypes, self._outputs.restype = (c_void_p,), None
+        self._fused_step = ctypes.cast(lib.plant_fused_step, c_void_p).value
         self.ws = w = Workspace()
         self._addr = ctypes.addressof(w)
         # views into the workspace, made once (each field access builds a new one)
@@ -73,6 +75,7 @@ class PlantKernel:
             w.tau_max[i], w.h_max[i], w.coulomb[i], w.stick[i] = (
                 model.tau_max[i], model.h_max[i], model.coulomb[i], model.stick[i])
         w.dt, w.aero_k, w.n, w.m = model.dt, model.grid.aero_k, n, model.m
+        w.mtq_max[:] = model.mtq_max
         w.J_diag, w.Jp_diag, w.gg_on, w.viscous = cfg.J_diag, cfg.Jp_diag, cfg.gg_on, cfg.viscous
         w.has_coulomb, w.has_friction = model.has_coulomb, model.has_friction
         w.corotating, w.j2_on = model.grid.corotating, model.j2_on
@@ -104,6 +107,12 @@ class PlantKernel:
             grid.advance()
             self.load_interval(grid)
         return rc > 0, self.ws.N
+
+    def fused(self, n_sub: int) -> tuple[int, int]:
+        """(plant_fused_step's address, the workspace's) for orchestration/fused_loop.c, its
+        steps of n_sub sub-steps."""
+        self.ws.fused_n_sub = n_sub
+        return self._fused_step, self._addr
 
     def outputs(self) -> list[float]:
         """Every output scalar, in the interface's order."""

@@ -213,6 +213,32 @@ class PlantModel(kernels.KernelState):
         self.step_state(t, h, inputs)
         return self.kernel.outputs()
 
+    # ---------------------------------------------------------------- the fused loop
+    # orchestration/fused_loop.c steps the kernel itself (plant_fused_step): these give it the
+    # step, resolve what the step hands back, and bring the Python's bookkeeping up to date.
+    def fused(self, h: float):
+        """(C step, its context) for steps of h, or None (no kernel; a step step_state rejects)."""
+        n_sub = _whole_multiple(h, self.dt)
+        if self.kernel is None or n_sub is None or n_sub > MAX_SUBSTEPS:
+            return None
+        return self.kernel.fused(n_sub)
+
+    def fused_resolve(self, rc: int, t: float, h: float, inputs):
+        """plant_fused_step's rc 1: the grid's next interval (None: go on in C); rc 2: the
+        divergence error of step_state. (`inputs()` would give the step's inputs.)"""
+        if rc == 1:
+            self.grid.advance()
+            self.kernel.load_interval(self.grid)
+            return None
+        self.fused_sync()
+        self._diverged(t)
+
+    def fused_sync(self):
+        """What step_state keeps in Python, after steps of the fused loop."""
+        w = self.kernel.ws
+        self.N, self.m_B = w.N, tuple(w.m_B)
+        self.t = self.t0 + self.N * self.dt
+
     def outputs(self) -> dict:
         if self.kernel is not None:
             return PLANT.group_outputs(self.kernel.outputs())

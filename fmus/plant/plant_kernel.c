@@ -47,6 +47,9 @@ typedef struct {
     int32_t failed[MAXW], sub, constant;
     double m_tot[3], tau[MAXW], acc[MAXW], tau_avg[MAXW];
     double out[N_OUT];
+    /* the fused loop's step (plant_fused_step): magnetorquer limits, sub-steps per step */
+    double mtq_max[3];
+    int32_t fused_n_sub, fused_pad;
 } plant_ws;
 
 EXPORT int64_t plant_ws_size(void) { return (int64_t)sizeof(plant_ws); }
@@ -484,4 +487,35 @@ void plant_outputs(plant_ws *w) {
     }
     o[62] = atan2(sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zzz));
 #undef TO_BODY
+}
+
+/* ------------------------------------------------------------ the fused loop's step */
+
+static double clamp(double x, double limit) {  /* rotation.clamp */
+    x = x < limit ? x : limit;
+    return x > -limit ? x : -limit;
+}
+
+/* One communication step for orchestration/fused_loop.c: model.step_state's kernel path with
+   the interface's inputs in[] (tau_w_cmd[4], wheel_failed[4] as 0/1, m_cmd_B[3]) and every
+   output scalar into out[]. The step size is the one whose sub-step count fused_n_sub holds
+   (kernel.py fused). Returns 0 when done, 1 when the next interval of the grid is needed
+   (model.py fused_resolve advances it; call again to go on), 2 when the state is no longer
+   finite (the model raises its error). */
+EXPORT int plant_fused_step(plant_ws *w, double t, double h, const double *in, double *out);
+
+int plant_fused_step(plant_ws *w, double t, double h, const double *in, double *out) {
+    (void)t, (void)h;
+    if (w->sub == 0) {  /* a new step (not a resumed one): its inputs */
+        for (int i = 0; i < MAXW; i++) {
+            w->cmd[i] = in[i];
+            w->failed[i] = in[MAXW + i] != 0.0;
+        }
+        for (int i = 0; i < 3; i++) w->m_B[i] = clamp(in[2 * MAXW + i], w->mtq_max[i]);
+    }
+    const int rc = plant_run(w, w->fused_n_sub);
+    if (rc == 0) return 1;
+    if (rc < 0) return 2;
+    for (int i = 0; i < N_OUT; i++) out[i] = w->out[i];
+    return 0;
 }

@@ -102,6 +102,7 @@ class SensorsKernel:
                                f"expects {ctypes.sizeof(Workspace)} (a stale binary?)")
         # called without argtypes on a pointer object made once (cheaper than a checked c_void_p)
         self._run, self._pack = lib.sens_run, lib.sens_pack
+        self._fused_step = ctypes.cast(lib.sens_fused_step, c_void_p).value
         self.ws = w = Workspace()
         self._ptr = ctypes.pointer(w)
         self._rows, self._base, self._end = w.rows, w.base, w.end  # views, made once
@@ -196,14 +197,22 @@ class SensorsKernel:
                         w.phase = 0
                         return PY_REST
                 else:
-                    s = rc - 1
-                    stream = self._streams[s]
-                    self._use(s, stream.block(w.need_k), stream)
+                    self.refill(rc)
                 rc = self._run(self._ptr)
         except BaseException:
             w.phase = 0
             raise
         return rc
+
+    def refill(self, rc: int):
+        """sens_run's rc = s + 1: noise stream s's block holding sample ws.need_k."""
+        s = rc - 1
+        stream = self._streams[s]
+        self._use(s, stream.block(self.ws.need_k), stream)
+
+    def fused(self) -> tuple[int, int]:
+        """(sens_fused_step's address, the workspace's) for orchestration/fused_loop.c."""
+        return self._fused_step, ctypes.addressof(self.ws)
 
     def outputs(self) -> list:
         """step_flat's list of the held outputs."""

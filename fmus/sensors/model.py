@@ -70,9 +70,31 @@ class SensorsModel(kernels.KernelState):
             self._hand_back(k, t + h, inputs)
         else:
             self._sample_python(t + h, inputs)
+        return self._held_outputs()
+
+    def _held_outputs(self) -> list:
         g, st = self.gnss, self.st
         return [*self.gyro.out, *self.mag.out, *self.css.out, *g.out[0], *g.out[1], g.valid,
                 *self.tach.out, *st.out, st.valid]
+
+    # the fused loop (orchestration/fused_loop.c) steps the kernel itself: sens_fused_step
+    def fused(self, h: float):
+        """(C step, its context), or None without a kernel."""
+        return None if self.kernel is None else self.kernel.fused()
+
+    def fused_resolve(self, rc: int, t: float, h: float, inputs):
+        """sens_fused_step's rc: a noise block (None: go on in C), or the step given back to
+        the Python (its outputs, as step_flat's); `inputs()` gives the step's inputs."""
+        k = self.kernel
+        if rc > 0:
+            k.refill(rc)
+            return None
+        k.handback = rc
+        self._hand_back(k, t + h, inputs())
+        return self._held_outputs()
+
+    def fused_sync(self):
+        """Nothing to do: the kernel holds the state, to_model brings it back when needed."""
 
     def _sample(self, t_end: float, inputs: dict):
         """Every sensor's samples before t_end (the kernel's, or the Python's)."""

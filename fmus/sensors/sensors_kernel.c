@@ -348,3 +348,51 @@ int sens_run(sens_ws *w) {
     sens_pack(w);
     return SENS_DONE;
 }
+
+/* One communication step for orchestration/fused_loop.c: kernel.py's step with the
+   interface's inputs in[] (w_BI_B, B_B, sun_B, illumination, r_I, v_I, q_BI, w_wheel,
+   m_cmd_B, gnss_outage, the six fault codes) and every output scalar into out[] (Booleans as
+   0/1). A fix's r_I and v_I are given when sens_run asks (SENS_NEED_RV). Returns 0 when done,
+   s + 1 when noise stream s needs its next block (kernel.py refills it; call again to go on),
+   SENS_FALLBACK or SENS_PY_REST when the Python must run the step or its rest (model.py
+   fused_resolve). */
+EXPORT int sens_fused_step(sens_ws *w, double t, double h, const double *in, double *out);
+
+enum { F_W = 0, F_B = 3, F_SUN = 6, F_ILL = 9, F_R = 10, F_V = 13, F_Q = 16, F_WHEEL = 20, F_MCMD = 24,
+       F_OUTAGE = 27, F_FAULT = 28 };
+
+int sens_fused_step(sens_ws *w, double t, double h, const double *in, double *out) {
+    double *u = w->in;
+    if (w->phase == 0) {  /* a new step (not a resumed one): its inputs, as kernel.py packs them */
+        u[I_T] = t + h;
+        for (int i = 0; i < 3; i++) {
+            u[I_W + i] = in[F_W + i];
+            u[I_B + i] = in[F_B + i];
+            u[I_SUN + i] = in[F_SUN + i];
+            u[I_MCMD + i] = in[F_MCMD + i];
+        }
+        u[I_ILL] = in[F_ILL];
+        for (int i = 0; i < 4; i++) {
+            u[I_WHEEL + i] = in[F_WHEEL + i];
+            u[I_Q + i] = in[F_Q + i];
+        }
+        u[I_OUTAGE] = in[F_OUTAGE];
+        for (int i = 0; i < N_SENSORS; i++) u[I_FAULT + i] = in[F_FAULT + i];
+    }
+    int rc;
+    while ((rc = sens_run(w)) == SENS_NEED_RV) {
+        for (int i = 0; i < 3; i++) {
+            u[I_R + i] = in[F_R + i];
+            u[I_V + i] = in[F_V + i];
+        }
+        u[I_HAVE_RV] = 1.0;
+    }
+    if (rc) return rc;
+    /* sens_pack's layout: 18 doubles, gnss_valid, 4 + 4 doubles, st_valid */
+    const unsigned char *o = w->out;
+    memcpy(out, o, 144);
+    out[18] = o[144];
+    memcpy(out + 19, o + 152, 64);
+    out[27] = o[216];
+    return 0;
+}
