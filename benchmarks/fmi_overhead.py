@@ -1,16 +1,20 @@
 """FMI overhead per communication step: `python benchmarks/fmi_overhead.py [--stop 1800]
 [--repeat 5] [--profile]`.
 
-The same run of conasat-nominal (0.1 s step, the three FMUs every step) alternates between
-the two engines of orchestration.master in this one process: "fmi" (the FMUs' binaries
-through fmpy) and "inprocess" (the FMUs' own Python slaves called directly, bit-identical
-results). Both share the master's loop, buses and recording and the FMUs' adapter and model
-code, so (fmi - inprocess) / steps is what FMI adds per step: fmpy's call wrappers, ctypes,
-our native loader and pythonfmu's C++ marshalling (Python lists built and parsed per call).
-Pairs alternate which engine goes first; medians over the pairs are printed, in wall time
-and in CPU time (the robust one when the machine is loaded). Target: <= 50 us/step.
+The same run of conasat-nominal (0.1 s step, the three FMUs every step) rotates between three
+variants in this one process: "fmi" (the FMUs' binaries through fmpy, the master's loop),
+"inprocess" (engine "inprocess" as it runs: the sweep in C over the models' compiled steps,
+orchestration/fused.py) and "inprocess-master" (engine "inprocess" held to the master's
+Python loop, the FMUs' own Python slaves called directly). All give the same bits. So
+  fmi - inprocess          what a run through FMI costs per step against the fast path (the
+                           target, <= 50 us/step: the FMI calls, the adapters, the Python loop);
+  fmi - inprocess-master   what the FMI layer itself adds when both share the master's loop,
+                           buses and recording and the adapters' code: fmpy's call wrappers,
+                           ctypes, our native loader and pythonfmu's C++ marshalling.
+The variant that goes first rotates; medians over the rounds are printed, in wall time and in
+CPU time (the robust one when the machine is loaded).
 
---profile: one cProfile run per engine, with the cost (own time) grouped by where it is
+--profile: one cProfile run per variant, with the cost (own time) grouped by where it is
 spent: each FMU's model core, each FMU's adapter (fmus/common/fmi.py), the in-process
 binding, fmpy plus everything below it in C, the master, the recorder, the rest (set-up,
 KPIs, files). Built-ins are charged to their callers in proportion. The profiler's clock is
@@ -31,40 +35,48 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from orchestration import fused  # noqa: E402
 from orchestration.api import run_scenario  # noqa: E402
 from orchestration.ssp_package import SSP_FILE  # noqa: E402
 
-ENGINES = ("fmi", "inprocess")
+VARIANTS = ("fmi", "inprocess", "inprocess-master")
+_FOR_MASTER = fused.FusedLoop.for_master
 
 
-def timed(engine: str, stop: float, ssp: Path, out: Path) -> dict:
+def timed(variant: str, stop: float, ssp: Path, out: Path) -> dict:
     """The master's timing of one run (its loop only: set-up, KPIs and files excluded)."""
-    r = run_scenario("conasat-nominal", stop_time=stop, plots=False, ssp=ssp, engine=engine,
-                     out_dir=out / engine)
+    engine = "fmi" if variant == "fmi" else "inprocess"
+    fused.FusedLoop.for_master = (lambda master: None) if variant == "inprocess-master" else _FOR_MASTER
+    try:
+        r = run_scenario("conasat-nominal", stop_time=stop, plots=False, ssp=ssp, engine=engine,
+                         out_dir=out / variant)
+    finally:
+        fused.FusedLoop.for_master = _FOR_MASTER
     return r.summary["timing"]
 
 
 def overhead(stop: float, repeat: int, ssp: Path) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
-        for e in ENGINES:  # warm-up: imports, first-call caches
-            timed(e, 10.0, ssp, Path(tmp))
-        rows = {e: [] for e in ENGINES}
+        for v in VARIANTS:  # warm-up: imports, first-call caches
+            timed(v, 10.0, ssp, Path(tmp))
+        rows = {v: [] for v in VARIANTS}
         for k in range(repeat):
-            for e in (ENGINES if k % 2 == 0 else ENGINES[::-1]):
-                rows[e].append(timed(e, stop, ssp, Path(tmp)))
-                t = rows[e][-1]
-                print(f"  pair {k + 1} {e:9s} {1e6 * t['wall_s'] / t['steps']:7.1f} us/step wall "
+            for v in VARIANTS[k % 3:] + VARIANTS[:k % 3]:
+                rows[v].append(timed(v, stop, ssp, Path(tmp)))
+                t = rows[v][-1]
+                print(f"  round {k + 1} {v:16s} {1e6 * t['wall_s'] / t['steps']:7.1f} us/step wall "
                       f"{1e6 * t['cpu_s'] / t['steps']:7.1f} us/step cpu", flush=True)
     steps = rows["fmi"][0]["steps"]
     out = {"steps": steps}
     for clock in ("wall_s", "cpu_s"):
-        per = {e: [1e6 * t[clock] / steps for t in rows[e]] for e in ENGINES}
-        out[clock] = {e: statistics.median(v) for e, v in per.items()}
+        per = {v: [1e6 * t[clock] / steps for t in rows[v]] for v in VARIANTS}
+        out[clock] = {v: statistics.median(x) for v, x in per.items()}
         out[clock]["overhead"] = statistics.median(f - i for f, i in zip(per["fmi"], per["inprocess"]))
-    for e in ENGINES:
-        out[e] = {k: statistics.median(t[k] for t in rows[e]) for k in ("exchange_us", "master_overhead_us")}
-        out[e]["do_step_us"] = {c: statistics.median(t["do_step_us"][c] for t in rows[e])
-                                for c in rows[e][0]["do_step_us"]}
+        out[clock]["layer"] = statistics.median(f - i for f, i in zip(per["fmi"], per["inprocess-master"]))
+    for v in ("fmi", "inprocess-master"):
+        out[v] = {k: statistics.median(t[k] for t in rows[v]) for k in ("exchange_us", "master_overhead_us")}
+        out[v]["do_step_us"] = {c: statistics.median(t["do_step_us"][c] for t in rows[v])
+                                for c in rows[v][0]["do_step_us"]}
     return out
 
 
@@ -107,7 +119,7 @@ def grouped(stats: pstats.Stats) -> dict[str, float]:
 
 def profile(stop: float, ssp: Path, top: int):
     with tempfile.TemporaryDirectory() as tmp:
-        for e in ENGINES:
+        for e in VARIANTS:
             timed(e, 10.0, ssp, Path(tmp))
             prof = cProfile.Profile(time.process_time)
             prof.enable()
@@ -137,17 +149,18 @@ def main(argv=None) -> int:
         profile(args.stop, args.ssp, args.top)
         return 0
     r = overhead(args.stop, args.repeat, args.ssp)
-    print(f"\nconasat-nominal, {r['steps']} steps of 0.1 s, medians of {args.repeat} alternating pairs")
-    print(f"{'':28s}{'fmi':>10s}{'inprocess':>11s}{'fmi - inproc':>14s}")
+    print(f"\nconasat-nominal, {r['steps']} steps of 0.1 s, medians of {args.repeat} rounds")
+    print(f"{'':14s}" + "".join(f"{v:>18s}" for v in VARIANTS) + f"{'fmi - inprocess':>17s}{'fmi - in.-master':>18s}")
     for clock, label in (("wall_s", "wall us/step"), ("cpu_s", "cpu us/step")):
         c = r[clock]
-        print(f"{label:28s}{c['fmi']:10.1f}{c['inprocess']:11.1f}{c['overhead']:14.1f}")
-    for e in ENGINES:
-        d = r[e]
-        print(f"{e}: doStep " + ", ".join(f"{c} {v:.1f}" for c, v in d["do_step_us"].items()) +
+        print(f"{label:14s}" + "".join(f"{c[v]:18.1f}" for v in VARIANTS) + f"{c['overhead']:17.1f}{c['layer']:18.1f}")
+    for v in ("fmi", "inprocess-master"):
+        d = r[v]
+        print(f"{v}: doStep " + ", ".join(f"{c} {x:.1f}" for c, x in d["do_step_us"].items()) +
               f"; get/set {d['exchange_us']:.1f}; master {d['master_overhead_us']:.1f} us/step (wall)")
     verdict = "met" if r["cpu_s"]["overhead"] <= 50.0 else "missed"
-    print(f"FMI overhead {r['cpu_s']['overhead']:.1f} us/step (cpu), target <= 50: {verdict}")
+    print(f"FMI overhead {r['cpu_s']['overhead']:.1f} us/step (cpu) against engine inprocess, target <= 50: "
+          f"{verdict}; the FMI layer alone {r['cpu_s']['layer']:.1f} us/step")
     return 0
 
 

@@ -6,11 +6,14 @@ had at initialisation (so each doStep still checks its inputs, copies them in, w
 checks the outputs, by the same path as the real step: step_flat where the model has it), the
 master, the buses, the binding and the recording as they are. The result is the floor below
 which no model speed-up can take a Python closed loop of three components; compare Basilisk's
-whole step (nominal_speed.py).
+whole step (nominal_speed.py). That floor is why engine "inprocess" runs its loop in C over the
+models' compiled steps (orchestration/fused.py); this benchmark measures the master's Python
+loop (ADCS_KERNELS=off, which also keeps the stubbed models off their kernels).
 """
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -40,6 +43,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
     inprocess.InProcessSlave.exitInitializationMode = _stub_cores
+    os.environ["ADCS_KERNELS"] = "off"      # the master's loop (see the docstring)
     steps = round(args.stop / 0.1)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
