@@ -32,7 +32,8 @@ SOURCE = Path(__file__).resolve().parent / "fused_loop.c"
 _RUN_DONE, _RUN_COMPONENT, _RUN_BAD_INPUT, _RUN_BAD_OUTPUT, _RUN_ROWS_FULL = range(5)
 _PYTHON_STEP = 1           # fused_python_step's code
 MAX_COMP = 8
-MAX_ROWS = 4096
+_ADAPTER = ("values", "model", "_inputs", "_outputs", "_output_span", "_gather", "_check_outputs", "_fail")
+MAX_ROWS = 256          # rows held before they go to the recorder
 
 
 class _Comp(ctypes.Structure):
@@ -115,36 +116,13 @@ class _Component:
 
     def store(self):
         """The arrays into the adapter's value list, in its types (the end of a stretch)."""
+        self.store_inputs()
+        self.adapter.values[self.out_span] = [conv(x) for conv, x in zip(self.out_types, self.out)]
+
+    def store_inputs(self):
         v = self.adapter.values
         for i, conv, x in zip(self.in_vrs, self.in_types, self.inp):
             v[i] = conv(x)
-        v[self.out_span] = [conv(x) for conv, x in zip(self.out_types, self.out)]
-
-    def resolve(self, rc: int, t: float) -> bool:
-        """The step's code rc in Python: True when the step is finished (outputs in `out`),
-        False when it goes on in C. Errors are the adapter's doStep errors."""
-        adapter, h = self.adapter, self.h
-        if self.python:
-            self.store_inputs()
-            _call(self.inst, t, "fmi2DoStep", adapter.do_step, t, h)
-            self.out[:len(self.out_types)] = adapter.values[self.out_span]
-            return True
-
-        def resolve_in_model():
-            try:
-                flat = self.model.fused_resolve(rc, t, h, self.inputs)
-                if flat is not None:
-                    adapter.values[self.out_span] = flat
-                    adapter._check_outputs(t)
-                return flat
-            except Exception as err:  # noqa: BLE001 - the adapter's doStep handling
-                adapter._fail(err, f"doStep at t = {t!r} s")
-        flat = _call(self.inst, t, "fmi2DoStep", resolve_in_model)
-        self.bind()          # a model may have bound a new kernel
-        if flat is None:
-            return False
-        self.out[:len(self.out_types)] = flat
-        return True
 
     def inputs(self) -> dict:
         """The step's inputs as the model sees them (for fused_resolve, which asks only when
@@ -152,34 +130,56 @@ class _Component:
         self.store_inputs()
         return self.adapter._gather()
 
-    def store_inputs(self):
-        v = self.adapter.values
-        for i, conv, x in zip(self.in_vrs, self.in_types, self.inp):
-            v[i] = conv(x)
+    def resolve(self, rc: int, t: float) -> bool:
+        """The step's code rc in Python: True when the step is finished (outputs in `out`),
+        False when it goes on in C. Errors are the adapter's doStep errors."""
+        adapter, h, n_out = self.adapter, self.h, len(self.out_types)
+        if self.python:
+            self.store_inputs()
+            _call(self.inst, t, adapter.do_step, t, h)
+            self.out[:n_out] = adapter.values[self.out_span]
+            return True
+
+        def in_model():
+            flat = self.model.fused_resolve(rc, t, h, self.inputs)
+            if flat is not None:
+                adapter.values[self.out_span] = flat
+                adapter._check_outputs(t)
+            return flat
+        flat = _call(self.inst, t, _as_do_step(adapter, t, in_model))
+        self.bind()          # a model may have bound a new kernel
+        if flat is None:
+            return False
+        self.out[:n_out] = flat
+        return True
 
     def raise_bad(self, t: float, inputs: bool):
         """The adapter's own error for the non-finite inputs (its doStep) or outputs."""
         adapter = self.adapter
         if inputs:
             self.store_inputs()
-            _call(self.inst, t, "fmi2DoStep", adapter.do_step, t, self.h)
+            _call(self.inst, t, adapter.do_step, t, self.h)
         else:
-            adapter.values[self.out_span] = list(self.out)[:len(self.out_types)]
-            _call(self.inst, t, "fmi2DoStep", lambda: _checked(adapter, t))
+            adapter.values[self.out_span] = self.out[:len(self.out_types)]
+            _call(self.inst, t, _as_do_step(adapter, t, lambda: adapter._check_outputs(t)))
         raise AssertionError("the adapter accepted what the loop refused")   # never: both check isfinite
 
 
-def _checked(adapter, t):
-    try:
-        adapter._check_outputs(t)
-    except Exception as err:  # noqa: BLE001
-        adapter._fail(err, f"doStep at t = {t!r} s")
+def _as_do_step(adapter, t, fn):
+    """fn with the adapter's doStep error handling: the cause logged, an FmuError raised."""
+    def run():
+        try:
+            return fn()
+        except Exception as err:  # noqa: BLE001 - every error becomes an FMI status
+            adapter._fail(err, f"doStep at t = {t!r} s")
+    return run
 
 
-def _call(inst, t, function, method, *args):
-    """A call through the in-process slave's status handling; failures as the master's."""
+def _call(inst, t, method, *args):
+    """A doStep's work through the in-process slave's status handling; failures raised as
+    the master raises them."""
     try:
-        return inst.fmu._call(function, method, *args)
+        return inst.fmu._call("fmi2DoStep", method, *args)
     except FMICallException as err:
         inst.state = "fatal" if err.status >= 4 else "failed"
         raise FmuCallError(inst.name, t, err.function, err.status, list(inst.messages)) from None
@@ -196,7 +196,9 @@ class FusedLoop:
         if master.engine != "inprocess" or master.algorithm != "gauss-seidel" or len(master.order) < 2 \
                 or len(master.order) > MAX_COMP or any(i.multiple != 1 for i in master.instances.values()):
             return None
-        if any(getattr(i.fmu.slave, "_output_span", None) is None for i in master.instances.values()):
+        # our adapters (fmus/common/model_core.py) with their outputs in one run of values
+        if not all(all(hasattr(i.fmu.slave, a) for a in _ADAPTER) and i.fmu.slave._output_span is not None
+                   for i in master.instances.values()):
             return None
         if os.environ.get("ADCS_KERNELS", "on").lower() == "off" or _library() is None:
             return None       # off: no compiled code at all, the Python reference throughout

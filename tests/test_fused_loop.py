@@ -218,3 +218,37 @@ def test_an_early_stop_comes_at_the_same_step(ssp, tmp_path):
     assert runs["fmi"].summary["stopped_early_at"] == runs["inprocess"].summary["stopped_early_at"] == 50.0
     assert runs["inprocess"].summary["timing"]["loop"] == "fused"
     assert (tmp_path / "fmi" / "signals.csv").read_bytes() == (tmp_path / "inprocess" / "signals.csv").read_bytes()
+
+
+@needs_fmus
+def test_a_non_finite_output_is_the_adapters_error(ssp, tmp_path):
+    """A plant step that leaves a NaN in an output (its compiled step wrapped here) fails as the
+    adapter's output check fails it: the component, the time and the output named."""
+    from orchestration.api import _plan, start_values
+    sc = load_scenario("conasat-nominal")
+    with load_system(ssp) as system:
+        values, named = start_values(system, sc, {}, [])
+        record, every, actions = _plan(system, sc, values, named)
+        m = Master(system, step=0.1, start_time=0.0, stop_time=5.0, order=SWEEP_ORDER, start_values=values,
+                   actions=actions, record=record, record_every=every, engine="inprocess")
+        m.recorder = CsvRecorder(tmp_path / "signals.csv", [f"{c}.{n}" for c, n in record])
+        m.initialize()
+        model = m.instances["plant"].fmu.slave.model
+        real_fn, ctx = model.fused(0.1)
+        real = STEP(real_fn)
+
+        def poisoned(c, t, h, inp, out):
+            rc = real(c, t, h, inp, out)
+            if t > 1.95:
+                out[5] = math.nan           # w_BI_B[2] (q_BI has 4 scalars)
+            return rc
+        wrapper = STEP(poisoned)
+        model.fused = lambda h: (ctypes.cast(wrapper, ctypes.c_void_p).value, ctx)
+        with pytest.raises(FmuCallError) as info:
+            m.run()
+        m.recorder.close()
+        m.close()
+    err = info.value
+    assert err.component == "plant" and err.time == pytest.approx(2.0) and err.status == 3
+    assert "output w_BI_B = " in str(err) and "nan" in str(err) and "not finite" in str(err)
+    assert (tmp_path / "signals.csv").read_text().count("\n") == 1 + 3     # the rows of 0, 1 and 2 s kept
