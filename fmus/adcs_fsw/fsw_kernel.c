@@ -9,6 +9,11 @@
  *                        Mekf.propagate and Mekf.update (mekf.py), control.wheel_momentum
  *   fsw_nominal          FswModel._nominal: control.Pid.command, WheelAllocator.allocate,
  *                        control.dump_dipole
+ *   fsw_step             FswModel.step: whole doSteps of NOMINAL cycles (TRIAD, cube sun sensors,
+ *                        the MEKF running) on the model's cycle state held here, with
+ *                        take_fix, field_I (the field and sun models evaluated by the caller),
+ *                        FiniteDifferenceRate.update (rate_fd.py), ModeLogic.update (modes.py),
+ *                        MomentumDumping.update, euler_from_dcm(123); other cycles to the Python
  *   fsw_quat_from_dcm, fsw_triad, fsw_mekf_propagate, fsw_mekf_update: the pieces on their own,
  *                        for the tests.
  *
@@ -664,3 +669,403 @@ EXPORT int fsw_triad(const double *in, double *c) { return triad(in, in + 3, in 
 EXPORT void fsw_mekf_propagate(Mekf *f, const double *w_meas, double dt) { mekf_propagate(f, w_meas, dt); }
 
 EXPORT void fsw_mekf_update(Mekf *f, const double *q_meas, const double *r) { mekf_update(f, q_meas, r); }
+
+/* ------------------------------------------------------------------ fsw_step: whole doSteps */
+/* fsw_step runs FswModel.step's cycles itself while they are the common case (NOMINAL, TRIAD with
+ * the cube sun sensors, the MEKF running), on the cycle state FswModel's Python objects hold
+ * between cycles (fsw_kernel.py's from_model / to_model copy it here and back). Any other cycle is
+ * handed to the Python (FSW_PYTHON) with the state as it was at the cycle's start: it is
+ * snapshotted there and restored when the cycle turns out otherwise halfway (a fault fires, a
+ * result is not finite). The geomagnetic field and sun models stay Python (FSW_NEED_REF). */
+#define N_IN 33                 /* interface.ADCS_FSW's input scalars */
+#define N_OUT 33                /* and output scalars */
+#define NOMINAL 2               /* modes.NOMINAL */
+#define SECONDS_PER_DAY 86400.0 /* model.SECONDS_PER_DAY */
+#define FSW_DONE 0
+#define FSW_PYTHON 1
+#define FSW_NEED_REF 2
+
+/* the input and output scalars by position (interface.py's order; fsw_kernel.py checks it) */
+enum { I_GYRO = 0, I_MAG = 3, I_CSS = 6, I_GNSS_R = 12, I_GNSS_V = 15, I_GNSS_VALID = 18, I_TACH = 19,
+       I_ST_Q = 23, I_ST_VALID = 27, I_MODE_REQUEST = 28, I_FAILED = 29 };
+enum { O_TAU = 0, O_M = 4, O_MODE = 7, O_Q = 8, O_W = 12, O_BIAS = 15, O_ERR = 18, O_P_ATT = 21,
+       O_P_BIAS = 24, O_SUN = 27, O_SUN_VALID = 30, O_ECL = 31, O_CONVERGED = 32 };
+
+/* What of FswModel changes from cycle to cycle (fsw_kernel.py, STATE_FIELDS: same order); flags
+ * stand for the Python's None */
+typedef struct {
+    double k;                                   /* the next cycle */
+    double r[3], v[3], t_orbit;                 /* onboard orbit */
+    double has_fix, fix[6];                     /* last_fix (r, v) */
+    double n_refs, ref_k[2], ref_B[2][3];       /* ref_k, the older first */
+    double sun_I[3];                            /* with n_refs > 0 */
+    double has_gyro_prev, gyro_prev[3], has_B_prev, B_prev[3];
+    /* FiniteDifferenceRate */
+    double fd_has_ref, fd_t_ref, fd_c_ref[9], fd_w[3], fd_valid, fd_interval, fd_has_t_est, fd_t_est;
+    /* ModeLogic: mode, cycles_in_mode, the counts of its faults (FAULTS order; NOMINAL updates no
+     * other); FswModel.mode_prev */
+    double mode, cycles_in_mode, n_fault[4], mode_prev;
+    double integral[3], dumping;                /* Pid.integral, MomentumDumping.active */
+    double ran;                                 /* cycles run here since from_model */
+    double out[N_OUT];                          /* FswModel._out, flat */
+    double has_mekf;
+    Mekf mekf;
+} State;
+
+/* fsw_step's context (fsw_kernel.py, CTX_FIELDS): the workspace first, so that the pieces above
+ * work on the context itself in the Python's cycles */
+typedef struct {
+    Ws ws;
+    /* configuration */
+    double t0, jd0, n_ref, max_cycles, triad_cube, mtq, dump_on, dump_on_level, dump_off_level, safe_err,
+        sat_fraction, diverge, n_persist[4], fd_dtheta, fd_max_interval, fix_r_min, fix_r_max, fix_v_max;
+    /* what from_model loaded with the state: the wheel-failure flags whose configuration ws.active
+     * and ws.rows hold, whether it is three-axis; 1 while the state here is the model's */
+    double failed[MAXW], wheels_3axis, loaded;
+    /* the references of cycle ref_need_k (FSW_NEED_REF): evaluated by the caller at ref_r, ref_jd */
+    double ref_need_k, ref_r[3], ref_jd, ref_ready, ref_B_I[3], ref_sun_I[3];
+    State s, snap;
+} Ctx;
+
+EXPORT int fsw_ctx_size(void) { return (int)(sizeof(Ctx) / sizeof(double)); }
+EXPORT int fsw_state_offset(void) { return (int)(offsetof(Ctx, s) / sizeof(double)); }
+
+static void copy(double *to, const double *from, int n)
+{
+    for (int i = 0; i < n; i++)
+        to[i] = from[i];
+}
+
+/* the cycle's state back to its start; rc for the caller */
+static int restore(Ctx *c, int rc)
+{
+    c->s = c->snap;
+    return rc;
+}
+
+/* NOMINAL with TRIAD on the cube sun sensors and the MEKF, staying there by telecommand (-1 or 2)
+ * and wheel configuration (three-axis, the flags from_model loaded it for) */
+static int common_case(const Ctx *c, const double *in)
+{
+    const State *s = &c->s;
+    double request = in[I_MODE_REQUEST];
+    if (!(c->triad_cube != 0.0 && c->wheels_3axis != 0.0 && s->has_mekf != 0.0 && s->mode == NOMINAL
+          && s->mode_prev == NOMINAL && (request == -1.0 || request == NOMINAL)))
+        return 0;
+    for (int k = 0; k < (int)c->ws.n_w; k++)
+        if ((in[I_FAILED + k] != 0.0) != (c->failed[k] != 0.0))
+            return 0;
+    return 1;
+}
+
+/* FswModel._take_fix: 1 a new fix taken, 0 none, -1 one the Python raises on (or not finite: its
+ * tuple comparison treats NaN by identity) */
+static int take_fix(Ctx *c, const double *in, double tc)
+{
+    State *s = &c->s;
+    const double *r = in + I_GNSS_R, *v = in + I_GNSS_V;
+    if (in[I_GNSS_VALID] == 0.0)
+        return 0;
+    if (!all_finite(r, 3) || !all_finite(v, 3))
+        return -1;
+    if (s->has_fix != 0.0) {
+        int same = 1;
+        for (int i = 0; i < 3; i++)
+            same = same && r[i] == s->fix[i] && v[i] == s->fix[3 + i];
+        if (same)
+            return 0;
+    }
+    double rn = norm3(r);
+    if (rn < c->fix_r_min)
+        return 0;
+    double vn = norm3(v);
+    double h[3] = {r[1] * v[2] - r[2] * v[1], r[2] * v[0] - r[0] * v[2], r[0] * v[1] - r[1] * v[0]};
+    if (rn > c->fix_r_max || vn > c->fix_v_max || norm3(h) <= 1e-9 * rn * vn)
+        return -1;
+    copy(s->fix, r, 3);
+    copy(s->fix + 3, v, 3);
+    s->has_fix = 1.0;
+    copy(s->r, r, 3);
+    copy(s->v, v, 3);
+    s->t_orbit = tc;
+    return 1;
+}
+
+/* step 1: the new fix, else the propagation to tc; 0 where the Python must do it */
+static int orbit_step(Ctx *c, const double *in, double tc)
+{
+    State *s = &c->s;
+    Ws *w = &c->ws;
+    int fix = take_fix(c, in, tc);
+    if (fix != 0)
+        return fix > 0;
+    w->t_orbit = s->t_orbit;
+    w->tc = tc;
+    copy(w->r, s->r, 3);
+    copy(w->v, s->v, 3);
+    long n = fsw_propagate_orbit(w);
+    if (n > 0) {
+        copy(s->r, w->r, 3);
+        copy(s->v, w->v, 3);
+        s->t_orbit = tc;
+    }
+    return n >= 0;
+}
+
+/* FswModel._field_I for cycle k into b; 0 when the models must be evaluated first (the request
+ * written into the context) */
+static int field_I(Ctx *c, double k, double tc, double *b)
+{
+    State *s = &c->s;
+    int n = (int)s->n_refs;
+    double kb = n > 0 ? s->ref_k[n - 1] : 0.0;
+    if (n == 0 || k - kb >= c->n_ref || k < kb) {
+        if (!(c->ref_ready != 0.0 && c->ref_need_k == k)) {
+            c->ref_need_k = k;
+            copy(c->ref_r, s->r, 3);
+            c->ref_jd = c->jd0 + tc / SECONDS_PER_DAY;
+            c->ref_ready = 0.0;
+            return 0;
+        }
+        c->ref_ready = 0.0;
+        if (n == 2) {               /* the older goes */
+            s->ref_k[0] = s->ref_k[1];
+            copy(s->ref_B[0], s->ref_B[1], 3);
+            n = 1;
+        }
+        s->ref_k[n] = k;
+        copy(s->ref_B[n], c->ref_B_I, 3);
+        s->n_refs = n + 1;
+        copy(s->sun_I, c->ref_sun_I, 3);
+        copy(b, c->ref_B_I, 3);
+        return 1;
+    }
+    const double *bb = s->ref_B[n - 1], *ba = s->ref_B[0];
+    if (n == 1) {
+        copy(b, bb, 3);
+        return 1;
+    }
+    double f = (k - kb) / (kb - s->ref_k[0]);    /* exact integers: Python's int / int */
+    for (int i = 0; i < 3; i++)
+        b[i] = bb[i] + f * (bb[i] - ba[i]);
+    return 1;
+}
+
+/* fsw_estimate's inputs of this cycle */
+static void estimate_inputs(Ctx *c, const double *in, const double *B_I)
+{
+    State *s = &c->s;
+    Ws *w = &c->ws;
+    copy(w->r, s->r, 3);
+    copy(w->v, s->v, 3);
+    copy(w->css, in + I_CSS, 6);
+    copy(w->B_B, in + I_MAG, 3);
+    copy(w->sun_I, s->sun_I, 3);
+    copy(w->B_I, B_I, 3);
+    copy(w->gyro, in + I_GYRO, 3);
+    copy(w->gyro_prev, s->gyro_prev, 3);
+    w->has_prev = s->has_gyro_prev;
+    w->st_valid = in[I_ST_VALID];
+    copy(w->st_q, in + I_ST_Q, 4);
+    copy(w->tach, in + I_TACH, MAXW);
+}
+
+/* FiniteDifferenceRate.reset and update(t, C_BO) (rate_fd.py); update gives 0 where it raises */
+static void fd_reset(State *s)
+{
+    s->fd_has_ref = s->fd_t_ref = s->fd_valid = s->fd_interval = s->fd_has_t_est = s->fd_t_est = 0.0;
+    for (int i = 0; i < 9; i++)
+        s->fd_c_ref[i] = 0.0;
+    s->fd_w[0] = s->fd_w[1] = s->fd_w[2] = 0.0;
+}
+
+static int fd_update(Ctx *c, double t, const double *cbo)
+{
+    State *s = &c->s;
+    if (s->fd_has_ref == 0.0) {
+        s->fd_has_ref = 1.0;
+        s->fd_t_ref = t;
+        copy(s->fd_c_ref, cbo, 9);
+        return 1;
+    }
+    double dt = t - s->fd_t_ref;
+    if (dt <= 0.0)
+        return !(dt < 0.0);         /* time going backwards raises */
+    double need = 0.0;              /* required_interval (eq. 29) */
+    if (s->fd_valid != 0.0) {
+        double wn = norm3(s->fd_w);
+        need = wn * c->fd_max_interval <= c->fd_dtheta ? c->fd_max_interval : c->fd_dtheta / wn;
+    }
+    if (dt > need || dt >= c->fd_max_interval) {
+        /* the rotation of dC = C_k C_(k-1)^T */
+        const double *a = cbo, *b = s->fd_c_ref;
+        double d[9], dq[4];
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                d[3 * i + j] = a[3 * i] * b[3 * j] + a[3 * i + 1] * b[3 * j + 1] + a[3 * i + 2] * b[3 * j + 2];
+        quat_from_dcm(d, dq);
+        double v = sqrt(dq[0] * dq[0] + dq[1] * dq[1] + dq[2] * dq[2]);
+        double f = v > 0.0 ? 2.0 * atan2(v, dq[3]) / v / dt : 2.0 / dt;
+        for (int i = 0; i < 3; i++)
+            s->fd_w[i] = f * dq[i];
+        s->fd_valid = 1.0;
+        s->fd_interval = dt;
+        s->fd_has_t_est = 1.0;
+        s->fd_t_est = t;
+        s->fd_t_ref = t;
+        copy(s->fd_c_ref, cbo, 9);
+    }
+    return 1;
+}
+
+/* rotation.euler_from_dcm(123, c) */
+static void euler123(const double *c, double *e)
+{
+    double x = c[7], y = c[8];
+    double c2 = sqrt(x * x + y * y);
+    e[1] = atan2(c[6], c2);
+    if (c2 > 1e-15) {
+        e[0] = atan2(-c[7], c[8]);
+        e[2] = atan2(-c[3], c[0]);
+    } else {
+        e[2] = 0.0;
+        e[0] = atan2(c[5], c[4]);
+    }
+}
+
+/* ModeLogic.update in NOMINAL (request -1 or 2, three-axis wheels); 0 where it leaves NOMINAL
+ * (a persistent fault) */
+static int mode_logic(Ctx *c, double request, const int *fault)
+{
+    State *s = &c->s;
+    if (request < 0.0) {
+        int fired = 0;              /* every counter on every cycle */
+        for (int i = 0; i < 4; i++) {
+            s->n_fault[i] = fault[i] ? s->n_fault[i] + 1.0 : 0.0;
+            fired = fired || s->n_fault[i] > c->n_persist[i];
+        }
+        if (fired)
+            return 0;
+    }
+    s->cycles_in_mode += 1.0;
+    return 1;
+}
+
+/* NOMINAL's control (FswModel._nominal via fsw_nominal), with MomentumDumping.update only when
+ * dumping can act, as the Python's short-circuit */
+static void control(Ctx *c, const double *att_err)
+{
+    State *s = &c->s;
+    Ws *w = &c->ws;
+    int dump = 0;
+    if (c->dump_on != 0.0 && w->mag_valid != 0.0 && c->mtq != 0.0) {
+        s->dumping = s->dumping != 0.0 ? w->frac >= c->dump_off_level : w->frac > c->dump_on_level;
+        dump = s->dumping != 0.0;
+    }
+    copy(w->att_err, att_err, 3);
+    w->dump = dump;
+    copy(w->n_q_att, w->q_att, 4);
+    copy(w->n_w_gyro, w->w_gyro, 3);
+    copy(w->n_w_OI, w->w_OI, 3);
+    copy(w->n_h_B, w->h_B, 3);
+    copy(w->n_B_B, w->B_B, 3);
+    copy(w->integral, s->integral, 3);
+    fsw_nominal(w);
+    copy(s->integral, w->integral, 3);
+}
+
+/* step 7: FswModel._out in NOMINAL */
+static void outputs(Ctx *c, const double *att_err)
+{
+    Ws *w = &c->ws;
+    double *o = c->s.out;
+    const Mekf *f = &c->s.mekf;
+    copy(o + O_TAU, w->tau, MAXW);
+    copy(o + O_M, w->m, 3);
+    o[O_MODE] = NOMINAL;
+    copy(o + O_Q, w->q_att, 4);
+    copy(o + O_W, w->w_gyro, 3);
+    copy(o + O_BIAS, w->bias, 3);
+    copy(o + O_ERR, att_err, 3);
+    o[O_P_ATT] = 4.0 * f->A[0]; o[O_P_ATT + 1] = 4.0 * f->A[4]; o[O_P_ATT + 2] = 4.0 * f->A[8];
+    o[O_P_BIAS] = f->D[0]; o[O_P_BIAS + 1] = f->D[4]; o[O_P_BIAS + 2] = f->D[8];
+    copy(o + O_SUN, w->s_B, 3);
+    o[O_SUN_VALID] = w->sun_valid;
+    o[O_ECL] = w->ecl;
+    o[O_CONVERGED] = w->converged;
+}
+
+/* FswModel._cycle(k, t0 + k P, in) in the common case; else the state of its start and
+ * FSW_PYTHON or FSW_NEED_REF */
+static int cycle(Ctx *c, double k, const double *in)
+{
+    State *s = &c->s;
+    Ws *w = &c->ws;
+    s->k = k;
+    if (!common_case(c, in))
+        return FSW_PYTHON;
+    c->snap = *s;
+    double tc = c->t0 + k * w->P, B_I[3], att_err[3];
+    if (!orbit_step(c, in, tc))
+        return restore(c, FSW_PYTHON);
+    if (!field_I(c, k, tc, B_I))
+        return restore(c, FSW_NEED_REF);
+    estimate_inputs(c, in, B_I);
+    if (fsw_estimate(w, &s->mekf))
+        return restore(c, FSW_PYTHON);
+    copy(s->gyro_prev, in + I_GYRO, 3);
+    s->has_gyro_prev = 1.0;
+    if (w->meas_ok != 0.0) {
+        if (!fd_update(c, tc, w->C_BO))
+            return restore(c, FSW_PYTHON);
+    } else {
+        fd_reset(s);
+    }
+    euler123(w->C_BT, att_err);
+    int fault[4] = {w->err_angle > c->safe_err, w->frac >= c->sat_fraction, w->innovation > c->diverge,
+                    w->mag_valid == 0.0};
+    if (!mode_logic(c, in[I_MODE_REQUEST], fault))
+        return restore(c, FSW_PYTHON);
+    control(c, att_err);
+    s->has_B_prev = w->mag_valid;
+    if (w->mag_valid != 0.0)
+        copy(s->B_prev, w->B_B, 3);
+    outputs(c, att_err);
+    if (!all_finite(s->out, N_OUT))     /* the Python redoes it, and the adapter reports it */
+        return restore(c, FSW_PYTHON);
+    s->k = k + 1.0;
+    s->ran += 1.0;
+    return FSW_DONE;
+}
+
+/* One doStep: FswModel.step(t, h, in)'s cycles. in: the interface's input scalars in order, as
+ * doubles (Booleans 0/1, Integers exactly); out: all output scalars in order, as doubles.
+ * Returns FSW_DONE (0): the step is done, out written; FSW_PYTHON (1): cycle k (ctx's next cycle)
+ * must run in Python, the cycles before it done and the state consistent at its start (also when
+ * the Python raises: a mode_request out of range, a step of too many cycles; and while the state
+ * is not loaded); FSW_NEED_REF (2): cycle k needs the field and sun references: ctx holds the
+ * position (after that cycle's orbit step) and the Julian date to evaluate them at; the caller
+ * writes B_I and sun_I into ctx, marks them ready and calls again. */
+EXPORT int fsw_step(void *ctx, double t, double h, const double *in, double *out)
+{
+    Ctx *c = ctx;
+    State *s = &c->s;
+    double request = in[I_MODE_REQUEST], P = c->ws.P, eps = 1e-9;
+    if (c->loaded == 0.0 || !(-1.0 <= request && request <= 3.0))
+        return FSW_PYTHON;
+    /* FswModel.step's range: the cycles at instants in [t, t + h) */
+    double x_end = (t + h - c->t0) / P - eps, x_start = (t - c->t0) / P - eps;
+    if (!isfinite(x_end) || !isfinite(x_start) || x_end - s->k > c->max_cycles)
+        return FSW_PYTHON;
+    double k = ceil(x_start), k_end = ceil(x_end);
+    if (s->k > k)
+        k = s->k;
+    for (; k < k_end; k += 1.0) {
+        int rc = cycle(c, k, in);
+        if (rc != FSW_DONE)
+            return rc;
+    }
+    s->k = k;
+    copy(out, s->out, N_OUT);
+    return FSW_DONE;
+}

@@ -23,9 +23,12 @@ Per cycle at t_k = t0 + k fsw_period (integer k; commands are held between cycle
     wheels on x and y with magnetic help on z (two_axis.magnetic_assist_dipole), or, without
     magnetorquers, the slew planner of two_axis.py.
 
-_propagate_orbit, _estimate (steps 1, 3 and 4) and _nominal (NOMINAL's control) have a C twin,
-fsw_kernel.c (bound by fsw_kernel.py), used when it is compiled: same bits, and this Python is its
-reference and what runs without it.
+The C twin, fsw_kernel.c (bound by fsw_kernel.py), is used when it is compiled: same bits, and
+this Python is its reference and what runs without it. step_flat (the FMU adapter's step) runs
+whole doSteps of the common cycle in it (fsw_step: NOMINAL with TRIAD on the cube sun sensors and
+the MEKF running), with the cycle state held in the kernel meanwhile (every Python reader takes
+it back first: _sync); the other cycles run here, their _propagate_orbit, _estimate (steps 1, 3
+and 4) and _nominal (NOMINAL's control) in the kernel's pieces.
 """
 from __future__ import annotations
 
@@ -35,7 +38,7 @@ from ..common import frames, geomagnetic, orbit, sun, timescales
 from ..common import rotation as rot
 from ..common.interface import FmuError, InputError, ParameterError
 from . import attitude, control, fsw_kernel, modes, sun_sensing
-from .interface import MAX_WHEELS
+from .interface import ADCS_FSW, MAX_WHEELS
 from .mekf import Mekf
 from .rate_fd import FiniteDifferenceRate
 from .two_axis import TwoAxisController, fine_pointing_xy, fine_pointing_z, magnetic_assist_dipole
@@ -221,8 +224,10 @@ class FswModel:
         }
         self._kern = fsw_kernel.attach(self)   # the C twin of the hot path, or None
 
-    # the pickle (FMU states) is the Python state: the kernel is attached again on restore
+    # the pickle (FMU states) is the Python state, taken back from the kernel first: a state saved
+    # with the kernel restores without it and the other way round (attached again on restore)
     def __getstate__(self):
+        self._sync()
         state = self.__dict__.copy()
         del state["_kern"]
         return state
@@ -233,11 +238,84 @@ class FswModel:
             self.css_normals = sun_sensing.CUBE_NORMALS   # the identity sun_vector tests
         self._kern = fsw_kernel.attach(self)
 
+    def _sync(self):
+        """The cycle state back from the kernel into the Python objects, if it is there."""
+        if self._kern is not None and self._kern.loaded:
+            self._kern.to_model(self)
+
     # ------------------------------------------------------------------ contract
     def outputs(self) -> dict:
+        if self._kern is not None and self._kern.loaded:
+            return ADCS_FSW.group_outputs(self._kern.held_outputs())
         return dict(self._out)
 
     def step(self, t: float, h: float, inputs: dict) -> dict:
+        self._sync()
+        k, k_end = self._cycle_range(t, h, inputs)
+        while k < k_end:
+            self._cycle(k, self.t0 + k * self.P, inputs)
+            k += 1
+        self.k = k
+        return dict(self._out)
+
+    def step_flat(self, t: float, h: float, inputs: dict) -> list:
+        """ADCS_FSW.flatten_outputs(step(t, h, inputs)), the FMU adapter's step: with the kernel,
+        its fsw_step runs the doStep when it may run the next cycle, handing the cycles it does
+        not do back to kernel_resolve; otherwise step() does. (The in-process engine's C loop
+        calls fsw_step itself: fused, fused_resolve.)"""
+        kern = self._kern
+        if kern is None or not (kern.loaded or kern.may_run(self)):
+            return fsw_kernel.flat_outputs(self.step(t, h, inputs))
+        rc = kern.step(t, h, inputs)
+        while rc:
+            self.kernel_resolve(rc, t, h, inputs)
+            rc = kern.again(t, h)
+        flat = kern.outputs()
+        if kern.declines_next():    # the Python's cycles follow: the state to it, until may_run
+            kern.to_model(self)
+        return flat
+
+    def kernel_resolve(self, rc: int, t: float, h: float, inputs: dict):
+        """Do what fsw_step's return code rc asks for the doStep (t, h, inputs): FSW_NEED_REF, the
+        field and sun references of its cycle; FSW_PYTHON, load the state into the kernel when it
+        is not there, else its next cycle here (and raise what step() raises)."""
+        kern = self._kern
+        if rc == fsw_kernel.FSW_NEED_REF:
+            k, r, jd = kern.reference_request()
+            kern.set_references(*self._references(k, r, jd))
+            return
+        if kern.loaded:
+            kern.to_model(self)
+            k, _ = self._cycle_range(t, h, inputs)
+            self._cycle(k, self.t0 + k * self.P, inputs)
+            self.k = k + 1
+        kern.from_model(self, inputs["wheel_failed_tc"])
+
+    # the fused loop (orchestration/fused_loop.c) calls fsw_step itself
+    def fused(self, h: float):
+        """(fsw_step's address, its context's), or None without the kernel."""
+        kern = self._kern
+        return None if kern is None else (kern.step_address, kern.ctx_address)
+
+    def fused_resolve(self, rc: int, t: float, h: float, inputs):
+        """fsw_step's rc: the references (None: go on in C), or the rest of the step in Python
+        (its outputs, as step_flat's), the state loaded back into the kernel when fsw_step may
+        run the next cycle; `inputs()` gives the step's inputs."""
+        if rc == fsw_kernel.FSW_NEED_REF:
+            self.kernel_resolve(rc, t, h, None)
+            return None
+        u = inputs()
+        flat = fsw_kernel.flat_outputs(self.step(t, h, u))
+        if self._kern.may_run(self):
+            self._kern.from_model(self, u["wheel_failed_tc"])
+        return flat
+
+    def fused_sync(self):
+        """Nothing to do: the kernel keeps the state it holds, the Python readers pull it."""
+
+    def _cycle_range(self, t, h, inputs):
+        """(first, end) of the cycles at instants in [t, t + h); raises for a bad telecommand or
+        a step of too many cycles."""
         self._check_inputs(inputs)
         P, t0 = self.P, self.t0
         eps = 1e-9
@@ -245,13 +323,7 @@ class FswModel:
         if x_end - self.k > MAX_CYCLES_PER_STEP:
             raise FmuError(f"communication step size {h!r} s must be at most {MAX_CYCLES_PER_STEP} x "
                            f"fsw_period = {P!r} s (cycles one doStep may run)")
-        k = max(self.k, math.ceil((t - t0) / P - eps))
-        k_end = math.ceil(x_end)   # cycles at instants in [t, t + h)
-        while k < k_end:
-            self._cycle(k, t0 + k * P, inputs)
-            k += 1
-        self.k = k
-        return dict(self._out)
+        return max(self.k, math.ceil((t - t0) / P - eps)), math.ceil(x_end)
 
     @staticmethod
     def _check_inputs(u):
@@ -309,20 +381,25 @@ class FswModel:
     def _field_I(self, k, jd):
         refs = self.ref_k
         if not refs or k - refs[-1][0] >= self.n_ref or k < refs[-1][0]:
-            try:
-                refs.append((k, self.field.field_I(self.r, jd)))
-            except ValueError as err:  # the run has left the field model's time range
-                raise FmuError(f"onboard geomagnetic field at epoch_utc + {k * self.P!r} s: {err}") from None
+            B_I, self.sun_I = self._references(k, self.r, jd)
+            refs.append((k, B_I))
             if len(refs) > 2:
                 del refs[0]
-            self.sun_I = sun.sun_direction_I(jd)
-            return refs[-1][1]
+            return B_I
         kb, bb = refs[-1]
         if len(refs) == 1:
             return bb
         ka, ba = refs[0]
         f = (k - kb) / (kb - ka)
         return (bb[0] + f * (bb[0] - ba[0]), bb[1] + f * (bb[1] - ba[1]), bb[2] + f * (bb[2] - ba[2]))
+
+    def _references(self, k, r, jd):
+        """(B_I, sun_I) of cycle k from the models at the position r and Julian date jd."""
+        try:
+            B_I = self.field.field_I(r, jd)
+        except ValueError as err:  # the run has left the field model's time range
+            raise FmuError(f"onboard geomagnetic field at epoch_utc + {k * self.P!r} s: {err}") from None
+        return B_I, sun.sun_direction_I(jd)
 
     # ------------------------------------------------------------------ determination
     def _single_frame(self, s_B, B_B, s_I, B_I):
