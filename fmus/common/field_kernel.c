@@ -1,42 +1,23 @@
-/* field_kernel.c: the recursion of the geomagnetic synthesis in C (fmus/common/kernels.py).
+/* field_kernel.c: geomagnetic.FieldModel's IGRF field in C (fmus/common/kernels.py).
 
-   The twin of the loop in geomagnetic.FieldModel.field_ecef: the solid harmonics V_nm, W_nm
-   of the Earth-fixed position by their column recursions, written in the same order as the
-   Python (all V, then all W); the weighted sum stays numpy's (the same call either way). Same
-   operations in the same order as the Python, so the same bits: ISO C11, -ffp-contract=off. */
-#include <math.h>
+   The entry points FieldModel binds (field_I, field_ecef) around env_kernel.h, which holds the
+   computation itself (time scales, frames, segment choice, recursion, weighted sum) for every
+   kernel that needs the field. Same operations in the same order as the Python, so the same
+   bits: ISO C11, -ffp-contract=off. Each returns 0 with B (T) set, or 1 when the date is
+   outside the model's range: FieldModel then runs its Python code, which raises its error. */
+#include "env_kernel.h"
 
 #define EXPORT __attribute__((visibility("default")))
 
-/* f: per order m = 0 .. degree + 1, the diagonal factor (2m - 1), then for n = m + 1 ..
-   degree + 1 the pair ((2n - 1)/(n - m), (n + m - 1)/(n - m)) (FieldModel._columns).
-   out: 2 L values, L = (degree + 2)(degree + 3) / 2. */
-EXPORT void field_vw(double ref, int degree, const double *f, double *out, double x, double y, double z) {
-    const int n1 = degree + 1, L = (n1 + 1) * (n1 + 2) / 2;
-    const double r2 = x * x + y * y + z * z, k = ref / r2;
-    const double xa = x * k, ya = y * k, za = z * k, a2 = ref * k;
-    double vd = ref / sqrt(r2), wd = 0.0;  /* V_00, W_00 */
-    int i = 0;
-    for (int m = 0; m <= n1; m++) {
-        const double c_mm = *f++;
-        if (m) {
-            const double v = c_mm * (xa * vd - ya * wd), w = c_mm * (xa * wd + ya * vd);
-            vd = v;
-            wd = w;
-        }
-        out[i] = vd;
-        out[L + i] = wd;
-        i++;
-        double v1 = vd, w1 = wd, v2 = 0.0, w2 = 0.0;
-        for (int n = m + 1; n <= n1; n++) {
-            const double f1 = f[0] * za, f2 = f[1] * a2;
-            f += 2;
-            const double v = f1 * v1 - f2 * v2, w = f1 * w1 - f2 * w2;
-            v2 = v1; v1 = v;
-            w2 = w1; w1 = w;
-            out[i] = v1;
-            out[L + i] = w1;
-            i++;
-        }
-    }
+EXPORT int field_kernel_I(const env_field_tables *t, double *B, double x, double y, double z, double jd_utc);
+EXPORT int field_kernel_ecef(const env_field_tables *t, double *B, double x, double y, double z, double year);
+
+int field_kernel_I(const env_field_tables *t, double *B, double x, double y, double z, double jd_utc) {
+    const double r[3] = {x, y, z};
+    return env_field_I(t, r, jd_utc, B);
+}
+
+int field_kernel_ecef(const env_field_tables *t, double *B, double x, double y, double z, double year) {
+    const double r[3] = {x, y, z};
+    return env_field_ecef(t, r, year, B);
 }

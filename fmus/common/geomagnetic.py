@@ -30,9 +30,18 @@ and B = -grad Phi from eq. 3.33 (M&G's x_nm, y_nm, z_nm with C -> g', S -> h' an
 No trigonometric function and no division by sin(theta): the recursion is regular at the poles.
 The coefficients of each V_nm, W_nm in B_x, B_y, B_z are gathered once per time segment into a
 6 x 2K weight matrix (rows: B_x, B_y, B_z at the segment start, then their rates; columns: the K
-V_nm, then the K W_nm), so one call is the recursion (plain floats: it is sequential) plus one
-numpy matrix-vector product (the 12 dot products, about 5 times faster than in the interpreter),
-exact in time (no coefficient caching).
+V_nm, then the K W_nm; every segment's, once per process and degree), so one call is the
+recursion (plain floats: it is sequential) plus the six weighted sums, exact in time (no
+coefficient caching).
+
+Order of the sums: each row is summed left to right from its first product,
+(weights * vw).cumsum(axis=1)[:, -1] (numpy's accumulate is sequential by definition and the
+elementwise products are correctly rounded). A matrix-vector product (weights.dot) would go to
+BLAS, whose summation order depends on the CPU and the library build: the last bits would then
+differ between machines, and no C code could reproduce them. With a defined order the Python
+and the compiled field (field_kernel.c, and the plant's grid in plant_kernel.c, both through
+env_kernel.h) give the same bits everywhere. The change against BLAS is round-off (<= 2e-11 nT,
+2e-15 relative); the Python's sums cost ~6 us against BLAS's 0.5 (a field_I in C: 1.8 us).
 
 Frames: field_ecef works in the Earth-fixed frame (IGRF's geocentric frame = ITRS); field_I
 rotates r_I into it with frames.eci_to_ecef (precession + GMST) and rotates B back. That frame
@@ -47,6 +56,11 @@ with the same coefficients (tests/test_env_geomagnetic.py). ppigrf interpolates 
 rather than decimal year; with each package's own convention the two differ by < 0.2 nT. IGRF itself represents the main field to ~10-100 nT
 at LEO; crustal and external (magnetospheric) fields, tens to hundreds of nT, are not modelled.
 Timing (one call, degree 13 / 8 / dipole) is reported in docs/environment.md.
+
+Compiled: with field_kernel.so (fmus/common/kernels.py) the IGRF kind's field_I and field_ecef
+run entirely in C (env_kernel.h: time scales, frames, segment, recursion, sums), the same bits;
+outside the model's years the C declines and the Python below raises its ValueError. The C gets
+the tables once, as pointers into the arrays field_tables() keeps (FieldTables).
 """
 from __future__ import annotations
 
@@ -55,6 +69,7 @@ import functools
 import math
 import numbers
 import os
+from ctypes import c_double, c_int, c_int32, c_void_p
 
 import numpy as np
 
@@ -151,6 +166,54 @@ def _weight_matrix(start, rate):
     return np.array([w[i] + w[i + 1] for w in (start, rate) for i in (0, 2, 4)])
 
 
+@functools.lru_cache(maxsize=None)
+def _segment_table(degree: int):
+    """Every table segment's synthesis data at a truncation degree, computed once per process:
+    (weight matrices, shape (segments, 6, 2K), read-only, of the weights at each segment start
+    and their rates per year; dipole moments at the starts; their rates)."""
+    weights, m0, m1 = [], [], []
+    for k in range(len(EPOCHS) - 1):
+        span = EPOCHS[k + 1] - EPOCHS[k]
+        g0 = {key: v[k] for key, v in G_NT.items()}
+        h0 = {key: v[k] for key, v in H_NT.items()}
+        gr = {key: (v[k + 1] - v[k]) / span for key, v in G_NT.items()}
+        hr = {key: (v[k + 1] - v[k]) / span for key, v in H_NT.items()}
+        weights.append(_weight_matrix(_weights(g0, h0, degree), _weights(gr, hr, degree)))
+        m0.append(_moment(g0, h0))
+        m1.append(_moment(gr, hr))
+    table = np.ascontiguousarray(weights)
+    table.flags.writeable = False
+    return table, tuple(m0), tuple(m1)
+
+
+@functools.lru_cache(maxsize=None)
+def _columns(degree: int):
+    """Column recursion factors: per order m = 0 .. degree + 1, (2m-1) for the diagonal, then
+    for n = m+1 .. degree + 1 the pair ((2n-1)/(n-m), (n+m-1)/(n-m))."""
+    n1 = degree + 1
+    return tuple((2.0 * m - 1.0, tuple(((2.0 * n - 1.0) / (n - m), (n + m - 1.0) / (n - m))
+                                       for n in range(m + 1, n1 + 1)))
+                 for m in range(n1 + 1))
+
+
+class FieldTables(ctypes.Structure):
+    """env_kernel.h's env_field_tables: the IGRF tables of one degree for the C field."""
+    _fields_ = [("factors", c_void_p), ("weights", c_void_p), ("epochs", c_void_p),
+                ("degree", c_int32), ("n_epochs", c_int32)]
+
+
+@functools.lru_cache(maxsize=None)
+def field_tables(degree: int) -> FieldTables:
+    """The C field's tables at a degree: pointers into arrays that this cache keeps alive for
+    the process (a kernel may copy the struct: the pointers stay valid)."""
+    factors = np.array([x for c_mm, col in _columns(degree) for x in (c_mm, *[c for pair in col for c in pair])])
+    weights = _segment_table(degree)[0]
+    epochs = np.array(EPOCHS)
+    tables = FieldTables(factors.ctypes.data, weights.ctypes.data, epochs.ctypes.data, degree, len(EPOCHS))
+    tables.arrays = (factors, weights, epochs)
+    return tables
+
+
 def _moment(g, h):
     a3 = 1e-9 * REF_RADIUS ** 3
     return (a3 * g[(1, 1)], a3 * h[(1, 1)], a3 * g[(1, 0)])
@@ -176,32 +239,26 @@ class FieldModel:
                           or not 1 <= degree <= MAX_DEGREE):
             raise ValueError(f"IGRF degree {degree!r} invalid: integer 1 .. {MAX_DEGREE}")
         self.kind, self.degree = kind, (int(degree) if kind == 0 else 1)
-        n1 = self.degree + 1
-        # column recursion factors: per order m, (2m-1) for the diagonal, then for n = m+1..n1
-        # the pair ((2n-1)/(n-m), (n+m-1)/(n-m))
-        self._columns = tuple((2.0 * m - 1.0, tuple(((2.0 * n - 1.0) / (n - m), (n + m - 1.0) / (n - m))
-                                                   for n in range(m + 1, n1 + 1)))
-                              for m in range(n1 + 1))
-        self._segments = {}
+        self._columns = _columns(self.degree)
         self._bind_kernel()
 
-    # The recursion of field_ecef runs in field_kernel.c when it is there (the same bits).
+    # field_I and field_ecef of the IGRF kind run in field_kernel.c when it is there (the same
+    # bits): each call returns 0 with B in self._B, or 1 outside the model's years.
+    _C_ATTRS = ("_c_I", "_c_ecef", "_B")
+
     def _bind_kernel(self):
         lib = kernels.load("field_kernel") if self.kind == 0 else None
-        self._vw = None
+        self._c_I = self._c_ecef = None
         if lib is not None:
-            self._factors = (ctypes.c_double * sum(1 + 2 * len(col) for _, col in self._columns))(
-                *[x for c_mm, col in self._columns for x in (c_mm, *[c for pair in col for c in pair])])
-            n1 = self.degree + 1
-            self._buffer = np.zeros((n1 + 1) * (n1 + 2))
-            vw = lib.field_vw
-            vw.argtypes = (ctypes.c_double, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p) + (ctypes.c_double,) * 3
-            vw.restype = None
-            self._vw = functools.partial(vw, REF_RADIUS, self.degree,
-                                         ctypes.addressof(self._factors), self._buffer.ctypes.data)
+            self._B = (c_double * 3)()
+            head = (ctypes.addressof(field_tables(self.degree)), ctypes.addressof(self._B))
+            for attr, name in (("_c_I", "field_kernel_I"), ("_c_ecef", "field_kernel_ecef")):
+                fn = getattr(lib, name)
+                fn.argtypes, fn.restype = (c_void_p, c_void_p) + (c_double,) * 4, c_int
+                setattr(self, attr, functools.partial(fn, *head))
 
     def __getstate__(self):
-        return {k: v for k, v in self.__dict__.items() if k not in ("_vw", "_factors", "_buffer")}
+        return {k: v for k, v in self.__dict__.items() if k not in self._C_ATTRS}
 
     def __setstate__(self, state):
         self.__dict__.update(state)
@@ -209,20 +266,12 @@ class FieldModel:
 
     # ---------------------------------------------------------------- time
     def _segment_data(self, year: float):
-        """Per time segment of the table: (synthesis weight matrix of the weights at the segment
-        start and their rates per year, dipole moment at the start, its rate, segment start year)."""
+        """The time segment of `year` in the table: (synthesis weight matrix of the weights at
+        the segment start and their rates per year, dipole moment at the start, its rate,
+        segment start year)."""
         k = _segment(year)
-        seg = self._segments.get(k)
-        if seg is None:
-            span = EPOCHS[k + 1] - EPOCHS[k]
-            g0 = {key: v[k] for key, v in G_NT.items()}
-            h0 = {key: v[k] for key, v in H_NT.items()}
-            gr = {key: (v[k + 1] - v[k]) / span for key, v in G_NT.items()}
-            hr = {key: (v[k + 1] - v[k]) / span for key, v in H_NT.items()}
-            seg = (_weight_matrix(_weights(g0, h0, self.degree), _weights(gr, hr, self.degree)),
-                   _moment(g0, h0), _moment(gr, hr), EPOCHS[k])
-            self._segments[k] = seg
-        return seg
+        weights, m0, m1 = _segment_table(self.degree)
+        return weights[k], m0[k], m1[k], EPOCHS[k]
 
     def dipole_moment(self, decimal_year: float):
         """Earth-fixed dipole vector m = a^3 (g11, h11, g10) (T m^3) of the degree-1 field."""
@@ -235,11 +284,11 @@ class FieldModel:
         """B (T) in the Earth-fixed frame at the Earth-fixed position r_ecef (m)."""
         if self.kind == 1:
             return dipole_field(self.dipole_moment(decimal_year), r_ecef)
-        weights, _, _, t0 = self._segment_data(decimal_year)
         x, y, z = r_ecef
-        if self._vw is not None:
-            self._vw(x, y, z)
-            return self._weighted(weights, self._buffer, decimal_year - t0)
+        if self._c_ecef is not None and not self._c_ecef(x, y, z, decimal_year):
+            B = self._B
+            return (B[0], B[1], B[2])
+        weights, _, _, t0 = self._segment_data(decimal_year)
         r2 = x * x + y * y + z * z
         k = REF_RADIUS / r2
         xa, ya, za, a2 = x * k, y * k, z * k, REF_RADIUS * k
@@ -263,14 +312,18 @@ class FieldModel:
 
     @staticmethod
     def _weighted(weights, vw, dt):
-        """B from the harmonics (V then W) and the time since the segment start."""
-        bx, by, bz, rx, ry, rz = weights.dot(vw).tolist()
+        """B from the harmonics (V then W) and the time since the segment start; each row
+        summed in order (module doc: not weights.dot, whose order is BLAS's)."""
+        bx, by, bz, rx, ry, rz = (weights * vw).cumsum(axis=1)[:, -1].tolist()
         return (bx + dt * rx, by + dt * ry, bz + dt * rz)
 
     def field_I(self, r_I, jd_utc: float):
         """B (T) in the inertial frame at the inertial position r_I (m), UTC Julian date."""
-        c = frames.eci_to_ecef(jd_utc)
         x, y, z = r_I
+        if self._c_I is not None and not self._c_I(x, y, z, jd_utc):
+            B = self._B
+            return (B[0], B[1], B[2])
+        c = frames.eci_to_ecef(jd_utc)
         r_e = (c[0][0] * x + c[0][1] * y + c[0][2] * z,
                c[1][0] * x + c[1][1] * y + c[1][2] * z,
                c[2][0] * x + c[2][1] * y + c[2][2] * z)

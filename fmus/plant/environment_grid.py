@@ -20,6 +20,11 @@ Times are integer counts: the model asks for a point of the current interval by 
 half sub-steps, j2 = 0 .. 2m (RK4 stages sit at whole and half sub-steps), so u = j2 / (2m) is
 the same number whatever the communication step; j2 = 0 and 2m give the grid points themselves.
 
+Compiled: with the IGRF field the plant's kernel advances the grid itself (plant_kernel.c
+grid_advance, with fmus/common/env_kernel.h: the same operations in the same order as _rk4,
+_point and _coefficients, so the same bits), and hands its interval back through set_interval
+when the model is pickled or when the Python must do an advance (kernel.py).
+
 What the torques need at an instant (`env`, inertial axes, 9 floats): B_I; g, so that the
 gravity-gradient torque is g_B x J_B g_B (= 3 mu / |r|^5 (r_B x J_B r_B)); and
 f = -rho_k |v_rel| v_rel, the aerodynamic force (v_rel = v, or v - w_E x r when co-rotating),
@@ -55,6 +60,12 @@ class EnvironmentGrid:
         self.k += 1
         self.p0 = self.p1
         self.p1 = self._point(self.k + 1, *self._rk4(self.p0))
+        self._coefficients()
+
+    def set_interval(self, k: int, p0: GridPoint, p1: GridPoint):
+        """Make [t_k, t_k+1], with its end points p0, p1, the current interval (the plant's
+        kernel, which advances the grid in C, hands its interval back this way)."""
+        self.k, self.p0, self.p1 = k, p0, p1
         self._coefficients()
 
     # ---------------------------------------------------------------- grid points

@@ -2,16 +2,19 @@
 between the Python model and it.
 
 The workspace holds the constants, the current environment-grid interval, the state (y, N, e)
-and the step's inputs and outputs. While the kernel runs, the state lives there: the model
-copies it back (`to_model`) only when it is pickled, so a saved FMU state is the same with
-and without the kernel, and restores into either.
+and the step's inputs and outputs. While the kernel runs, the state lives there, and with the
+IGRF field so does the grid, which the kernel advances itself: the model's EnvironmentGrid
+stays at the interval it last loaded. The model copies both back (`to_model`) only when it is
+pickled, so a saved FMU state is the same with and without the kernel, and restores into
+either; and the grid when the kernel hands an advance back to the Python (`advance`).
 """
 from __future__ import annotations
 
 import ctypes
 from ctypes import c_double, c_int, c_int32, c_int64, c_void_p
 
-from ..common import kernels
+from ..common import geomagnetic, kernels
+from .environment_grid import GridPoint
 from .interface import MAX_WHEELS
 
 NAME = "plant_kernel"
@@ -21,6 +24,23 @@ _W = MAX_WHEELS
 
 def _d(n):
     return c_double * n
+
+
+class Point(ctypes.Structure):
+    """plant_kernel.c's grid_point: an environment_grid.GridPoint."""
+    _VECTORS = ("r", "v", "a", "B", "r_sun", "g", "g_dot")
+    _fields_ = [*[(name, _d(3)) for name in _VECTORS], ("env", _d(9)), ("rho_k", c_double)]
+
+    def load(self, p: GridPoint):
+        self.r[:], self.v[:], self.a[:], self.B[:], self.r_sun[:] = p.r, p.v, p.a, p.B, p.r_sun
+        self.g[:], self.g_dot[:], self.env[:], self.rho_k = p.g, p.g_dot, p.env, p.rho_k
+
+    def grid_point(self) -> GridPoint:
+        p = GridPoint()
+        for name in (*self._VECTORS, "env"):
+            setattr(p, name, tuple(getattr(self, name)))
+        p.rho_k = self.rho_k
+        return p
 
 
 class Workspace(ctypes.Structure):
@@ -33,10 +53,10 @@ class Workspace(ctypes.Structure):
         ("dt", c_double), ("aero_k", c_double),
         *[(name, c_int32) for name in ("n", "m", "J_diag", "Jp_diag", "gg_on", "viscous",
                                        "has_coulomb", "has_friction", "corotating", "j2_on")],
-        ("k", c_int64),
-        ("env0", _d(9)), ("env1", _d(9)), ("tc", _d(18)), ("cr", _d(12)), ("cv", _d(12)),
-        ("rho0", c_double), ("drho", c_double),
-        *[(name, _d(3)) for name in ("r0", "v0", "B0", "s0", "r1", "v1", "B1", "s1", "dB", "ds")],
+        ("jd0", c_double), ("T", c_double), ("field", geomagnetic.FieldTables),
+        ("grid_c", c_int32), ("grid_pad", c_int32),
+        ("k", c_int64), ("p0", Point), ("p1", Point),
+        ("tc", _d(18)), ("cr", _d(12)), ("cv", _d(12)), ("drho", c_double), ("dB", _d(3)), ("ds", _d(3)),
         ("N", c_int64), ("y", _d(_N_BASE + _W)), ("e", _d(9)),
         ("m_B", _d(3)), ("cmd", _d(_W)), ("failed", c_int32 * _W), ("sub", c_int32), ("constant", c_int32),
         ("m_tot", _d(3)), ("tau", _d(_W)), ("acc", _d(_W)), ("tau_avg", _d(_W)),
@@ -79,7 +99,11 @@ class PlantKernel:
         w.J_diag, w.Jp_diag, w.gg_on, w.viscous = cfg.J_diag, cfg.Jp_diag, cfg.gg_on, cfg.viscous
         w.has_coulomb, w.has_friction = model.has_coulomb, model.has_friction
         w.corotating, w.j2_on = model.grid.corotating, model.j2_on
-        self.load_interval(model.grid)
+        grid, field = model.grid, model.grid.field
+        w.jd0, w.T = grid.jd0, grid.T
+        if field.kind == 0:  # the kernel advances the grid (env_kernel.h has the IGRF field)
+            w.field, w.grid_c = geomagnetic.field_tables(field.degree), 1
+        self.load_interval(grid)
         w.N, w.e[:] = model.N, model.e
         w.y[:n + _N_BASE] = model.y
         w.m_B[:] = model.m_B
@@ -87,16 +111,28 @@ class PlantKernel:
         self._outputs(self._addr)
 
     def load_interval(self, grid):
-        """The grid's current interval (after construction and after each advance)."""
-        w, p0, p1 = self.ws, grid.p0, grid.p1
+        """The Python grid's current interval (after construction and after its advances)."""
+        w = self.ws
         w.k = grid.k
-        w.env0[:], w.env1[:], w.tc[:] = p0.env, p1.env, grid.torque_coef
+        w.p0.load(grid.p0)
+        w.p1.load(grid.p1)
+        w.tc[:] = grid.torque_coef
         w.cr[:] = [x for row in grid.cr for x in row]
         w.cv[:] = [x for row in grid.cv for x in row]
-        w.rho0, w.drho = p0.rho_k, grid.drho
-        w.r0[:], w.v0[:], w.B0[:], w.s0[:] = p0.r, p0.v, p0.B, p0.r_sun
-        w.r1[:], w.v1[:], w.B1[:], w.s1[:] = p1.r, p1.v, p1.B, p1.r_sun
-        w.dB[:], w.ds[:] = grid.dB, grid.ds
+        w.drho, w.dB[:], w.ds[:] = grid.drho, grid.dB, grid.ds
+
+    def advance(self, grid):
+        """The grid's next interval, where the kernel hands it back (plant_run's 0): the
+        Python grid catches up with the kernel's, advances (raising its error, if any) and is
+        loaded."""
+        if self.ws.grid_c:
+            self._grid_to_model(grid)
+        grid.advance()
+        self.load_interval(grid)
+
+    def _grid_to_model(self, grid):
+        w = self.ws
+        grid.set_interval(w.k, w.p0.grid_point(), w.p1.grid_point())
 
     def step(self, grid, m_B, cmd, failed, n_sub: int) -> tuple[bool, int]:
         """One communication step of n_sub sub-steps: (state finite?, sub-steps done since t0)."""
@@ -104,8 +140,7 @@ class PlantKernel:
         self._cmd[:len(cmd)] = cmd
         self._failed[:len(failed)] = failed
         while (rc := self._run(self._addr, n_sub)) == 0:
-            grid.advance()
-            self.load_interval(grid)
+            self.advance(grid)
         return rc > 0, self.ws.N
 
     def fused(self, n_sub: int) -> tuple[int, int]:
@@ -119,8 +154,10 @@ class PlantKernel:
         return self._out[:]
 
     def to_model(self, model):
-        """Copy the state back into the Python model."""
+        """Copy the state (and the grid, when the kernel advances it) back into the Python model."""
         w, n = self.ws, model.n
+        if w.grid_c:
+            self._grid_to_model(model.grid)
         model.y = w.y[:n + _N_BASE]
         model.N, model.e = w.N, tuple(w.e)
         model.tau_avg = tuple(w.tau_avg[:n])

@@ -9,8 +9,9 @@ communication step h must be a whole number n of sub-steps; inputs are held over
 environment lives on its own grid of period env_period = m dt, computed ahead of the attitude.
 Nothing depends on how the master groups the sub-steps into communication steps, so any
 communication step that is a multiple of dt gives the same trajectory, bit for bit.
-The sub-step loop and the outputs run in the compiled kernel plant_kernel.c when it is there
-(kernel.py; the same bits as the Python below, which runs otherwise).
+The sub-step loop, the outputs and (IGRF field) the grid's advance run in the compiled kernel
+plant_kernel.c when it is there (kernel.py; the same bits as the Python below and of
+environment_grid.py, which run otherwise).
 Per sub-step:
   * wheel motor torques and Coulomb friction are set at its start;
   * the attitude takes one RK4 step, with the field, gravity-gradient and drag terms
@@ -227,8 +228,7 @@ class PlantModel(kernels.KernelState):
         """plant_fused_step's rc 1: the grid's next interval (None: go on in C); rc 2: the
         divergence error of step_state. (`inputs()` would give the step's inputs.)"""
         if rc == 1:
-            self.grid.advance()
-            self.kernel.load_interval(self.grid)
+            self.kernel.advance(self.grid)
             return None
         self.fused_sync()
         self._diverged(t)

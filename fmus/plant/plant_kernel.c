@@ -6,27 +6,30 @@
    same operations in the same order, so the same bits: each expression below is the Python
    one with its implicit left-to-right grouping made explicit where it matters. Compiled as
    ISO C11 with -ffp-contract=off (no fused multiply-add) against the libm that Python's math
-   module calls. tests/test_kernels.py compares the two with ==.
+   module calls. tests/test_plant_kernel.py compares the two with ==.
 
-   The Python model keeps the environment grid (IGRF synthesis in numpy) and writes each
-   new interval's coefficients into the workspace (kernel.py); plant_run stops when the next
-   sub-step needs the next interval, and the model advances the grid and calls it again. */
+   The environment grid (environment_grid.py) lives here too while the kernel runs: with the
+   IGRF field, plant_run advances it itself (orbit RK4 step, field, sun, density, gravity
+   gradient and the interval's coefficients: grid_advance, with env_kernel.h's models). It
+   stops instead, for the model to advance the Python grid and load the interval (kernel.py),
+   when the Python must: the dipole field, a date outside the IGRF's years (the Python raises
+   its error), a point that is not finite (where the Python may raise). */
 #include <math.h>
 #include <stdint.h>
 
+#include "env_kernel.h"
 #include "rotation_kernel.h"
 
 #define EXPORT __attribute__((visibility("default")))
 #define MAXW 4            /* interface.MAX_WHEELS */
 #define NB 7              /* dynamics.N_BASE: q (4), H_B (3) */
 #define N_OUT 63          /* the interface's output scalars */
-#define R_EARTH 6378137.0 /* orbit.R_EARTH */
-#define MU_EARTH 3.986004418e14
-#define J2 1.0826261738522e-3
-#define OMEGA_EARTH 7.292115e-5
-#define R_SUN 695700000.0 /* sun.R_SUN */
 #define OMEGA_REST 1e-9   /* wheels.OMEGA_REST */
-#define PI 3.141592653589793  /* math.pi (ISO C's math.h has no M_PI) */
+#define FLATTENING (1.0 / 298.257223563)  /* environment_grid._FLATTENING (WGS-84) */
+
+typedef struct {  /* environment_grid.GridPoint */
+    double r[3], v[3], a[3], B[3], r_sun[3], g[3], g_dot[3], env[9], rho_k;
+} grid_point;
 
 typedef struct {
     /* constants (kernel.py load_constants) */
@@ -35,10 +38,15 @@ typedef struct {
     double tau_max[MAXW], h_max[MAXW], coulomb[MAXW], stick[MAXW];
     double dt, aero_k;
     int32_t n, m, J_diag, Jp_diag, gg_on, viscous, has_coulomb, has_friction, corotating, j2_on;
-    /* the grid interval [t_k, t_k+1] (load_interval) */
+    /* the grid: its epoch and period, the IGRF tables when grid_advance runs (grid_c) */
+    double jd0, T;
+    env_field_tables field;
+    int32_t grid_c, grid_pad;
+    /* the grid interval [t_k, t_k+1] (load_interval, grid_advance): its end points and the
+       coefficients (EnvironmentGrid._coefficients; tc = torque_coef) */
     int64_t k;
-    double env0[9], env1[9], tc[18], cr[12], cv[12], rho0, drho;
-    double r0[3], v0[3], B0[3], s0[3], r1[3], v1[3], B1[3], s1[3], dB[3], ds[3];
+    grid_point p0, p1;
+    double tc[18], cr[12], cv[12], drho, dB[3], ds[3];
     /* state: y = (q_BI, H_B, h), N sub-steps since t0, e the torques' environment at t */
     int64_t N;
     double y[NB + MAXW], e[9];
@@ -234,7 +242,7 @@ static double horner(const double *c, double u) { return c[0] + u * (c[1] + u * 
 static void force(const plant_ws *w, double rx, double ry, double vx, double vy, double vz, double rho_k, double *f) {
     if (rho_k == 0.0) { f[0] = f[1] = f[2] = 0.0; return; }
     if (w->corotating) {
-        double ux = vx + OMEGA_EARTH * ry, uy = vy - OMEGA_EARTH * rx;
+        double ux = vx + ENV_OMEGA_EARTH * ry, uy = vy - ENV_OMEGA_EARTH * rx;
         vx = ux; vy = uy;
     }
     double k = -rho_k * sqrt(vx * vx + vy * vy + vz * vz);
@@ -243,17 +251,112 @@ static void force(const plant_ws *w, double rx, double ry, double vx, double vy,
 
 /* EnvironmentGrid.env: the torques' environment at t_k + j2 T / (2m) into out (9) */
 static const double *env(const plant_ws *w, int j2, double *out) {
-    if (j2 == 0) return w->env0;
-    if (j2 == 2 * w->m) return w->env1;
+    if (j2 == 0) return w->p0.env;
+    if (j2 == 2 * w->m) return w->p1.env;
     const double u = (double)j2 / (double)(2 * w->m), *c = w->tc;
     out[0] = c[0] + u * c[3]; out[1] = c[1] + u * c[4]; out[2] = c[2] + u * c[5];
     out[3] = horner(c + 6, u); out[4] = horner(c + 10, u); out[5] = horner(c + 14, u);
     if (w->aero_k != 0.0)
         force(w, horner(w->cr, u), horner(w->cr + 4, u), horner(w->cv, u), horner(w->cv + 4, u),
-              horner(w->cv + 8, u), w->rho0 + u * w->drho, out + 6);
+              horner(w->cv + 8, u), w->p0.rho_k + u * w->drho, out + 6);
     else
         out[6] = out[7] = out[8] = 0.0;
     return out;
+}
+
+static int all_finite(const double *x, int n) {
+    for (int i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+static double altitude(const double *r) {  /* environment_grid._altitude */
+    const double rn = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    const double s = r[2] / rn;
+    return rn - ENV_R_EARTH * (1.0 - FLATTENING * s * s);
+}
+
+/* EnvironmentGrid._rk4: one RK4 step of length T of the orbit from the point p */
+static void grid_rk4(const plant_ws *w, const grid_point *p, double *r, double *v) {
+    const double T = w->T, hh = 0.5 * T, *r0 = p->r, *v0 = p->v, *a1 = p->a;
+    double x[3], a2[3], a3[3], a4[3], v2[3], v3[3], v4[3];
+    for (int i = 0; i < 3; i++) x[i] = r0[i] + hh * v0[i];
+    env_gravity_accel(x, w->j2_on, a2);
+    for (int i = 0; i < 3; i++) v2[i] = v0[i] + hh * a1[i];
+    for (int i = 0; i < 3; i++) x[i] = r0[i] + hh * v2[i];
+    env_gravity_accel(x, w->j2_on, a3);
+    for (int i = 0; i < 3; i++) v3[i] = v0[i] + hh * a2[i];
+    for (int i = 0; i < 3; i++) x[i] = r0[i] + T * v3[i];
+    env_gravity_accel(x, w->j2_on, a4);
+    for (int i = 0; i < 3; i++) v4[i] = v0[i] + T * a3[i];
+    const double s = T / 6.0;
+    for (int i = 0; i < 3; i++) {
+        r[i] = r0[i] + s * (v0[i] + 2.0 * (v2[i] + v3[i]) + v4[i]);
+        v[i] = v0[i] + s * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i]);
+    }
+}
+
+/* EnvironmentGrid._point: the grid point k at (r, v). Returns 1 where the Python must compute
+   it: a date outside the field's years (the Python raises), or a value that is not finite
+   (which an error of the Python's math module or a division by zero would have made: those
+   give inf or NaN here, and they reach the point's values). */
+static int grid_point_at(const plant_ws *w, int64_t k, const double *r, const double *v, grid_point *p) {
+    const double jd = w->jd0 + (double)k * w->T / ENV_SECONDS_PER_DAY;
+    for (int i = 0; i < 3; i++) { p->r[i] = r[i]; p->v[i] = v[i]; }
+    env_gravity_accel(r, w->j2_on, p->a);
+    if (env_field_I(&w->field, r, jd, p->B)) return 1;
+    env_sun_position_I(jd, p->r_sun);
+    p->rho_k = w->aero_k != 0.0 ? w->aero_k * env_density(altitude(r)) : 0.0;
+    if (w->gg_on) {
+        const double rx = r[0], ry = r[1], rz = r[2];
+        const double r2 = rx * rx + ry * ry + rz * rz;
+        const double kg = sqrt(3.0 * ENV_MU_EARTH / (r2 * r2 * sqrt(r2)));
+        const double c = 2.5 * (rx * v[0] + ry * v[1] + rz * v[2]) / r2;
+        for (int i = 0; i < 3; i++) { p->g[i] = kg * r[i]; p->g_dot[i] = kg * (v[i] - c * r[i]); }
+    } else {
+        for (int i = 0; i < 3; i++) p->g[i] = p->g_dot[i] = 0.0;
+    }
+    for (int i = 0; i < 3; i++) { p->env[i] = p->B[i]; p->env[3 + i] = p->g[i]; }
+    force(w, r[0], r[1], v[0], v[1], v[2], p->rho_k, p->env + 6);
+    return !all_finite((const double *)p, (int)(sizeof(grid_point) / sizeof(double)));
+}
+
+/* environment_grid._hermite, the three components into c[12] */
+static void hermite(const double *x0, const double *d0, const double *x1, const double *d1, double T, double *c) {
+    for (int i = 0; i < 3; i++, c += 4) {
+        const double a = x0[i], da = d0[i], b = x1[i], db = d1[i];
+        c[0] = a;
+        c[1] = T * da;
+        c[2] = 3.0 * (b - a) - T * (2.0 * da + db);
+        c[3] = 2.0 * (a - b) + T * (da + db);
+    }
+}
+
+static void grid_coefficients(plant_ws *w) {  /* EnvironmentGrid._coefficients */
+    const grid_point *p0 = &w->p0, *p1 = &w->p1;
+    hermite(p0->r, p0->v, p1->r, p1->v, w->T, w->cr);
+    hermite(p0->v, p0->a, p1->v, p1->a, w->T, w->cv);
+    hermite(p0->g, p0->g_dot, p1->g, p1->g_dot, w->T, w->tc + 6);
+    for (int i = 0; i < 3; i++) {
+        w->dB[i] = p1->B[i] - p0->B[i];
+        w->ds[i] = p1->r_sun[i] - p0->r_sun[i];
+        w->tc[i] = p0->B[i];
+        w->tc[3 + i] = w->dB[i];
+    }
+    w->drho = p1->rho_k - p0->rho_k;
+}
+
+/* EnvironmentGrid.advance: 0 when done, 1 (nothing changed) when the Python must do it */
+static int grid_advance(plant_ws *w) {
+    double r[3], v[3];
+    grid_point p;
+    grid_rk4(w, &w->p1, r, v);
+    if (grid_point_at(w, w->k + 2, r, v, &p)) return 1;
+    w->k += 1;
+    w->p0 = w->p1;
+    w->p1 = p;
+    grid_coefficients(w);
+    return 0;
 }
 
 /* ------------------------------------------------------------ model.py: the step */
@@ -263,9 +366,10 @@ static void motor_torques(plant_ws *w, double *tau) {
 }
 
 /* Run the communication step of n_sub sub-steps (inputs m_B, cmd, failed written by
-   kernel.py) from where it stands. Returns 0 when the next sub-step needs the next grid
-   interval (advance the grid, load_interval, call again), 1 when the step is done (tau_avg
-   and the outputs set), -1 when it is done but the state is not finite. */
+   kernel.py) from where it stands. Returns 0 when the next sub-step needs a grid interval that
+   the kernel does not compute (the Python advances the grid, load_interval, call again), 1 when
+   the step is done (tau_avg and the outputs set), -1 when it is done but the state is not
+   finite. */
 EXPORT int plant_run(plant_ws *w, int n_sub);
 EXPORT void plant_outputs(plant_ws *w);
 
@@ -284,7 +388,10 @@ int plant_run(plant_ws *w, int n_sub) {
     double tau_w[MAXW], om0[MAXW], rate[3], mid[9], end[9];
     while (w->sub < n_sub) {
         int64_t j = w->N - w->k * w->m;
-        if (j == w->m) return 0;
+        if (j == w->m) {
+            if (!w->grid_c || grid_advance(w)) return 0;
+            j = 0;
+        }
         if (!w->constant) {
             motor_torques(w, w->tau);
             for (int i = 0; i < n; i++) w->acc[i] += w->tau[i];
@@ -333,9 +440,9 @@ static double illumination(const double *r, const double *r_sun) {  /* shadow.il
     double dx = r_sun[0] - rx, dy = r_sun[1] - ry, dz = r_sun[2] - rz;
     double r2 = rx * rx + ry * ry + rz * rz, d2 = dx * dx + dy * dy + dz * dz;
     double rd = rx * dx + ry * dy + rz * dz;
-    if (rd >= 0.0 && R_EARTH * R_EARTH * d2 * (1.0 + 1e-9) <= r2 * (d2 - R_SUN * R_SUN)) return 1.0;
+    if (rd >= 0.0 && ENV_R_EARTH * ENV_R_EARTH * d2 * (1.0 + 1e-9) <= r2 * (d2 - ENV_R_SUN * ENV_R_SUN)) return 1.0;
     double rn = sqrt(r2), dn = sqrt(d2);
-    double a = asin(R_SUN / dn), sb = R_EARTH / rn;
+    double a = asin(ENV_R_SUN / dn), sb = ENV_R_EARTH / rn;
     double b = asin(sb < 1.0 ? sb : 1.0);
     double c = acos(clip1(-rd / (rn * dn)));
     if (c >= a + b) return 1.0;
@@ -345,20 +452,9 @@ static double illumination(const double *r, const double *r_sun) {  /* shadow.il
     double yv = a * a - x * x;
     double yy = sqrt(yv > 0.0 ? yv : 0.0);
     double area = a * a * acos(clip1(x / a)) + b * b * acos(clip1((c - x) / b)) - c * yy;
-    double ill = 1.0 - area / (PI * a * a);
+    double ill = 1.0 - area / (ENV_PI * a * a);
     ill = ill > 0.0 ? ill : 0.0;          /* max(0.0, .): Python's max keeps the first of equals */
     return ill < 1.0 ? ill : 1.0;         /* min(1.0, .) */
-}
-
-static void gravity_accel(const double *r, int j2_on, double *a) {  /* orbit.gravity_accel */
-    double x = r[0], y = r[1], z = r[2];
-    double r2 = x * x + y * y + z * z, rn = sqrt(r2), k = -MU_EARTH / (r2 * rn);
-    if (!j2_on) { a[0] = k * x; a[1] = k * y; a[2] = k * z; return; }
-    double z2 = 5.0 * z * z / r2;
-    double kj = 1.5 * J2 * R_EARTH * R_EARTH / r2 * k;
-    a[0] = k * x + kj * (1.0 - z2) * x;
-    a[1] = k * y + kj * (1.0 - z2) * y;
-    a[2] = k * z + kj * (3.0 - z2) * z;
 }
 
 /* rotation.euler_from_dcm for the 1-2-3 (proper = 0) and 1-2-1 (proper = 1) sequences */
@@ -387,16 +483,13 @@ void plant_outputs(plant_ws *w) {
     const int n = w->n, j2 = (int)(2 * (w->N - w->k * w->m)), m2 = 2 * w->m;
     double r[3], v[3], B[3], rs[3];
     if (j2 == 0 || j2 == m2) {
-        const int one = j2 != 0;
-        for (int i = 0; i < 3; i++) {
-            r[i] = one ? w->r1[i] : w->r0[i]; v[i] = one ? w->v1[i] : w->v0[i];
-            B[i] = one ? w->B1[i] : w->B0[i]; rs[i] = one ? w->s1[i] : w->s0[i];
-        }
+        const grid_point *p = j2 != 0 ? &w->p1 : &w->p0;
+        for (int i = 0; i < 3; i++) { r[i] = p->r[i]; v[i] = p->v[i]; B[i] = p->B[i]; rs[i] = p->r_sun[i]; }
     } else {
         const double u = (double)j2 / (double)m2;
         for (int i = 0; i < 3; i++) {
             r[i] = horner(w->cr + 4 * i, u); v[i] = horner(w->cv + 4 * i, u);
-            B[i] = w->B0[i] + u * w->dB[i]; rs[i] = w->s0[i] + u * w->ds[i];
+            B[i] = w->p0.B[i] + u * w->dB[i]; rs[i] = w->p0.r_sun[i] + u * w->ds[i];
         }
     }
     const double q1 = y[0], q2 = y[1], q3 = y[2], q4 = y[3];
@@ -466,7 +559,7 @@ void plant_outputs(plant_ws *w) {
     for (int i = 0; i < 4; i++) o[45 + i] = qbo[i];
     { /* model._orbit_frame_rate, then w_BO_B = w - C_BO w_OI_O */
         double a[3];
-        gravity_accel(r, w->j2_on, a);
+        env_gravity_accel(r, w->j2_on, a);
         double vy = v[0] * y1 + v[1] * y2 + v[2] * y3;
         double wo0 = (a[0] * z1 + a[1] * z2 + a[2] * z3) / vy, wo1 = 0.0, wo2 = vy / rn;
         for (int i = 0; i < 3; i++) o[52 + i] = wr[i] - TO_BODY(bo, wo0, wo1, wo2, i);
@@ -499,9 +592,9 @@ static double clamp(double x, double limit) {  /* rotation.clamp */
 /* One communication step for orchestration/fused_loop.c: model.step_state's kernel path with
    the interface's inputs in[] (tau_w_cmd[4], wheel_failed[4] as 0/1, m_cmd_B[3]) and every
    output scalar into out[]. The step size is the one whose sub-step count fused_n_sub holds
-   (kernel.py fused). Returns 0 when done, 1 when the next interval of the grid is needed
-   (model.py fused_resolve advances it; call again to go on), 2 when the state is no longer
-   finite (the model raises its error). */
+   (kernel.py fused). Returns 0 when done, 1 when the next interval of the grid is needed and
+   plant_run hands it to the Python (model.py fused_resolve advances it; call again to go on),
+   2 when the state is no longer finite (the model raises its error). */
 EXPORT int plant_fused_step(plant_ws *w, double t, double h, const double *in, double *out);
 
 int plant_fused_step(plant_ws *w, double t, double h, const double *in, double *out) {
