@@ -36,8 +36,6 @@ def _dirs() -> list[Path]:
 
 def load(name: str):
     """The kernel `name` (a ctypes.CDLL), or None when it is switched off or absent."""
-    if os.environ.get("ADCS_KERNELS", "on").lower() == "off":
-        return None
     for d in _dirs():
         path = d / f"{name}.so"
         if path.is_file():
@@ -49,7 +47,10 @@ def load(name: str):
     # An FMU's package is imported once per process under a name unique to its sources
     # (fmus/build.py), so a later instance, unzipped elsewhere, runs this module from the first
     # unzip directory, which its host may have deleted since: the kernel loaded then is the
-    # same binary (same sources, deterministic build).
+    # same binary (same sources, deterministic build). It is loaded even when switched off, so
+    # that an instance made with ADCS_KERNELS=off does not leave the later ones without it.
+    if os.environ.get("ADCS_KERNELS", "on").lower() == "off":
+        return None
     return _loaded.get(name)
 
 
