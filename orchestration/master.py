@@ -386,6 +386,7 @@ class Master:
             if progress is not None:
                 stop = min(stop, (n // progress_every + 1) * progress_every)
             self._fused.run(n, stop)
+            self.time = t0 + (stop - 1) * h    # the last step's time, as run() leaves it
             n = stop
             if progress is not None and n % progress_every == 0:
                 progress(t0 + n * h)

@@ -136,21 +136,27 @@ def test_nominal_long_run(use_kernel, monkeypatch):
         use_kernel, monkeypatch, 3000, plant_over=_SETTLING,
         fsw_over={"mode_initial": 2, "n_wheels": 4}, events=events)
     assert seen == {modes.NOMINAL}
-    assert in_c > 2800 and counter.refs >= 290
+    assert in_c > 2800 and counter.refs == 0     # the IGRF references are evaluated in C
     assert sum(a != b for a, b in zip(dumping, dumping[1:])) >= 4
 
 
+@pytest.mark.parametrize("field_model", [0, 1])
 @pytest.mark.parametrize("ref_period", [0.0, 1.0, 0.7])
 @pytest.mark.parametrize("h", [P, 3 * P, 0.05 * P])
-def test_reference_periods_and_step_sizes(use_kernel, monkeypatch, ref_period, h):
+def test_reference_periods_and_step_sizes(use_kernel, monkeypatch, field_model, ref_period, h):
     """The field extrapolated between evaluations every cycle, every 10 and every 7 cycles, on
-    steps of one cycle, of three, and of a twentieth (most steps run no cycle)."""
+    steps of one cycle, of three, and of a twentieth (most steps run no cycle); the IGRF
+    references evaluated in C (env_kernel.h), the tilted dipole's asked of the Python."""
     n = {P: 600, 3 * P: 200}.get(h, 4000)
     plant_over = {"att0_euler_deg": (5.0, 5.0, -5.0), "integrator_step": min(h, 0.05)}
     py, k, in_c, seen, counter = _run(use_kernel, monkeypatch, n, h=h, plant_over=plant_over,
-                                      fsw_over={"mode_initial": 2, "ref_model_period": ref_period})
+                                      fsw_over={"mode_initial": 2, "ref_model_period": ref_period,
+                                                "field_model": field_model})
     assert seen == {modes.NOMINAL} and in_c > 0.95 * py.k
-    assert counter.refs >= in_c // max(1, round(ref_period / P)) - 1
+    if field_model == 0:
+        assert counter.refs == 0
+    else:
+        assert counter.refs >= in_c // max(1, round(ref_period / P)) - 1
 
 
 def test_faults_telecommands_and_wheel_failure(use_kernel, monkeypatch):

@@ -28,6 +28,7 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "env_kernel.h"
 #include "rotation_kernel.h"
 
 #define EXPORT __attribute__((visibility("default")))
@@ -46,7 +47,7 @@ typedef struct {
  * by each call's binding before the call; outputs follow their call's inputs. */
 typedef struct {
     /* configuration */
-    double P, j2_on, mu, j2, r_earth, lvlh, css_min, mag_min, sun_first, conv_rad, n_w;
+    double P, j2_on, lvlh, css_min, mag_min, sun_first, conv_rad, n_w;
     double axes[MAXW][3], wheel_J[MAXW], h_max[MAXW];
     double kp, ki, kd, i_max, t_max[MAXW], dump_gain, m_max[3];
     double rows[MAXW][3];                        /* WheelAllocator.rows of the active wheels */
@@ -418,24 +419,6 @@ static int all_finite(const double *x, int n)
     return 1;
 }
 
-/* orbit.gravity_accel, its constants from the workspace */
-static void gravity_accel(const Ws *w, const double *r, double *a)
-{
-    double x = r[0], y = r[1], z = r[2];
-    double r2 = x * x + y * y + z * z;
-    double rn = sqrt(r2);
-    double k = -w->mu / (r2 * rn);
-    if (w->j2_on == 0.0) {
-        a[0] = k * x; a[1] = k * y; a[2] = k * z;
-        return;
-    }
-    double z2 = 5.0 * z * z / r2;
-    double kj = 1.5 * w->j2 * w->r_earth * w->r_earth / r2 * k;
-    a[0] = k * x + kj * (1.0 - z2) * x;
-    a[1] = k * y + kj * (1.0 - z2) * y;
-    a[2] = k * z + kj * (3.0 - z2) * z;
-}
-
 /* FswModel._propagate_orbit: RK4 from t_orbit to tc in steps of at most P. Returns the number of
  * steps (r, v updated), or -1 when they are not finite (the Python redoes it). */
 EXPORT long fsw_propagate_orbit(Ws *w)
@@ -450,16 +433,16 @@ EXPORT long fsw_propagate_orbit(Ws *w)
     double a1[3], a2[3], a3[3], a4[3], p[3];
     for (long i = 0; i < n; i++) {
         p[0] = x; p[1] = y; p[2] = z;
-        gravity_accel(w, p, a1);
+        env_gravity_accel(p, w->j2_on != 0.0, a1);
         double v2x = vx + hd * a1[0], v2y = vy + hd * a1[1], v2z = vz + hd * a1[2];
         p[0] = x + hd * vx; p[1] = y + hd * vy; p[2] = z + hd * vz;
-        gravity_accel(w, p, a2);
+        env_gravity_accel(p, w->j2_on != 0.0, a2);
         double v3x = vx + hd * a2[0], v3y = vy + hd * a2[1], v3z = vz + hd * a2[2];
         p[0] = x + hd * v2x; p[1] = y + hd * v2y; p[2] = z + hd * v2z;
-        gravity_accel(w, p, a3);
+        env_gravity_accel(p, w->j2_on != 0.0, a3);
         double v4x = vx + dt * a3[0], v4y = vy + dt * a3[1], v4z = vz + dt * a3[2];
         p[0] = x + dt * v3x; p[1] = y + dt * v3y; p[2] = z + dt * v3z;
-        gravity_accel(w, p, a4);
+        env_gravity_accel(p, w->j2_on != 0.0, a4);
         x += sd * (vx + 2.0 * (v2x + v3x) + v4x);
         y += sd * (vy + 2.0 * (v2y + v3y) + v4y);
         z += sd * (vz + 2.0 * (v2z + v3z) + v4z);
@@ -676,7 +659,9 @@ EXPORT void fsw_mekf_update(Mekf *f, const double *q_meas, const double *r) { me
  * between cycles (fsw_kernel.py's from_model / to_model copy it here and back). Any other cycle is
  * handed to the Python (FSW_PYTHON) with the state as it was at the cycle's start: it is
  * snapshotted there and restored when the cycle turns out otherwise halfway (a fault fires, a
- * result is not finite). The geomagnetic field and sun models stay Python (FSW_NEED_REF). */
+ * result is not finite). The field and sun references are evaluated here (env_kernel.h) with the
+ * IGRF field, else by the Python (FSW_NEED_REF), which also raises where the date leaves the
+ * field model's range. */
 #define N_IN 33                 /* interface.ADCS_FSW's input scalars */
 #define N_OUT 33                /* and output scalars */
 #define NOMINAL 2               /* modes.NOMINAL */
@@ -724,6 +709,9 @@ typedef struct {
     double failed[MAXW], wheels_3axis, loaded;
     /* the references of cycle ref_need_k (FSW_NEED_REF): evaluated by the caller at ref_r, ref_jd */
     double ref_need_k, ref_r[3], ref_jd, ref_ready, ref_B_I[3], ref_sun_I[3];
+    /* the IGRF tables when the references are evaluated here (field_c), else FSW_NEED_REF */
+    env_field_tables field;
+    double field_c;
     State s, snap;
 } Ctx;
 
@@ -820,10 +808,17 @@ static int field_I(Ctx *c, double k, double tc, double *b)
     int n = (int)s->n_refs;
     double kb = n > 0 ? s->ref_k[n - 1] : 0.0;
     if (n == 0 || k - kb >= c->n_ref || k < kb) {
+        const double jd = c->jd0 + tc / SECONDS_PER_DAY;
+        if (c->field_c != 0.0 && !(c->ref_ready != 0.0 && c->ref_need_k == k)
+                && env_field_I(&c->field, s->r, jd, c->ref_B_I) == 0) {  /* FswModel._references */
+            env_sun_direction_I(jd, c->ref_sun_I);
+            c->ref_need_k = k;
+            c->ref_ready = 1.0;
+        }
         if (!(c->ref_ready != 0.0 && c->ref_need_k == k)) {
             c->ref_need_k = k;
             copy(c->ref_r, s->r, 3);
-            c->ref_jd = c->jd0 + tc / SECONDS_PER_DAY;
+            c->ref_jd = jd;
             c->ref_ready = 0.0;
             return 0;
         }

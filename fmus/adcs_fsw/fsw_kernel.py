@@ -21,7 +21,7 @@ import ctypes
 import math
 import struct
 
-from ..common import kernels, orbit
+from ..common import geomagnetic, kernels
 from .interface import ADCS_FSW, MAX_WHEELS
 from .mekf import Mekf
 from .modes import NOMINAL, WHEELS_3AXIS
@@ -30,7 +30,7 @@ from .sun_sensing import CUBE_NORMALS
 W = MAX_WHEELS
 WS_FIELDS = (
     # configuration (written here once; the wheel rows when fsw_nominal's active wheels change)
-    ("P", 1), ("j2_on", 1), ("mu", 1), ("j2", 1), ("r_earth", 1), ("lvlh", 1), ("css_min", 1),
+    ("P", 1), ("j2_on", 1), ("lvlh", 1), ("css_min", 1),
     ("mag_min", 1), ("sun_first", 1), ("conv_rad", 1), ("n_w", 1),
     ("axes", 3 * W), ("wheel_J", W), ("h_max", W),
     ("kp", 1), ("ki", 1), ("kd", 1), ("i_max", 1), ("t_max", W), ("dump_gain", 1), ("m_max", 3),
@@ -57,6 +57,7 @@ CTX_FIELDS = WS_FIELDS + (
     ("fix_v_max", 1),
     ("failed", W), ("wheels_3axis", 1), ("loaded", 1),
     ("ref_need_k", 1), ("ref_r", 3), ("ref_jd", 1), ("ref_ready", 1), ("ref_B_I", 3), ("ref_sun_I", 3),
+    ("field", 4), ("field_c", 1),   # env_field_tables (3 pointers, 2 int32: 4 doubles' room)
 )
 N_IN, N_OUT = 33, 33        # the interface's input and output scalars
 MEKF_SIZE = 62              # Mekf.flat_state
@@ -86,6 +87,7 @@ STATE_SIZE = _STATE_END - STATE_OFFSET
 CTX_SIZE = STATE_OFFSET + 2 * STATE_SIZE
 FSW_DONE, FSW_PYTHON, FSW_NEED_REF = 0, 1, 2
 _D8 = ctypes.sizeof(ctypes.c_double)
+assert ctypes.sizeof(geomagnetic.FieldTables) == 4 * _D8    # CTX_FIELDS' room for it
 # the blocks each binding writes (struct: faster than slice assignment) and reads
 _ORBIT_IN = struct.Struct(f"{OFF['css'] - OFF['t_orbit']}d")          # t_orbit .. v
 _RV = struct.Struct("6d")
@@ -208,7 +210,7 @@ class FswKernel:
         self.pad = (0.0,) * (W - m.n_w)
         self.triad_cube = m.method == 0 and m.css_normals == CUBE_NORMALS   # what fsw_estimate does
         nw = m.n_w
-        cfg = (m.P, m.onboard_j2, orbit.MU_EARTH, orbit.J2, orbit.R_EARTH, m.target != 0, m.css_min,
+        cfg = (m.P, m.onboard_j2, m.target != 0, m.css_min,
                m.mag_min, m.sun_first, math.radians(m.conv_deg), nw,
                *_pad([x for a in m.axes for x in a], 3 * W), *_pad(m.wheel_J[:nw], W), *_pad(m.h_max[:nw], W),
                m.pid.kp, m.pid.ki, m.pid.kd, m.pid.i_max, *_pad(m.alloc.tmax, W), m.dump_gain, *m.m_max)
@@ -220,6 +222,11 @@ class FswKernel:
                     *[p.n for p in m.logic.faults], m.fd.dtheta, m.fd.max_interval, fsw_model.MIN_FIX_RADIUS,
                     fsw_model.MAX_FIX_RADIUS, fsw_model.MAX_FIX_SPEED)
         ctx[COFF["t0"]:COFF["failed"]] = step_cfg
+        if m.field.kind == 0:   # fsw_step evaluates the references itself (env_kernel.h's IGRF)
+            tables = geomagnetic.field_tables(m.field.degree)   # cached: its pointers stay valid
+            ctypes.memmove(ctypes.addressof(ctx) + COFF["field"] * _D8, ctypes.addressof(tables),
+                           ctypes.sizeof(tables))
+            ctx[COFF["field_c"]] = 1.0
 
     # ---------------------------------------------------------------- fsw_step
     @property
