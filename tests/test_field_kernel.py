@@ -199,3 +199,25 @@ def test_unloadable_kernel_falls_back_to_python(tmp_path, monkeypatch):
     monkeypatch.setenv("ADCS_KERNEL_DIR", str(tmp_path))
     monkeypatch.setenv("ADCS_KERNELS", "on")
     assert kernels.load("no_such_kernel_abc") is None
+
+
+def test_a_kernel_is_found_beside_a_live_instance(kernel_dir, tmp_path, monkeypatch):
+    """An FMU package is imported from its first instance's unzip directory; when that is gone
+    the kernels are found beside a later instance (kernels.add_instance, called by the adapter),
+    and a kernel loaded once stays, also through a spell of ADCS_KERNELS=off."""
+    import shutil
+    from fmus.common import kernels
+    monkeypatch.delenv("ADCS_KERNEL_DIR", raising=False)
+    monkeypatch.setattr(kernels, "_loaded", {})
+    monkeypatch.setattr(kernels, "_instances", [])
+    monkeypatch.setenv("ADCS_KERNELS", "on")
+    assert kernels.load("field_kernel") is None
+    live = tmp_path / "unzip" / "binaries" / "linux64"
+    live.mkdir(parents=True)
+    shutil.copy(kernel_dir / "field_kernel.so", live)
+    kernels.add_instance(str(tmp_path / "unzip" / "resources"))
+    monkeypatch.setenv("ADCS_KERNELS", "off")
+    assert kernels.load("field_kernel") is None
+    shutil.rmtree(tmp_path / "unzip")
+    monkeypatch.setenv("ADCS_KERNELS", "on")
+    assert kernels.load("field_kernel") is not None

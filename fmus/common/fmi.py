@@ -17,6 +17,7 @@ from xml.etree.ElementTree import Element, SubElement
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
+from . import kernels
 from .interface import FmuError, Interface
 from .model_core import ModelCore
 
@@ -129,6 +130,7 @@ class AdcsSlave(ModelCore, Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        kernels.add_instance(self.resources)
         self.description = self.interface.description
         self._setup_core()
         self._start_time = 0.0

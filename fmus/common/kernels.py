@@ -22,16 +22,30 @@ import sys
 from pathlib import Path
 
 
+_LINUX64 = sys.platform.startswith("linux") and sys.maxsize > 2 ** 32
+_instances: list[Path] = []    # binaries/linux64 of the FMU instances made in this process
+
+
+def add_instance(resources) -> None:
+    """An FMU instance's binaries/linux64 (beside its resources folder) is searched too. An
+    FMU's package is imported once per process, from the first instance's unzip directory,
+    which its host may delete before it makes the next instance: the kernels are then found in
+    the folder of an instance that is still there."""
+    if resources and _LINUX64:
+        d = Path(resources).resolve().parent / "binaries" / "linux64"
+        if d not in _instances:
+            _instances.insert(0, d)
+
+
 def _dirs() -> list[Path]:
     dirs = []
     if os.environ.get("ADCS_KERNEL_DIR"):
         dirs.append(Path(os.environ["ADCS_KERNEL_DIR"]))
     here = Path(__file__).resolve().parents
     # resources/<package>/common/kernels.py inside an unzipped FMU
-    if len(here) > 3 and here[2].name == "resources" and sys.platform.startswith("linux") \
-            and sys.maxsize > 2 ** 32:
+    if len(here) > 3 and here[2].name == "resources" and _LINUX64:
         dirs.append(here[3] / "binaries" / "linux64")
-    return dirs
+    return dirs + _instances
 
 
 def load(name: str):
@@ -44,11 +58,10 @@ def load(name: str):
             except OSError:  # a binary this host cannot load (e.g. an older C library): the
                 pass         # Python code gives the same bits, only slower
             break
-    # An FMU's package is imported once per process under a name unique to its sources
-    # (fmus/build.py), so a later instance, unzipped elsewhere, runs this module from the first
-    # unzip directory, which its host may have deleted since: the kernel loaded then is the
-    # same binary (same sources, deterministic build). It is loaded even when switched off, so
-    # that an instance made with ADCS_KERNELS=off does not leave the later ones without it.
+    # The package's name is unique to its sources (fmus/build.py), so any instance's kernel
+    # is the same binary (deterministic build); once loaded it stays, whatever is deleted, and
+    # it is loaded even when switched off, so that an instance made with ADCS_KERNELS=off does
+    # not leave the later ones without it.
     if os.environ.get("ADCS_KERNELS", "on").lower() == "off":
         return None
     return _loaded.get(name)
