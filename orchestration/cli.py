@@ -5,7 +5,7 @@
     adcs-cosim list
     adcs-cosim build
     adcs-cosim inspect FILE.fmu|FILE.ssp
-    adcs-cosim montecarlo SCENARIO [--runs N] [--workers K | --scheduler ADDRESS] [--out DIR]
+    adcs-cosim montecarlo SCENARIO [--runs N] [--workers K | --scheduler ADDRESS] [--out DIR] [--engine inprocess|fmi]
 
 Errors are one line on stderr and exit status 1 (2 for a malformed command line).
 """
@@ -199,6 +199,9 @@ def add_montecarlo(sub) -> None:
     mc.add_argument("--stop", type=float, help="stop time (s) of every run, instead of the campaign's")
     mc.add_argument("--ssp", type=Path, default=SSP_FILE, help="the SSP archive (default build/ssp/CubeSatADCS.ssp)")
     mc.add_argument("--retry-failed", action="store_true", help="run the recorded failed runs again")
+    mc.add_argument("--engine", choices=("inprocess", "fmi"), default="inprocess",
+                    help="inprocess: the FMUs' own code in one C loop (default, the fast path); fmi: "
+                         "the FMUs through fmpy; the same results")
     mc.add_argument("--quiet", action="store_true", help="no progress bar")
 
     def cmd_montecarlo(args) -> int:
@@ -206,7 +209,7 @@ def add_montecarlo(sub) -> None:
         print(summary_text(run_campaign(
             args.scenario, args.runs, out_dir=args.out, seed=args.seed, stop_time=args.stop,
             workers=args.workers, scheduler=args.scheduler, ssp=args.ssp,
-            retry_failed=args.retry_failed, progress=not args.quiet)))
+            retry_failed=args.retry_failed, progress=not args.quiet, engine=args.engine)))
         return 0
     mc.set_defaults(func=cmd_montecarlo)
 
@@ -226,8 +229,8 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--mc-run", type=int, metavar="K", help="reproduce run K of the scenario's Monte Carlo campaign")
     run.add_argument("--mc-seed", type=int, metavar="S", help="its campaign seed (default: the scenario's montecarlo.seed)")
     run.add_argument("--engine", choices=("fmi", "inprocess"), default="fmi",
-                     help="fmi: the FMUs through fmpy (default); inprocess: the FMUs' own Python "
-                          "slaves called directly, bit-identical results without the FMI layer")
+                     help="fmi: the FMUs through fmpy (default); inprocess: the FMUs' own code "
+                          "called directly, in one C loop where it can: the same results, faster")
     run.add_argument("--replace", action="append", default=[], metavar="COMPONENT=FILE.fmu",
                      help="run with another FMU in a component's socket (repeatable; checked "
                           "with check-contract first; values it has no variable for are skipped "

@@ -230,15 +230,17 @@ def apply_event_overrides(sc, overrides: dict):
 
 
 # ---------------------------------------------------------------------------- one run
-def run_one(scenario, overrides: dict, out_dir, *, stop_time: float | None = None, ssp=None) -> dict:
+def run_one(scenario, overrides: dict, out_dir, *, stop_time: float | None = None, ssp=None,
+            engine: str = "inprocess") -> dict:
     """The seam between campaign and orchestrator: run one scenario with `overrides` into
-    `out_dir` and return its KPIs; raises on failure (an FMU error, a bad override)."""
+    `out_dir` and return its KPIs; raises on failure (an FMU error, a bad override). Engine
+    "inprocess" by default, the fast path with the same bits as "fmi"."""
     from .api import run_scenario
     from .scenario import load_scenario
     sc, fmu_overrides = apply_event_overrides(load_scenario(scenario), overrides)
     kwargs = {"ssp": Path(ssp)} if ssp is not None else {}
     result = run_scenario(sc, stop_time=stop_time, overrides=fmu_overrides, out_dir=out_dir,
-                          plots=False, **kwargs)
+                          plots=False, engine=engine, **kwargs)
     return result.kpis
 
 
@@ -368,10 +370,11 @@ def run_campaign(scenario, runs: int | None = None, *, out_dir=None, seed: int |
                  stop_time: float | None = None, workers: int | None = None,
                  scheduler: str | None = None, client=None, run_fn=run_one, table: dict | None = None,
                  retry_failed: bool = False, progress: bool = True, report: bool = True,
-                 ssp=None) -> CampaignResult:
+                 ssp=None, engine: str = "inprocess") -> CampaignResult:
     """Run (or resume) a campaign. `client`: an existing dask.distributed Client (else one is
     made from `workers` / `scheduler`). `run_fn(scenario, overrides, out_dir, stop_time=)`
-    returns a run's KPIs; run_one by default. `table` replaces the scenario's [montecarlo]."""
+    returns a run's KPIs; run_one by default, with `ssp` and `engine` ("inprocess" or "fmi":
+    the same results). `table` replaces the scenario's [montecarlo]."""
     camp = load_campaign(scenario, table)
     if runs is not None:
         camp.runs = runs
@@ -389,10 +392,12 @@ def run_campaign(scenario, runs: int | None = None, *, out_dir=None, seed: int |
                 if k not in done or (retry_failed and done[k]["status"] != "ok")]
         if todo:
             if run_fn is run_one:
+                from .master import ENGINES
                 from .scenario import load_scenario
+                if engine not in ENGINES:
+                    raise ScenarioError(f"unknown engine {engine!r} (one of {', '.join(ENGINES)})")
                 load_scenario(camp.path)  # a scenario the orchestrator rejects fails here, not in every run
-                if ssp is not None:
-                    run_fn = functools.partial(run_one, ssp=str(ssp))
+                run_fn = functools.partial(run_one, ssp=None if ssp is None else str(ssp), engine=engine)
             draws = draws_for(camp, todo, ssp=ssp)
             with _null(client) if client is not None else dask_client(workers, scheduler) as cl:
                 executed = _execute_all(cl, camp, out, todo, draws, run_fn, ledger,

@@ -20,6 +20,7 @@ from scipy.stats import binom
 
 from orchestration import campaign_report as cr
 from orchestration import montecarlo as mc
+from orchestration.errors import ScenarioError
 
 SCENARIO = """\
 name = "mc-fake"
@@ -335,9 +336,24 @@ def test_real_campaign_run_reproduces_bit_for_bit(client, ssp, tmp_path):
     assert other != campaign_csv
 
 
+def test_a_campaign_runs_in_process_by_default_and_through_fmi_alike(client, ssp, tmp_path):
+    runs = {}
+    for engine in ("inprocess", "fmi"):
+        result = mc.run_campaign("goliat-case1", 2, out_dir=tmp_path / engine, client=client, table=REAL,
+                                 ssp=ssp, progress=False, report=False, engine=engine)
+        assert [r["status"] for r in result.records.values()] == ["ok"] * 2
+        runs[engine] = [(mc.run_dir(result.out_dir, k) / "summary.json", mc.run_dir(result.out_dir, k) / "signals.csv")
+                        for k in (0, 1)]
+    for (s_in, csv_in), (s_fmi, csv_fmi) in zip(runs["inprocess"], runs["fmi"]):
+        assert csv_in.read_bytes() == csv_fmi.read_bytes()
+        assert [json.loads(s.read_text())["engine"] for s in (s_in, s_fmi)] == ["inprocess", "fmi"]
+    with pytest.raises(ScenarioError, match="unknown engine 'jit'"):
+        mc.run_campaign("goliat-case1", 1, out_dir=tmp_path / "jit", client=client, table=REAL, ssp=ssp,
+                        progress=False, report=False, engine="jit")
+
+
 def test_command_line_on_a_scheduler_and_resume(client, ssp, tmp_path, capsys):
     from orchestration.cli import main
-    from orchestration.errors import ScenarioError
     from orchestration.scenario import load_scenario, scenario_paths
     path = tmp_path / "g1-mc.toml"
     path.write_text(scenario_paths()["goliat-case1"].read_text() + """
