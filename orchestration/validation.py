@@ -323,14 +323,15 @@ def detumble_budget(sig, t_end: float, J_B=(0.0547, 0.0519, 0.0574)) -> dict:
 
 
 def acquisition_run(scenario, overrides, out_dir, *, stop_time=None, ssp=None) -> dict:
-    """A campaign run (montecarlo run_fn): one acquisition with the early stop."""
+    """A campaign run (montecarlo run_fn): one acquisition with the early stop, in-process
+    (the campaigns' engine; the same bits as through FMI)."""
     from .api import run_scenario
     from .montecarlo import apply_event_overrides
     from .scenario import load_scenario
     sc, fmu = apply_event_overrides(load_scenario(scenario), overrides)
     kw = {"ssp": Path(ssp)} if ssp else {}
     r = run_scenario(sc, stop_time=stop_time, overrides=fmu, out_dir=out_dir, plots=False,
-                     stop_when=AcquisitionStop(), **kw)
+                     stop_when=AcquisitionStop(), engine="inprocess", **kw)
     return {**r.kpis, "acq": acquisition_metrics(r.signals)}
 
 
