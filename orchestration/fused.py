@@ -5,10 +5,11 @@ the stop).
 Master.run (engine "inprocess", Gauss-Seidel, every multiple 1) hands each stretch of steps
 to FusedLoop.run. A model core with a compiled step has `fused(h)` -> (C function address,
 context address) or None, `fused_resolve(rc, t, h, inputs)` for what its step hands back
-(None: the step goes on in C; a list: the step was finished in Python, these are its outputs)
-and `fused_sync()` (its Python bookkeeping after C steps). A component without one is stepped
-by its FMU adapter's own doStep, called from the loop (fused_python_step: a C step that hands
-every step to Python). Either way each step is the very arithmetic the FMU does for it, so the
+(None: the step goes on in C; a list: the step was finished in Python, these are its outputs;
+`inputs()` gives the step's inputs) and, if it keeps some bookkeeping in Python,
+`fused_sync()` (that bookkeeping after C steps). A component without one is stepped by its FMU
+adapter's own doStep, called from the loop (fused_python_step: a C step that hands every step
+to Python). Either way each step is the very arithmetic the FMU does for it, so the
 results are the bits of the master's own loop (tests/test_fused_loop.py).
 
 Outside FusedLoop.run the adapters' value lists and the master's buses are current (each
@@ -299,8 +300,9 @@ class FusedLoop:
             self._write_rows()
             for c in comps:
                 c.store()
-                if not c.python:
-                    c.model.fused_sync()
+                sync = None if c.python else getattr(c.model, "fused_sync", None)
+                if sync is not None:
+                    sync()
             for inst in master.instances.values():
                 master._read_outputs(inst)
             master.steps_done = L.n

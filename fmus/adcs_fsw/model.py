@@ -310,9 +310,6 @@ class FswModel:
             self._kern.from_model(self, u["wheel_failed_tc"])
         return flat
 
-    def fused_sync(self):
-        """Nothing to do: the kernel keeps the state it holds, the Python readers pull it."""
-
     def _cycle_range(self, t, h, inputs):
         """(first, end) of the cycles at instants in [t, t + h); raises for a bad telecommand or
         a step of too many cycles."""

@@ -93,9 +93,6 @@ class SensorsModel(kernels.KernelState):
         self._hand_back(k, t + h, inputs())
         return self._held_outputs()
 
-    def fused_sync(self):
-        """Nothing to do: the kernel holds the state, to_model brings it back when needed."""
-
     def _sample(self, t_end: float, inputs: dict):
         """Every sensor's samples before t_end (the kernel's, or the Python's)."""
         k = self.kernel
