@@ -91,19 +91,6 @@ def test_divergence_named_alike(use_kernel):
     assert errors[0] == errors[1] and "diverged" in errors[0]
 
 
-@pytest.mark.parametrize("restore_use_kernel", (True, False))
-def test_pickled_state_continues_bit_identically(use_kernel, restore_use_kernel):
-    use_kernel(True)
-    m = _model(CASES["friction-drag-4-wheels"])
-    _run(m, 120, 3)
-    state = pickle.dumps(m)
-    reference = _run(m, 150, 4)
-    use_kernel(restore_use_kernel)
-    restored = pickle.loads(state)
-    assert (restored.kernel is not None) == restore_use_kernel
-    assert _run(restored, 150, 4) == reference
-
-
 @pytest.mark.parametrize("params", ({}, {"env_period": 0.3, "aero_on": True, "igrf_degree": 8}))
 def test_fmu_runs_its_kernel_and_matches_python(monkeypatch, params):
     """The built Plant FMU carries the kernel for linux64, finds it from its resources/, and
@@ -193,10 +180,11 @@ def test_grid_advanced_in_c_bit_identical_to_python(use_kernel, case):
     assert _grid_state(fast) == _grid_state(slow)
 
 
+@pytest.mark.parametrize("case", ("friction-drag-4-wheels", "T0.3-noJ2-gg-corotating-drag"))
 @pytest.mark.parametrize("saved, restored", ((True, False), (True, True), (False, True)))
-def test_pickled_grid_continues_bit_identically(use_kernel, saved, restored):
+def test_pickled_state_continues_bit_identically(use_kernel, case, saved, restored):
     """A state saved mid-run, with or without the kernel, restores into either, grid included."""
-    case = GRID_CASES["T0.3-noJ2-gg-corotating-drag"]
+    case = {**CASES, **GRID_CASES}[case]
     use_kernel(saved)
     m = _model(case)
     _run_grid(m, 120, 3)
