@@ -1,8 +1,9 @@
 """Faults during a run, through the command line: an FMU that fails mid-run, Ctrl-C, and a
 crash of the run process (kill -9).
 
-  * An FMU failing mid-run (a value it refuses, or a model that overflows): status 1, one line
-    naming the component, the simulation time and the FMU's own log message; summary.json with
+  * An FMU failing mid-run (a value it refuses, or a model that overflows), through either
+    engine: status 1, one line naming the component, the simulation time and the FMU's own
+    log message; summary.json with
     complete: false, the error and the FMU's log; signals.csv with every row recorded before
     the failure, each row whole.
   * Ctrl-C (SIGINT to the run process): status 130, the same incomplete summary, the signals
@@ -47,13 +48,15 @@ FAULTS = {
 }
 
 
+@pytest.mark.parametrize("engine", ("fmi", "inprocess"))   # in-process: the C loop's hand-backs
 @pytest.mark.parametrize("case", list(FAULTS))
-def test_fmu_failing_mid_run(case, capsys, tmp_path):
+def test_fmu_failing_mid_run(case, engine, capsys, tmp_path):
     lines, args, t_fail, words = FAULTS[case]
     scenario = tmp_path / "fault.toml"
     scenario.write_text(scenario_text(*lines, stop_time=10.0) + "\n")
     out = tmp_path / "out"
-    rc, stdout, err = cli(capsys, "run", scenario, "--ssp", SSP, "--out", out, "--quiet", "--no-plots", *args)
+    rc, stdout, err = cli(capsys, "run", scenario, "--ssp", SSP, "--out", out, "--quiet", "--no-plots",
+                          "--engine", engine, *args)
     line = one_error_line(rc, err, *words)
     assert stdout == ""
     s = summary(out)
