@@ -192,8 +192,9 @@ class FusedLoop:
     @classmethod
     def for_master(cls, master):
         """A FusedLoop, or None where the master's own loop must run: another engine or
-        algorithm, step multiples, ADCS_KERNELS=off, no C compiler, or a linked or recorded
-        variable that is neither an input nor an output."""
+        algorithm, step multiples, ADCS_KERNELS=off, no C compiler, an input or output that is
+        not Real, Integer or Boolean, or a linked or recorded variable that is neither an input
+        nor an output."""
         if master.engine != "inprocess" or master.algorithm != "gauss-seidel" or len(master.order) < 2 \
                 or len(master.order) > MAX_COMP or any(i.multiple != 1 for i in master.instances.values()):
             return None
@@ -211,7 +212,10 @@ class FusedLoop:
         h = master.step
         self.comps = [_Component(master.instances[n], h) for n in master.order]
         by_name = {c.inst.name: c for c in self.comps}
-        self.ok = True
+        # Real, Integer and Boolean travel as doubles; anything else stays on the master's loop
+        self.ok = all(None not in c.in_types + c.out_types for c in self.comps)
+        if not self.ok:
+            return
         L = self.L = _Loop()
         L.n_comp, L.t0, L.h = len(self.comps), master.start_time, h
         infos = master.system.components
