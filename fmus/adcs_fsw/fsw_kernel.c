@@ -913,21 +913,6 @@ static int fd_update(Ctx *c, double t, const double *cbo)
     return 1;
 }
 
-/* rotation.euler_from_dcm(123, c) */
-static void euler123(const double *c, double *e)
-{
-    double x = c[7], y = c[8];
-    double c2 = sqrt(x * x + y * y);
-    e[1] = atan2(c[6], c2);
-    if (c2 > 1e-15) {
-        e[0] = atan2(-c[7], c[8]);
-        e[2] = atan2(-c[3], c[0]);
-    } else {
-        e[2] = 0.0;
-        e[0] = atan2(c[5], c[4]);
-    }
-}
-
 /* ModeLogic.update in NOMINAL (request -1 or 2, three-axis wheels); 0 where it leaves NOMINAL
  * (a persistent fault) */
 static int mode_logic(Ctx *c, double request, const int *fault)
@@ -1016,7 +1001,7 @@ static int cycle(Ctx *c, double k, const double *in)
     } else {
         fd_reset(s);
     }
-    euler123(w->C_BT, att_err);
+    euler123_from_dcm(w->C_BT, att_err);
     int fault[4] = {w->err_angle > c->safe_err, w->frac >= c->sat_fraction, w->innovation > c->diverge,
                     w->mag_valid == 0.0};
     if (!mode_logic(c, in[I_MODE_REQUEST], fault))

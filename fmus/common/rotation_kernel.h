@@ -45,4 +45,22 @@ static inline void quat_from_dcm(const double *c, double *q)
     }
 }
 
+/* rotation.euler_from_dcm(123, c): the 1-2-3 angles of c (row-major) */
+static inline void euler123_from_dcm(const double *c, double *t)
+{
+    double x = c[7], y = c[8], c2 = sqrt(x * x + y * y);
+    t[1] = atan2(c[6], c2);
+    if (c2 > 1e-15) { t[0] = atan2(-c[7], c[8]); t[2] = atan2(-c[3], c[0]); }
+    else { t[2] = 0.0; t[0] = atan2(c[5], c[4]); }
+}
+
+/* rotation.euler_from_dcm(121, c): the 1-2-1 angles of c (row-major) */
+static inline void euler121_from_dcm(const double *c, double *t)
+{
+    double x = c[1], y = c[2], s2 = sqrt(x * x + y * y);
+    t[1] = atan2(s2, c[0]);
+    if (s2 > 1e-15) { t[0] = atan2(c[1], -c[2]); t[2] = atan2(c[3], c[6]); }
+    else { t[2] = 0.0; t[0] = atan2(c[5], c[4]); }
+}
+
 #endif

@@ -457,22 +457,6 @@ static double illumination(const double *r, const double *r_sun) {  /* shadow.il
     return ill < 1.0 ? ill : 1.0;         /* min(1.0, .) */
 }
 
-/* rotation.euler_from_dcm for the 1-2-3 (proper = 0) and 1-2-1 (proper = 1) sequences */
-static void euler(const double *c, int proper, double *t) {
-    if (!proper) {  /* a = 0, b = 1, k = 2, sgn = +1 */
-        double x = c[7], y = c[8], c2 = sqrt(x * x + y * y);
-        t[1] = atan2(c[6], c2);
-        if (c2 > 1e-15) { t[0] = atan2(-c[7], c[8]); t[2] = atan2(-c[3], c[0]); }
-        else { t[2] = 0.0; t[0] = atan2(c[5], c[4]); }
-        return;
-    }
-    /* a = 0, b = 1, o = 2, sgn = +1 */
-    double x = c[1], y = c[2], s2 = sqrt(x * x + y * y);
-    t[1] = atan2(s2, c[0]);
-    if (s2 > 1e-15) { t[0] = atan2(c[1], -c[2]); t[2] = atan2(c[3], c[6]); }
-    else { t[2] = 0.0; t[0] = atan2(c[5], c[4]); }
-}
-
 /* Output layout: the interface's output scalars in their order (q_BI 0, w_BI_B 4, r_I 7, v_I 10,
    B_B 13, sun_B 16, illumination 19, w_wheel 20, h_wheel 24, tau_wheel 28, m_B 32, tau_mtq_B 35,
    tau_dist_B 38, H_I 41, E_kin 44, q_BO 45, euler123_BO 49, w_BO_B 52, q_BL 55, euler121_BL 59,
@@ -573,10 +557,10 @@ void plant_outputs(plant_ws *w) {
         const double sg = b4 >= 0.0 ? 1.0 : -1.0;
         o[55] = sg * b1; o[56] = sg * b2; o[57] = sg * b3; o[58] = sg * b4;
     }
-    euler(bo, 0, o + 49);
+    euler123_from_dcm(bo, o + 49);
     { /* C_BL = C_BO C_LO^T relabels the columns (x_L = y_O, y_L = -z_O, z_L = -x_O) */
         const double bl[9] = {bo[1], -bo[2], -bo[0], bo[4], -bo[5], -bo[3], bo[7], -bo[8], -bo[6]};
-        euler(bl, 1, o + 59);
+        euler121_from_dcm(bl, o + 59);
     }
     o[62] = atan2(sqrt(nx * nx + ny * ny + nz * nz), -(ax * zx + ay * zy + az * zzz));
 #undef TO_BODY
