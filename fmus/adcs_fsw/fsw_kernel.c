@@ -378,13 +378,6 @@ static void clip_vector(double *v, const double *lim, int n)
             v[i] = s * v[i];
 }
 
-/* rotation.clamp */
-static double clamp(double x, double limit)
-{
-    x = x < limit ? x : limit;
-    return x > -limit ? x : -limit;
-}
-
 /* Pid._law */
 static void pid_law(const Ws *w, const double *theta, const double *rate, const double *i, double *u)
 {

@@ -45,6 +45,13 @@ static inline void quat_from_dcm(const double *c, double *q)
     }
 }
 
+/* rotation.clamp: max(-limit, min(limit, x)), signed zeros as the Python's */
+static inline double clamp(double x, double limit)
+{
+    x = x < limit ? x : limit;
+    return x > -limit ? x : -limit;
+}
+
 /* rotation.euler_from_dcm(123, c): the 1-2-3 angles of c (row-major) */
 static inline void euler123_from_dcm(const double *c, double *t)
 {

@@ -568,11 +568,6 @@ void plant_outputs(plant_ws *w) {
 
 /* ------------------------------------------------------------ the fused loop's step */
 
-static double clamp(double x, double limit) {  /* rotation.clamp */
-    x = x < limit ? x : limit;
-    return x > -limit ? x : -limit;
-}
-
 /* One communication step for orchestration/fused_loop.c: model.step_state's kernel path with
    the interface's inputs in[] (tau_w_cmd[4], wheel_failed[4] as 0/1, m_cmd_B[3]) and every
    output scalar into out[]. The step size is the one whose sub-step count fused_n_sub holds
