@@ -124,6 +124,20 @@ static const double *row(sens_ws *w, int s, int64_t k) {
 }
 
 /* ------------------------------------------------------------ the sensors' measure */
+/* a sensor's noise sigma under its fault code (NOISE_INCREASE: times noise_factor) */
+static double fault_sigma(const sens_ws *w, int sensor, double sigma, int code) {
+    return code == NOISE_INCREASE ? sigma * w->noise_factor[sensor] : sigma;
+}
+
+/* a 3-vector bias under the fault code (BIAS_JUMP: plus the fault bias) */
+static void fault_bias3(const double *b, const double *fb, int code, double *out) {
+    if (code == BIAS_JUMP) {
+        out[0] = b[0] + fb[0]; out[1] = b[1] + fb[1]; out[2] = b[2] + fb[2];
+    } else {
+        out[0] = b[0]; out[1] = b[1]; out[2] = b[2];
+    }
+}
+
 static int gyro_measure(sens_ws *w, int64_t k, int code) {
     const double *u = w->in;
     double m[3] = {u[I_W], u[I_W + 1], u[I_W + 2]};
@@ -133,18 +147,15 @@ static int gyro_measure(sens_ws *w, int64_t k, int code) {
         b = row(w, S_GYRO_RRW, k);
         if (!b) return 1 + S_GYRO_RRW;
     }
-    double b0 = b[0], b1 = b[1], b2 = b[2];
-    if (code == BIAS_JUMP) {
-        const double *fb = w->gyro_fault_bias;
-        b0 = b0 + fb[0]; b1 = b1 + fb[1]; b2 = b2 + fb[2];
-    }
-    const double s = code == NOISE_INCREASE ? w->gyro_sigma * w->noise_factor[GYRO] : w->gyro_sigma;
+    double bb[3];
+    fault_bias3(b, w->gyro_fault_bias, code, bb);
+    const double s = fault_sigma(w, GYRO, w->gyro_sigma, code);
     const double *n = row(w, S_GYRO_WHITE, k);
     if (!n) return 1 + S_GYRO_WHITE;
     const double r = w->gyro_range, q = w->gyro_quantum;
-    w->gyro_out[0] = quantise(clip((m[0] + b0) + s * n[0], r), q);
-    w->gyro_out[1] = quantise(clip((m[1] + b1) + s * n[1], r), q);
-    w->gyro_out[2] = quantise(clip((m[2] + b2) + s * n[2], r), q);
+    w->gyro_out[0] = quantise(clip((m[0] + bb[0]) + s * n[0], r), q);
+    w->gyro_out[1] = quantise(clip((m[1] + bb[1]) + s * n[1], r), q);
+    w->gyro_out[2] = quantise(clip((m[2] + bb[2]) + s * n[2], r), q);
     return 0;
 }
 
@@ -157,25 +168,22 @@ static int mag_measure(sens_ws *w, int64_t k, int code) {
         mv(w->mag_K, u[I_MCMD], u[I_MCMD + 1], u[I_MCMD + 2], c);
         m[0] = m[0] + c[0]; m[1] = m[1] + c[1]; m[2] = m[2] + c[2];
     }
-    double b0 = w->mag_bias[0], b1 = w->mag_bias[1], b2 = w->mag_bias[2];
-    if (code == BIAS_JUMP) {
-        const double *fb = w->mag_fault_bias;
-        b0 = b0 + fb[0]; b1 = b1 + fb[1]; b2 = b2 + fb[2];
-    }
-    const double s = code == NOISE_INCREASE ? w->mag_sigma * w->noise_factor[MAG] : w->mag_sigma;
+    double bb[3];
+    fault_bias3(w->mag_bias, w->mag_fault_bias, code, bb);
+    const double s = fault_sigma(w, MAG, w->mag_sigma, code);
     const double *n = row(w, S_MAG, k);
     if (!n) return 1 + S_MAG;
     const double q = w->mag_quantum;
-    w->mag_out[0] = quantise((m[0] + b0) + s * n[0], q);
-    w->mag_out[1] = quantise((m[1] + b1) + s * n[1], q);
-    w->mag_out[2] = quantise((m[2] + b2) + s * n[2], q);
+    w->mag_out[0] = quantise((m[0] + bb[0]) + s * n[0], q);
+    w->mag_out[1] = quantise((m[1] + bb[1]) + s * n[1], q);
+    w->mag_out[2] = quantise((m[2] + bb[2]) + s * n[2], q);
     return 0;
 }
 
 static int css_measure(sens_ws *w, int64_t k, int code) {
     const double *u = w->in;
     const double sx = u[I_SUN], sy = u[I_SUN + 1], sz = u[I_SUN + 2], a = u[I_ILL];
-    const double s = code == NOISE_INCREASE ? w->css_sigma * w->noise_factor[CSS] : w->css_sigma;
+    const double s = fault_sigma(w, CSS, w->css_sigma, code);
     const double *n = row(w, S_CSS, k);
     if (!n) return 1 + S_CSS;
     const double cos_fov = w->css_cos_fov;
@@ -206,7 +214,7 @@ static int gnss_measure(sens_ws *w, int64_t k, int code) {
 
 static int tach_measure(sens_ws *w, int64_t k, int code) {
     const double *u = w->in;
-    const double s = code == NOISE_INCREASE ? w->tach_sigma * w->noise_factor[TACH] : w->tach_sigma;
+    const double s = fault_sigma(w, TACH, w->tach_sigma, code);
     const double b = code == BIAS_JUMP ? w->tach_fault_bias : 0.0;
     const double q = w->tach_quantum;
     const double *n = row(w, S_TACH, k);
