@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fmus.native.loader import build_kernels  # noqa: E402
-from orchestration.parameter_sets import PARAMETER_SETS  # noqa: E402
+from orchestration.parameter_sets import core_values  # noqa: E402
 
 H = 0.1
 SCENARIOS = {   # plant and FSW parameters of the scenarios' files, recorded span
@@ -38,13 +38,6 @@ SCENARIOS = {   # plant and FSW parameters of the scenarios' files, recorded spa
 VARIANTS = {"python": ("off", "step_flat"), "pieces": ("on", "step"), "fsw_step": ("on", "step_flat")}
 
 
-def _defaults(itf, kind, over=()):
-    values = {v.name: v.start for v in itf.of(kind)}
-    values.update({k: v for k, v in PARAMETER_SETS["CONASAT"].items() if k in values})
-    values.update(over)
-    return values
-
-
 def record(plant_over, fsw_over, stop):
     """(FSW parameters, initial inputs, [(t, h, inputs)]) of a closed-loop run."""
     from fmus.adcs_fsw.interface import ADCS_FSW
@@ -53,14 +46,14 @@ def record(plant_over, fsw_over, stop):
     from fmus.plant.model import PlantModel
     from fmus.sensors.interface import SENSORS
     from fmus.sensors.model import SensorsModel
-    pin = _defaults(PLANT, "input")
-    plant = PlantModel(_defaults(PLANT, "parameter", plant_over), 0.0, pin)
-    truth, sin_ = plant.outputs(), _defaults(SENSORS, "input")
+    pin = core_values(PLANT, "input")
+    plant = PlantModel(core_values(PLANT, "parameter", plant_over), 0.0, pin)
+    truth, sin_ = plant.outputs(), core_values(SENSORS, "input")
     sin_.update({k: v for k, v in truth.items() if k in sin_})
-    sensors = SensorsModel(_defaults(SENSORS, "parameter"), 0.0, sin_)
-    fin = _defaults(ADCS_FSW, "input")
+    sensors = SensorsModel(core_values(SENSORS, "parameter"), 0.0, sin_)
+    fin = core_values(ADCS_FSW, "input")
     fin.update({k: v for k, v in sensors.outputs().items() if k in fin})
-    params = _defaults(ADCS_FSW, "parameter", fsw_over)
+    params = core_values(ADCS_FSW, "parameter", fsw_over)
     fsw, steps = FswModel(params, 0.0, fin), []
     for i in range(round(stop / H)):
         sin_.update({n: truth[n] for n in sin_ if n in truth})

@@ -16,33 +16,26 @@ from fmus.plant.interface import PLANT
 from fmus.plant.model import PlantModel
 from fmus.sensors.interface import SENSORS
 from fmus.sensors.model import SensorsModel
-from orchestration.parameter_sets import PARAMETER_SETS
+from orchestration.parameter_sets import PARAMETER_SETS, core_values
 
 H = 0.1
 RPM = 2.0 * math.pi / 60.0
 M_RES = PARAMETER_SETS["CONASAT"]["m_residual_B"]
 
 
-def _defaults(itf, kind, overrides=()):
-    values = {v.name: v.start for v in itf.of(kind)}
-    values.update({k: v for k, v in PARAMETER_SETS["CONASAT"].items() if k in values})
-    values.update(overrides)
-    return values
-
-
 def _closed_loop(t_end, plant_params, fsw_params):
     """Rows (t, mode, filter_converged, 3-sigma attitude deg, max |w_BI_i| rad/s, q_BO angle deg)
     after every step."""
-    pin = _defaults(PLANT, "input")
-    plant = PlantModel(_defaults(PLANT, "parameter", plant_params), 0.0, pin)
+    pin = core_values(PLANT, "input")
+    plant = PlantModel(core_values(PLANT, "parameter", plant_params), 0.0, pin)
     py = plant.outputs()
-    sin_ = _defaults(SENSORS, "input")
+    sin_ = core_values(SENSORS, "input")
     sin_.update({k: py[k] for k in sin_ if k in py})
-    sens = SensorsModel(_defaults(SENSORS, "parameter"), 0.0, sin_)
+    sens = SensorsModel(core_values(SENSORS, "parameter"), 0.0, sin_)
     sy = sens.outputs()
-    fin = _defaults(ADCS_FSW, "input")
+    fin = core_values(ADCS_FSW, "input")
     fin.update({k: sy[k] for k in fin if k in sy})
-    fsw = FswModel(_defaults(ADCS_FSW, "parameter", fsw_params), 0.0, fin)
+    fsw = FswModel(core_values(ADCS_FSW, "parameter", fsw_params), 0.0, fin)
     fy = fsw.outputs()
     rows = []
     for k in range(round(t_end / H)):
@@ -90,9 +83,9 @@ def test_detumble_then_automatic_switch_to_nominal_and_pointing():
 
 def _acq_model(params, rate_rpm, css):
     """FSW core in ACQUISITION with a fixed field and the given gyro rate and sun currents."""
-    p = _defaults(ADCS_FSW, "parameter", dict(mode_initial=1))
+    p = core_values(ADCS_FSW, "parameter", dict(mode_initial=1))
     p.update(params)
-    u = _defaults(ADCS_FSW, "input")
+    u = core_values(ADCS_FSW, "input")
     u.update(mode_request=1, mag_B_B=(2e-5, -1e-5, 3e-5), gyro_w_B=(rate_rpm * RPM, 0.0, 0.0), css_I=css)
     return FswModel(p, 0.0, u), u
 

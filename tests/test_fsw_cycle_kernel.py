@@ -21,20 +21,13 @@ from fmus.plant.interface import PLANT
 from fmus.plant.model import PlantModel
 from fmus.sensors.interface import SENSORS
 from fmus.sensors.model import SensorsModel
-from orchestration.parameter_sets import PARAMETER_SETS
+from orchestration.parameter_sets import core_values
 from tests.fmu_harness import FmuRunner, flat, fmu_finds_kernel
 from tests.test_fsw_kernel import _first_difference, _pair, _same, _state
 
 P = 0.1     # fsw_period
 # a moderate initial error that NOMINAL settles from
 _SETTLING = {"att0_euler_deg": (10.0, -5.0, 8.0), "w0_BI_B_rpm": (0.1, 0.05, -0.1)}
-
-
-def _defaults(itf, kind, over=()):
-    values = {v.name: v.start for v in itf.of(kind)}
-    values.update({k: v for k, v in PARAMETER_SETS["CONASAT"].items() if k in values})
-    values.update(over)
-    return values
 
 
 class _Counting:
@@ -68,15 +61,15 @@ def _run(use_kernel, monkeypatch, n, h=P, plant_over=(), sensors_over=(), fsw_ov
     core is pickled with its state in the kernel and restored without the kernel, and at the
     next one pickled again and restored with it. Returns (Python core, kernel core, cycles the
     kernel core did in C, Python modes seen, counter)."""
-    pin = _defaults(PLANT, "input")
-    plant = PlantModel(_defaults(PLANT, "parameter", plant_over), 0.0, pin)
-    sin_ = _defaults(SENSORS, "input")
+    pin = core_values(PLANT, "input")
+    plant = PlantModel(core_values(PLANT, "parameter", plant_over), 0.0, pin)
+    sin_ = core_values(SENSORS, "input")
     truth = plant.outputs()
     sin_.update({k: v for k, v in truth.items() if k in sin_})
-    sensors = SensorsModel(_defaults(SENSORS, "parameter", sensors_over), 0.0, sin_)
-    fin = _defaults(ADCS_FSW, "input")
+    sensors = SensorsModel(core_values(SENSORS, "parameter", sensors_over), 0.0, sin_)
+    fin = core_values(ADCS_FSW, "input")
     fin.update({k: v for k, v in sensors.outputs().items() if k in fin})
-    py, k = _pair(use_kernel, _defaults(ADCS_FSW, "parameter", fsw_over), fin)
+    py, k = _pair(use_kernel, core_values(ADCS_FSW, "parameter", fsw_over), fin)
     counter = _Counting(monkeypatch)
     seen, python_only = set(), 0
     for i in range(n):
@@ -202,8 +195,8 @@ def test_not_the_common_case_stays_python(use_kernel, monkeypatch):
 def test_errors_are_the_pythons(use_kernel):
     """What step() raises, step_flat raises, with the state in the kernel: a mode request out
     of range, too long a step, a GNSS fix beyond any orbit; the state stays the Python's."""
-    u = _defaults(ADCS_FSW, "input", {"css_I": (0.6, 0.0, 0.3, 0.0, 0.5, 0.0), "mag_B_B": (2e-5, -1e-5, 3e-5)})
-    py, k = _pair(use_kernel, _defaults(ADCS_FSW, "parameter", {"mode_initial": 2}), u)
+    u = core_values(ADCS_FSW, "input", {"css_I": (0.6, 0.0, 0.3, 0.0, 0.5, 0.0), "mag_B_B": (2e-5, -1e-5, 3e-5)})
+    py, k = _pair(use_kernel, core_values(ADCS_FSW, "parameter", {"mode_initial": 2}), u)
     for i in range(5):
         assert _same(k.step_flat(i * P, P, u), ADCS_FSW.flatten_outputs(py.step(i * P, P, u)))
     t = 5 * P
@@ -219,8 +212,8 @@ def test_errors_are_the_pythons(use_kernel):
 def test_orchestrator_entry_points(use_kernel):
     """fsw_step called through its address on the context's, rc resolved by kernel_resolve: the
     outputs of step_flat."""
-    params = _defaults(ADCS_FSW, "parameter", {"mode_initial": 2})
-    u = _defaults(ADCS_FSW, "input", {"css_I": (0.6, 0.0, 0.3, 0.0, 0.5, 0.0), "mag_B_B": (2e-5, -1e-5, 3e-5)})
+    params = core_values(ADCS_FSW, "parameter", {"mode_initial": 2})
+    u = core_values(ADCS_FSW, "input", {"css_I": (0.6, 0.0, 0.3, 0.0, 0.5, 0.0), "mag_B_B": (2e-5, -1e-5, 3e-5)})
     use_kernel(True)
     a, b = FswModel(params, 0.0, u), FswModel(params, 0.0, u)
     step = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_void_p,
@@ -245,10 +238,10 @@ def test_fmu_same_as_python(monkeypatch):
     model's outputs, with the kernel and without."""
     monkeypatch.delenv("ADCS_KERNEL_DIR", raising=False)
     assert fmu_finds_kernel("AdcsFsw", "fsw_kernel")
-    u = _defaults(ADCS_FSW, "input", {"css_I": (0.6, 0.0, 0.3, 0.0, 0.5, 0.0), "mag_B_B": (2e-5, -1e-5, 3e-5),
+    u = core_values(ADCS_FSW, "input", {"css_I": (0.6, 0.0, 0.3, 0.0, 0.5, 0.0), "mag_B_B": (2e-5, -1e-5, 3e-5),
                                       "gyro_w_B": (1e-3, -2e-3, 5e-4), "tach_w_wheel": (50.0, -30.0, 80.0, 0.0)})
     monkeypatch.setenv("ADCS_KERNELS", "off")
-    py = FswModel(_defaults(ADCS_FSW, "parameter", {"mode_initial": 2}), 0.0, u)
+    py = FswModel(core_values(ADCS_FSW, "parameter", {"mode_initial": 2}), 0.0, u)
     names = [v.name for v in ADCS_FSW.of("output")]
     runs = []
     for on in ("on", "off"):

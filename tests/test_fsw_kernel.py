@@ -24,7 +24,7 @@ from fmus.plant.interface import PLANT
 from fmus.plant.model import PlantModel
 from fmus.sensors.interface import SENSORS
 from fmus.sensors.model import SensorsModel
-from orchestration.parameter_sets import PARAMETER_SETS
+from orchestration.parameter_sets import PARAMETER_SETS, core_values
 
 H = 0.1
 Doubles = ctypes.c_double
@@ -324,19 +324,14 @@ def test_nominal_control(use_kernel, over):
 
 # ---------------------------------------------------------------- the model core over runs
 def _world(plant_over, fsw_over):
-    def defaults(itf, kind, over=()):
-        values = {v.name: v.start for v in itf.of(kind)}
-        values.update({k: v for k, v in PARAMETER_SETS["CONASAT"].items() if k in values})
-        values.update(over)
-        return values
-    pin = defaults(PLANT, "input")
-    plant = PlantModel(defaults(PLANT, "parameter", plant_over), 0.0, pin)
-    sin_ = defaults(SENSORS, "input")
+    pin = core_values(PLANT, "input")
+    plant = PlantModel(core_values(PLANT, "parameter", plant_over), 0.0, pin)
+    sin_ = core_values(SENSORS, "input")
     sin_.update({k: v for k, v in plant.outputs().items() if k in sin_})
-    sensors = SensorsModel(defaults(SENSORS, "parameter"), 0.0, sin_)
-    fin = defaults(ADCS_FSW, "input")
+    sensors = SensorsModel(core_values(SENSORS, "parameter"), 0.0, sin_)
+    fin = core_values(ADCS_FSW, "input")
     fin.update({k: v for k, v in sensors.outputs().items() if k in fin})
-    return plant, pin, sensors, sin_, defaults(ADCS_FSW, "parameter", fsw_over), fin
+    return plant, pin, sensors, sin_, core_values(ADCS_FSW, "parameter", fsw_over), fin
 
 
 def _events(i, u, truth):
