@@ -24,18 +24,33 @@ import subprocess
 import sys
 import tempfile
 import uuid
+from dataclasses import dataclass
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 FMI = HERE / "fmi"
 COMMON = HERE / "common"
 
-# FMU model identifier -> source folder under fmus/, interface module, table name
-MODELS = {
-    "Plant": ("plant", "PLANT"),
-    "Sensors": ("sensors", "SENSORS"),
-    "AdcsFsw": ("adcs_fsw", "ADCS_FSW"),
-}
+
+
+@dataclass(frozen=True)
+class Model:
+    """A model: its FMU model identifier, its source folder and its interface table."""
+    identifier: str
+    folder: Path
+    interface_module: str
+    table: str
+
+    @property
+    def interface(self):
+        return getattr(importlib.import_module(self.interface_module), self.table)
+
+
+MODELS = {m.identifier: m for m in (
+    Model("Plant", HERE / "plant", "fmus.plant.interface", "PLANT"),
+    Model("Sensors", HERE / "sensors", "fmus.sensors.interface", "SENSORS"),
+    Model("AdcsFsw", HERE / "adcs_fsw", "fmus.adcs_fsw.interface", "ADCS_FSW"),
+)}
 
 PLATFORMS = {
     # platform: (compiler, extension, flags of its own, libraries)
@@ -49,46 +64,41 @@ CFLAGS = ("-std=c11", "-O2", "-shared", "-ffp-contract=off", "-Wall", "-Wextra",
 _FMI_SOURCES = ("instance.c", "messages.c", "fmi2.c", "fmi3.c")
 
 
-def folder(model_identifier: str) -> Path:
-    return HERE / MODELS[model_identifier][0]
-
-
-def interface(model_identifier: str):
-    name, table = MODELS[model_identifier]
-    return getattr(importlib.import_module(f"fmus.{name}.interface"), table)
+def model(m: "str | Model") -> Model:
+    return MODELS[m] if isinstance(m, str) else m
 
 
 def _model_c(directory: Path) -> list[Path]:
     return sorted(p for p in directory.glob("*.c") if not p.name.endswith("_kernel.c"))
 
 
-def sources(model_identifier: str) -> list[Path]:
+def sources(m: "str | Model") -> list[Path]:
     """The hand-written C sources, wrapper first (vars.c comes from codegen)."""
-    return [FMI / n for n in _FMI_SOURCES if (FMI / n).exists()] + _model_c(COMMON) + _model_c(folder(model_identifier))
+    return [FMI / n for n in _FMI_SOURCES] + _model_c(COMMON) + _model_c(model(m).folder)
 
 
-def headers(model_identifier: str) -> list[Path]:
+def headers(m: "str | Model") -> list[Path]:
     return (sorted(FMI.glob("*.h")) + sorted((FMI / "headers").glob("*.h")) + sorted(COMMON.glob("*.h"))
-            + sorted(folder(model_identifier).glob("*.h")))
+            + sorted(model(m).folder.glob("*.h")))
 
 
-def guid(model_identifier: str) -> str:
+def guid(m: "str | Model") -> str:
     """From the hash of everything that makes the binary: the C, the interface tables and
     the generator."""
+    m = model(m)
     h = hashlib.sha256()
-    files = sources(model_identifier) + headers(model_identifier) + [
-        folder(model_identifier) / "interface.py", COMMON / "interface.py", HERE / "codegen.py"]
+    files = sources(m) + headers(m) + [m.folder / "interface.py", COMMON / "interface.py", HERE / "codegen.py"]
     for p in files:
-        h.update(p.relative_to(HERE).as_posix().encode() + b"\0" + p.read_bytes() + b"\0")
-    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"cubesat-adcs/{model_identifier}/{h.hexdigest()}")) + "}"
+        h.update(p.name.encode() + b"\0" + p.read_bytes() + b"\0")
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"cubesat-adcs/{m.identifier}/{h.hexdigest()}")) + "}"
 
 
-def generated(model_identifier: str) -> dict[str, str]:
+def generated(m: "str | Model") -> dict[str, str]:
     """vars.h and vars.c of a model."""
     from .codegen import vars_header, vars_source
-    itf = interface(model_identifier)
-    return {"vars.h": vars_header(itf, model_identifier, guid(model_identifier)),
-            "vars.c": vars_source(itf, model_identifier)}
+    m = model(m)
+    return {"vars.h": vars_header(m.interface, m.identifier, guid(m)),
+            "vars.c": vars_source(m.interface, m.identifier)}
 
 
 def compiler(platform: str) -> str | None:
@@ -99,34 +109,36 @@ def compiler(platform: str) -> str | None:
 
 
 @functools.lru_cache(maxsize=None)
-def _compile(model_identifier: str, platform: str, digest: str) -> bytes:
+def _compile(m: Model, platform: str, digest: str) -> bytes:
     cc = compiler(platform)
     if cc is None:
-        raise RuntimeError(f"compiling {model_identifier} for {platform} needs {PLATFORMS[platform][0]}"
+        raise RuntimeError(f"compiling {m.identifier} for {platform} needs {PLATFORMS[platform][0]}"
                            + (" (Debian: apt-get install gcc-mingw-w64-x86-64)" if platform == "win64" else ""))
     _, ext, own, libs = PLATFORMS[platform]
     with tempfile.TemporaryDirectory(prefix="adcs_cc_") as tmp:
         gen = Path(tmp) / "gen"
         gen.mkdir()
-        for name, text in generated(model_identifier).items():
+        for name, text in generated(m).items():
             (gen / name).write_text(text)
-        srcs = [os.path.relpath(p, HERE) for p in sources(model_identifier)] + [str(gen / "vars.c")]
-        includes = ["-I", str(gen), "-I", "fmi", "-I", "fmi/headers", "-I", "common",
-                    "-I", MODELS[model_identifier][0]]
-        out = Path(tmp) / f"{model_identifier}{ext}"
+        # relative paths where they can be: the binary's bytes do not depend on the checkout's place
+        srcs = [os.path.relpath(p, HERE) for p in sources(m)] + [str(gen / "vars.c")]
+        includes = [x for d in (gen, FMI, FMI / "headers", COMMON, m.folder) for x in ("-I", os.path.relpath(d, HERE))]
+        out = Path(tmp) / f"{m.identifier}{ext}"
         subprocess.run([cc, *CFLAGS, *own, *includes, "-o", str(out), *srcs, *libs], cwd=HERE, check=True)
         return out.read_bytes()
 
 
-def binary(model_identifier: str, platform: str = "linux64") -> bytes:
+def binary(m: "str | Model", platform: str = "linux64") -> bytes:
     """The compiled library (once per process and source state)."""
-    return _compile(model_identifier, platform, guid(model_identifier))
+    m = model(m)
+    return _compile(m, platform, guid(m))
 
 
-def write_binary(model_identifier: str, out_dir: Path, platform: str = "linux64") -> Path:
+def write_binary(m: "str | Model", out_dir: Path, platform: str = "linux64") -> Path:
+    m = model(m)
     out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / f"{model_identifier}{PLATFORMS[platform][1]}"
-    data = binary(model_identifier, platform)
+    path = out_dir / f"{m.identifier}{PLATFORMS[platform][1]}"
+    data = binary(m, platform)
     if not path.exists() or path.read_bytes() != data:
         tmp = path.with_suffix(path.suffix + ".tmp")
         tmp.write_bytes(data)

@@ -87,9 +87,12 @@ class Core:
         def log(env, status, category, message):
             text = message.decode(errors="replace")
             self.messages.append((status, category.decode(), text))
+            if status >= ERROR:
+                self._error = text
             if self._user_logger is not None:
                 self._user_logger(status, category.decode(), text)
 
+        self._error = ""
         self._logger = LOGGER(log)   # kept alive as long as the instance
         self.handle = self.lib.adcs_new(name.encode(), self._logger, None, int(logging_on))
         if not self.handle:
@@ -99,11 +102,12 @@ class Core:
             self._vr[n] = (itf.vr_of[var.name].start + k, var.type)
 
     @classmethod
-    def load(cls, model_identifier: str, **kwargs) -> "Core":
-        """An instance of the model compiled from this tree (build/lib/linux64)."""
-        from .compile import HERE, interface, write_binary
-        path = write_binary(model_identifier, HERE.parent / "build" / "lib" / "linux64")
-        return cls(path, interface(model_identifier), **kwargs)
+    def load(cls, model, **kwargs) -> "Core":
+        """An instance of a model (an identifier, or a fmus.compile.Model) compiled from this
+        tree into build/lib/linux64."""
+        from .compile import HERE, model as spec, write_binary
+        m = spec(model)
+        return cls(write_binary(m, HERE.parent / "build" / "lib" / "linux64"), m.interface, **kwargs)
 
     def __del__(self):
         handle, self.handle = getattr(self, "handle", None), None
@@ -112,9 +116,10 @@ class Core:
 
     # ---------------------------------------------------------------- calls
     def _check(self, call: str, status: int) -> int:
+        """Raise for a failed call, with the error it logged (_error is cleared after each)."""
+        error, self._error = self._error, ""
         if status > WARNING:
-            errors = [m for s, _, m in self.messages if s >= ERROR]
-            raise CoreError(call, status, errors[-1] if errors else "")
+            raise CoreError(call, status, error)
         return status
 
     def setup(self, start_time: float = 0.0):
@@ -170,34 +175,43 @@ class Core:
             vr, typ = self._vr[name]
             by_type.setdefault(typ, []).append((vr, value))
         for typ, items in by_type.items():
-            n = len(items)
-            vrs = (c_uint * n)(*[vr for vr, _ in items])
-            if typ == "Real":
-                vals = (c_double * n)(*[float(x) for _, x in items])
-                self._check("set_real", self.lib.adcs_set_real(self.handle, vrs, n, vals))
-            elif typ == "String":
-                vals = (c_char_p * n)(*[str(x).encode() for _, x in items])
-                self._check("set_string", self.lib.adcs_set_string(self.handle, vrs, n, vals))
-            else:
-                vals = (c_int * n)(*[int(x) for _, x in items])
-                f = self.lib.adcs_set_integer if typ == "Integer" else self.lib.adcs_set_boolean
-                self._check(f"set_{typ.lower()}", f(self.handle, vrs, n, vals))
+            self.set_vr(typ, [vr for vr, _ in items], [x for _, x in items])
+
+    # ---------------------------------------------------------------- by value reference
+    def get_vr(self, typ: str, vrs: list[int]) -> list:
+        """The values of scalars of one type by value reference (an FMI getter's list)."""
+        n = len(vrs)
+        refs = (c_uint * n)(*vrs)
+        if typ == "Real":
+            out = (c_double * n)()
+            self._check("get_real", self.lib.adcs_get_real(self.handle, refs, n, out))
+            return list(out)
+        if typ == "String":
+            out = (c_char_p * n)()
+            self._check("get_string", self.lib.adcs_get_string(self.handle, refs, n, out))
+            return [x.decode() for x in out]
+        out = (c_int * n)()
+        f = self.lib.adcs_get_integer if typ == "Integer" else self.lib.adcs_get_boolean
+        self._check(f"get_{typ.lower()}", f(self.handle, refs, n, out))
+        return list(out) if typ == "Integer" else [bool(x) for x in out]
+
+    def set_vr(self, typ: str, vrs: list[int], values: list):
+        n = len(vrs)
+        refs = (c_uint * n)(*vrs)
+        if typ == "Real":
+            vals = (c_double * n)(*values)
+            self._check("set_real", self.lib.adcs_set_real(self.handle, refs, n, vals))
+        elif typ == "String":
+            vals = (c_char_p * n)(*[str(x).encode() for x in values])
+            self._check("set_string", self.lib.adcs_set_string(self.handle, refs, n, vals))
+        else:
+            vals = (c_int * n)(*[int(x) for x in values])
+            f = self.lib.adcs_set_integer if typ == "Integer" else self.lib.adcs_set_boolean
+            self._check(f"set_{typ.lower()}", f(self.handle, refs, n, vals))
 
     def get_scalar(self, name: str):
         vr, typ = self._vr[name]
-        vrs = (c_uint * 1)(vr)
-        if typ == "Real":
-            out = (c_double * 1)()
-            self._check("get_real", self.lib.adcs_get_real(self.handle, vrs, 1, out))
-            return out[0]
-        if typ == "String":
-            out = (c_char_p * 1)()
-            self._check("get_string", self.lib.adcs_get_string(self.handle, vrs, 1, out))
-            return out[0].decode()
-        out = (c_int * 1)()
-        f = self.lib.adcs_get_integer if typ == "Integer" else self.lib.adcs_get_boolean
-        self._check(f"get_{typ.lower()}", f(self.handle, vrs, 1, out))
-        return out[0] if typ == "Integer" else bool(out[0])
+        return self.get_vr(typ, [vr])[0]
 
     def get(self, name: str):
         """A scalar by FMI name, or a whole variable by base name (a tuple, tuple of rows)."""

@@ -51,9 +51,10 @@ def common() -> ctypes.CDLL:
 
 
 @functools.lru_cache(maxsize=None)
-def model(model_identifier: str) -> ctypes.CDLL:
-    return _build(model_identifier, cc.sources(model_identifier), cc.generated(model_identifier),
-                  [cc.FMI, cc.FMI / "headers", cc.COMMON, cc.folder(model_identifier)])
+def model(m) -> ctypes.CDLL:
+    """A model (identifier or fmus.compile.Model) with the wrapper, every function visible."""
+    m = cc.model(m)
+    return _build(m.identifier, cc.sources(m), cc.generated(m), [cc.FMI, cc.FMI / "headers", cc.COMMON, m.folder])
 
 
 def fn(lib: ctypes.CDLL, name: str, restype, *argtypes):

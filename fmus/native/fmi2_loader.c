@@ -16,8 +16,11 @@
  *      fmi2Reset and fmi2SetFMUstate re-create the instance instead;
  *   5. shuts pythonfmu's binary down before the process's exit handlers run (see
  *      unload_pythonfmu): otherwise it corrupts the heap at exit;
- *   6. after fmi2ExitInitializationMode, serves fmi2Get/Set of Reals, Integers and Booleans
- *      from the adapter's value list itself (see "fast variable access").
+ *   6. runs pythonfmu's instance with logging on whatever the host asked: pythonfmu passes
+ *      the model's messages (the cause of a rejected call among them) only when logging is on,
+ *      and 3. and 4. depend on seeing them. The loader then passes on to the host what the
+ *      host asked for (fmi2Instantiate's loggingOn, fmi2SetDebugLogging's switch and
+ *      categories), and every error whatever the switch.
  * Python, once started here, stays loaded until the process exits (numpy cannot be
  * initialised twice in one process).
  */
@@ -428,7 +431,8 @@ typedef struct {
     fmi2Status exception_status;
     fmi2Status broken;          /* fmi2OK, or the status that took `inner` out of use */
     char broken_in[64];
-    void *values;               /* the adapter's value list (a new reference), or NULL */
+    size_t n_categories;        /* the host's fmi2SetDebugLogging categories (0: all) */
+    char categories[8][32];
 } Instance;
 
 static void host_log(const fmi2CallbackFunctions *f, fmi2String name, fmi2Status s,
@@ -436,6 +440,16 @@ static void host_log(const fmi2CallbackFunctions *f, fmi2String name, fmi2Status
 {
     /* The message goes as an argument: a '%' in a model message is text, not a format. */
     if (f->logger) f->logger(f->componentEnvironment, name, s, category, "%s", message);
+}
+
+/* Whether the host asked for messages of this category. */
+static int wanted(const Instance *in, const char *category)
+{
+    if (!in->logging_on) return 0;
+    if (!in->n_categories) return 1;
+    for (size_t i = 0; i < in->n_categories; i++)
+        if (category && strcmp(in->categories[i], category) == 0) return 1;
+    return 0;
 }
 
 /* pythonfmu's logger; its messages are plain text (it never passes format arguments). */
@@ -467,7 +481,7 @@ static void relay_log(fmi2ComponentEnvironment env, fmi2String name, fmi2Status 
                  fmu_error ? "logStatusError" : "logStatusFatal", text);
         return;
     }
-    host_log(&in->host, name, status, category, message);
+    if (status >= fmi2Error || wanted(in, category)) host_log(&in->host, name, status, category, message);
 }
 
 static void begin(Instance *in, const char *call)
@@ -507,199 +521,17 @@ static fmi2Status refuse(Instance *in, const char *call)
     return in->broken;
 }
 
-/* ------------------------------------------------------------------ fast variable access */
-/* pythonfmu turns every fmi2Get/Set call into a Python method call on lists built for it
- * (about 2.5 us for 24 values). Our adapter (fmus/common/fmi.py) keeps every variable in one
- * Python list indexed by value reference, and its get_real/set_real only index that list
- * (the list holds floats, ints and bools; Integers and Booleans share the methods). Once
- * initialised it therefore hands the list to this loader, which then reads and writes it
- * directly with the same conversions pythonfmu uses (PyFloat_AsDouble, PyLong_AsLong,
- * PyObject_IsTrue; PyFloat_FromDouble, PyLong_FromLong, PyBool_FromLong). Hand-over: before
- * forwarding fmi2ExitInitializationMode the loader puts False under the calling thread's id
- * in the dict sys._adcs_fmu_values; the adapter's exit_initialization_mode, which runs in that
- * thread, replaces it by its list; the loader takes it out again. Another host of the same
- * Python code (win64, in-process) posts no request and nothing is stored. */
-typedef long py_ssize;
-static struct {
-    int ready;
-    int (*gil_ensure)(void);
-    void (*gil_release)(int);
-    py_ssize (*list_size)(void *);
-    void *(*list_get)(void *, py_ssize);
-    int (*list_set)(void *, py_ssize, void *);
-    double (*as_double)(void *);
-    long (*as_long)(void *);
-    int (*is_true)(void *);
-    void *(*from_double)(double);
-    void *(*from_long)(long);
-    void *(*from_bool)(long);
-    void *(*err_occurred)(void);
-    void (*err_clear)(void);
-    void (*incref)(void *);
-    void (*decref)(void *);
-    void *(*sys_get)(const char *);
-    int (*sys_set)(const char *, void *);
-    void *(*dict_new)(void);
-    void *(*dict_get)(void *, void *);
-    int (*dict_set)(void *, void *, void *);
-    int (*dict_del)(void *, void *);
-    void *(*from_ulong)(unsigned long);
-    unsigned long (*thread_id)(void);
-} py;
-
-static void py_resolve(void)
-{
-    if (py.ready) return;
-#define SYM(field, name) *(void **)&py.field = dlsym(RTLD_DEFAULT, name)
-    SYM(gil_ensure, "PyGILState_Ensure"); SYM(gil_release, "PyGILState_Release");
-    SYM(list_size, "PyList_Size"); SYM(list_get, "PyList_GetItem"); SYM(list_set, "PyList_SetItem");
-    SYM(as_double, "PyFloat_AsDouble"); SYM(as_long, "PyLong_AsLong"); SYM(is_true, "PyObject_IsTrue");
-    SYM(from_double, "PyFloat_FromDouble"); SYM(from_long, "PyLong_FromLong");
-    SYM(from_bool, "PyBool_FromLong"); SYM(err_occurred, "PyErr_Occurred"); SYM(err_clear, "PyErr_Clear");
-    SYM(incref, "Py_IncRef"); SYM(decref, "Py_DecRef"); SYM(sys_get, "PySys_GetObject"); SYM(sys_set, "PySys_SetObject");
-    SYM(dict_new, "PyDict_New"); SYM(dict_get, "PyDict_GetItem"); SYM(dict_set, "PyDict_SetItem");
-    SYM(dict_del, "PyDict_DelItem"); SYM(from_ulong, "PyLong_FromUnsignedLong");
-    SYM(thread_id, "PyThread_get_thread_ident");
-#undef SYM
-    void **f = (void **)&py.gil_ensure, **end = (void **)(&py.thread_id + 1);
-    for (py.ready = -1; f < end && *f; ++f) {}
-    if (f == end) py.ready = 1; /* every symbol found: else the fast path stays off */
-}
-
-/* The calling thread's key in sys._adcs_fmu_values (a new reference), creating the dict. */
-static void *handover_key(void **dict)
-{
-    *dict = py.sys_get("_adcs_fmu_values");
-    if (!*dict) {
-        void *d = py.dict_new();
-        if (!d || py.sys_set("_adcs_fmu_values", d) != 0) {
-            if (d) py.decref(d);
-            py.err_clear();
-            return NULL;
-        }
-        py.decref(d);
-        *dict = py.sys_get("_adcs_fmu_values");
-    }
-    return py.from_ulong(py.thread_id());
-}
-
-static void request_values(void)
-{
-    void *dict, *key;
-    int g = py.gil_ensure();
-    if ((key = handover_key(&dict))) {
-        void *no = py.from_bool(0);
-        if (py.dict_set(dict, key, no) != 0) py.err_clear();
-        py.decref(no);
-        py.decref(key);
-    }
-    py.gil_release(g);
-}
-
-/* After fmi2ExitInitializationMode: the adapter's list, if it posted one, kept if `keep`
- * (the call succeeded); the request is removed either way. */
-static void take_values(Instance *in, int keep)
-{
-    void *dict, *key;
-    int g = py.gil_ensure();
-    if ((key = handover_key(&dict))) {
-        void *v = py.dict_get(dict, key); /* borrowed */
-        if (keep && v && py.list_size(v) >= 0) {
-            py.incref(v);
-            in->values = v;
-        }
-        py.err_clear(); /* list_size of the unanswered False */
-        if (v && py.dict_del(dict, key) != 0) py.err_clear();
-        py.decref(key);
-    }
-    py.gil_release(g);
-}
-
-static void drop_values(Instance *in)
-{
-    if (!in->values) return;
-    if (pythonfmu_handle) { /* Python still runs (not after unload_pythonfmu at exit) */
-        int g = py.gil_ensure();
-        py.decref(in->values);
-        py.gil_release(g);
-    }
-    in->values = NULL;
-}
-
-static fmi2Status bad_reference(Instance *in, const char *call, fmi2ValueReference vr, const char *what)
-{
-    char text[256];
-    snprintf(text, sizeof text, "%s: value reference %u %s", call, vr, what);
-    host_log(&in->host, in->name, fmi2Error, "logStatusError", text);
-    return fmi2Error;
-}
-
-/* One loop per type and direction: `convert` reads item -> v[i] or writes v[i] -> item. */
-#define FAST_GET(fn, T, convert, failed)                                                      \
-    static fmi2Status fast_##fn(Instance *in, const fmi2ValueReference vr[], size_t n, T v[]) \
-    {                                                                                         \
-        fmi2Status s = fmi2OK;                                                                \
-        int g = py.gil_ensure();                                                              \
-        py_ssize size = py.list_size(in->values);                                             \
-        for (size_t i = 0; i < n; ++i) {                                                      \
-            if ((py_ssize)vr[i] >= size) {                                                    \
-                s = bad_reference(in, "fmi2" #fn, vr[i], "does not exist");                   \
-                break;                                                                        \
-            }                                                                                 \
-            void *item = py.list_get(in->values, (py_ssize)vr[i]);                            \
-            v[i] = (T)(convert);                                                              \
-            if ((failed) && py.err_occurred()) {                                              \
-                py.err_clear();                                                               \
-                s = bad_reference(in, "fmi2" #fn, vr[i], "is not of this type");              \
-                break;                                                                        \
-            }                                                                                 \
-        }                                                                                     \
-        py.gil_release(g);                                                                    \
-        return s;                                                                             \
-    }
-
-#define FAST_SET(fn, T, convert)                                                              \
-    static fmi2Status fast_##fn(Instance *in, const fmi2ValueReference vr[], size_t n,        \
-                                const T v[])                                                  \
-    {                                                                                         \
-        fmi2Status s = fmi2OK;                                                                \
-        int g = py.gil_ensure();                                                              \
-        py_ssize size = py.list_size(in->values);                                             \
-        for (size_t i = 0; i < n; ++i) {                                                      \
-            void *item;                                                                       \
-            if ((py_ssize)vr[i] >= size) {                                                    \
-                s = bad_reference(in, "fmi2" #fn, vr[i], "does not exist");                   \
-                break;                                                                        \
-            }                                                                                 \
-            if (!(item = (convert)) || py.list_set(in->values, (py_ssize)vr[i], item) != 0) { \
-                py.err_clear();                                                               \
-                s = bad_reference(in, "fmi2" #fn, vr[i], "could not be set");                 \
-                break;                                                                        \
-            }                                                                                 \
-        }                                                                                     \
-        py.gil_release(g);                                                                    \
-        return s;                                                                             \
-    }
-
-FAST_GET(GetReal, fmi2Real, py.as_double(item), v[i] == -1.0)
-FAST_GET(GetInteger, fmi2Integer, py.as_long(item), v[i] == -1)
-FAST_GET(GetBoolean, fmi2Boolean, py.is_true(item), v[i] == -1)
-FAST_SET(SetReal, fmi2Real, py.from_double(v[i]))
-FAST_SET(SetInteger, fmi2Integer, py.from_long(v[i]))
-FAST_SET(SetBoolean, fmi2Boolean, py.from_bool(v[i]))
-
 static int create_inner(Instance *in)
 {
     in->generation = generation;
     in->inner = inner.Instantiate(in->name, fmi2CoSimulation, in->guid, in->resources, &in->ours,
-                                  in->visible, in->logging_on);
+                                  in->visible, fmi2True);
     return in->inner != NULL;
 }
 
 /* A fresh pythonfmu instance (fmi2Reset, or fmi2SetFMUstate after an error). */
 static fmi2Status recreate(Instance *in, const char *call)
 {
-    drop_values(in); /* the fresh instance posts its own list at its initialisation */
     if (in->inner && usable(in)) inner.FreeInstance(in->inner);
     in->inner = NULL; /* a retired instance is leaked on purpose (see 4. above) */
     if (!pythonfmu_handle) return fmi2Error;
@@ -765,7 +597,6 @@ FMI2_Export void fmi2FreeInstance(fmi2Component c)
 {
     Instance *in = (Instance *)c;
     if (!in) return;
-    drop_values(in);
     if (in->inner && usable(in)) inner.FreeInstance(in->inner);
     free_instance(in);
 }
@@ -784,15 +615,22 @@ FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
     return finish(in, inner.SetFMUstate(in->inner, state));
 }
 
+/* The host's switch and categories filter what relay_log passes on; pythonfmu's instance keeps
+ * logging everything (6. above). */
 FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
                                            const fmi2String categories[])
 {
     Instance *in = (Instance *)c;
     if (!in) return fmi2Error;
-    in->logging_on = on; /* kept for a re-created instance (categories are not) */
-    if (!usable(in)) return fmi2OK;
-    begin(in, "fmi2SetDebugLogging");
-    return finish(in, inner.SetDebugLogging(in->inner, on, n, categories));
+    if (n > sizeof in->categories / sizeof in->categories[0]) {
+        host_log(&in->host, in->name, fmi2Error, "logStatusError", "fmi2SetDebugLogging: more categories than this FMU has");
+        return fmi2Error;
+    }
+    in->logging_on = on;
+    in->n_categories = on ? n : 0;
+    for (size_t i = 0; i < in->n_categories; i++)
+        snprintf(in->categories[i], sizeof in->categories[i], "%s", categories[i] ? categories[i] : "");
+    return fmi2OK;
 }
 
 /* Calls that touch the Python instance: refused once it is retired. */
@@ -806,47 +644,26 @@ FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size
         return finish(in, inner.fn args);                         \
     }
 
-/* Get/Set of Reals, Integers and Booleans: from the value list once it is handed over. */
-#define MUTABLE
-#define FORWARD_FAST(fn, T, qualifier)                                                        \
-    FMI2_Export fmi2Status fmi2##fn(fmi2Component c, const fmi2ValueReference vr[], size_t n,  \
-                                    qualifier T v[])                                          \
-    {                                                                                         \
-        Instance *in = (Instance *)c;                                                         \
-        if (!in) return fmi2Error;                                                            \
-        if (!usable(in)) return refuse(in, "fmi2" #fn);                                       \
-        if (in->values) return fast_##fn(in, vr, n, v);                                       \
-        begin(in, "fmi2" #fn);                                                                \
-        return finish(in, inner.fn(in->inner, vr, n, v));                                     \
-    }
-
-FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c)
-{
-    Instance *in = (Instance *)c;
-    if (!in) return fmi2Error;
-    if (!usable(in)) return refuse(in, "fmi2ExitInitializationMode");
-    py_resolve();
-    drop_values(in); /* a second initialisation hands the list over again */
-    if (py.ready > 0) request_values();
-    begin(in, "fmi2ExitInitializationMode");
-    fmi2Status s = finish(in, inner.ExitInitializationMode(in->inner));
-    if (py.ready > 0) take_values(in, s <= fmi2Warning && usable(in));
-    return s;
-}
-
+FORWARD(ExitInitializationMode, (fmi2Component c), (in->inner))
 FORWARD(SetupExperiment, (fmi2Component c, fmi2Boolean tol_defined, fmi2Real tol, fmi2Real start,
                           fmi2Boolean stop_defined, fmi2Real stop),
         (in->inner, tol_defined, tol, start, stop_defined, stop))
 FORWARD(EnterInitializationMode, (fmi2Component c), (in->inner))
 FORWARD(Terminate, (fmi2Component c), (in->inner))
-FORWARD_FAST(GetReal, fmi2Real, MUTABLE)
-FORWARD_FAST(GetInteger, fmi2Integer, MUTABLE)
-FORWARD_FAST(GetBoolean, fmi2Boolean, MUTABLE)
+FORWARD(GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),
+        (in->inner, vr, n, v))
+FORWARD(GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]),
+        (in->inner, vr, n, v))
+FORWARD(GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]),
+        (in->inner, vr, n, v))
 FORWARD(GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),
         (in->inner, vr, n, v))
-FORWARD_FAST(SetReal, fmi2Real, const)
-FORWARD_FAST(SetInteger, fmi2Integer, const)
-FORWARD_FAST(SetBoolean, fmi2Boolean, const)
+FORWARD(SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]),
+        (in->inner, vr, n, v))
+FORWARD(SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]),
+        (in->inner, vr, n, v))
+FORWARD(SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]),
+        (in->inner, vr, n, v))
 FORWARD(SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),
         (in->inner, vr, n, v))
 FORWARD(GetFMUstate, (fmi2Component c, fmi2FMUstate *state), (in->inner, state))
