@@ -1,12 +1,14 @@
-"""Local orbital frames, and inertial -> Earth-fixed against ERFA (precession, GMST) and
-astropy's full GCRS -> ITRS chain within the neglected-terms bound."""
+"""Local orbital frames, and inertial -> Earth-fixed (fmus/common/frames.c) against ERFA
+(precession, GMST) and astropy's full GCRS -> ITRS chain within the neglected-terms bound."""
 import math
 import warnings
 
 import numpy as np
 import pytest
 
-from fmus.common import frames, orbit, timescales as ts
+from test_common_support import C
+
+frames = orbit = ts = C
 
 erfa = pytest.importorskip("erfa")
 from astropy.utils import iers  # noqa: E402

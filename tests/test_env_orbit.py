@@ -1,12 +1,13 @@
-"""Elements <-> state, two-body + J2 gravity: textbook example, round trips, singular
-geometries, and scipy DOP853 integrations (periods, energy, J2 nodal regression)."""
+"""Elements <-> state, two-body + J2 gravity and its RK4 step (fmus/common/orbit.c): textbook
+example, round trips, singular geometries, and scipy DOP853 integrations (periods, energy, J2
+nodal regression, the RK4 step's order)."""
 import math
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fmus.common import orbit
+from test_common_support import C as orbit
 
 DEG = math.pi / 180.0
 SEED000 = dict(a=7153.14e3, e=0.0594, i=71.0 * DEG)            # Goliat
@@ -148,3 +149,21 @@ def test_period_and_rate_formulas():
     # sun-synchronous check: 98.0 deg at 700 km regresses ~ +0.9856 deg/day
     rate = orbit.raan_rate_j2(orbit.R_EARTH + 700e3, 0.0, 98.19 * DEG)
     assert rate * 86400 / DEG == pytest.approx(0.9856, abs=0.01)
+
+
+def test_rk4_step_is_fourth_order_against_dop853():
+    """orbit_rk4_step (the plant's environment grid, the onboard propagator) over one Goliat
+    orbit with J2: against DOP853 (rtol 1e-12) the position error at 10 s steps is metres at
+    most and falls by 2^4 when the step is halved."""
+    el = SEED000
+    r0, v0 = orbit.elements_to_rv(el["a"], el["e"], el["i"], 0.3, 0.4, 0.0)
+    t_end = 6000.0
+    ref = solve_ivp(_rhs(True), (0.0, t_end), [*r0, *v0], method="DOP853", rtol=1e-12, atol=1e-6).y[:3, -1]
+    err = {}
+    for dt in (20.0, 10.0):
+        r, v = r0, v0
+        for _ in range(int(t_end / dt)):
+            r, v = orbit.rk4_step(r, v, dt, True)
+        err[dt] = np.linalg.norm(np.array(r) - ref)
+    assert err[10.0] < 1.0
+    assert 13 < err[20.0] / err[10.0] < 19

@@ -1,11 +1,14 @@
-"""Conical Earth shadow: limits, penumbra against a direct numerical integration over the solar
-disc (exact spherical geometry), and eclipse fractions of circular orbits against closed forms."""
+"""Conical Earth shadow (fmus/common/shadow.c): limits, penumbra against a direct numerical
+integration over the solar disc (exact spherical geometry), and eclipse fractions of circular
+orbits against closed forms."""
 import math
 
 import numpy as np
 import pytest
 
-from fmus.common import orbit, shadow, sun
+from test_common_support import C
+
+orbit = shadow = sun = C
 
 R_E, AU = orbit.R_EARTH, sun.AU
 SUN_X = (AU, 0.0, 0.0)                     # sun along +x
@@ -105,7 +108,7 @@ def test_eclipse_repeat_period_with_j2_matches_seed_001():
     advances faster than the two-body mean motion and the node regresses by 6.5 deg/day, so the
     anti-sun geometry comes round ~14 s sooner."""
     from scipy.integrate import solve_ivp
-    from fmus.common import timescales as ts
+    ts = C
 
     jd0 = ts.jd_from_iso("2026-03-20T00:00:00Z")
     r, v = orbit.elements_to_rv(A_630, 0.0, 25.0 * math.pi / 180.0, 3.0, 0.0, 0.0)

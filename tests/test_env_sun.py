@@ -1,11 +1,14 @@
-"""Analytic sun ephemeris against astropy get_sun (ERFA epv00 + aberration, GCRS)."""
+"""Analytic sun ephemeris (fmus/common/sun.c) against astropy get_sun (ERFA epv00 + aberration,
+GCRS)."""
 import math
 import warnings
 
 import numpy as np
 import pytest
 
-from fmus.common import sun, timescales as ts
+from test_common_support import C
+
+sun = ts = C
 
 pytest.importorskip("astropy")
 from astropy.utils import iers  # noqa: E402
@@ -43,6 +46,6 @@ def test_precession_to_j2000_is_needed():
     would catch a missing or wrong-sign precession."""
     iso = "2026-06-21T12:00:00"
     ref = _astropy_sun(iso)
-    mod = np.array(sun._sun_mod(ts.jd_from_iso(iso + "Z")))
+    mod = np.array(sun.sun_position_mod(ts.jd_from_iso(iso + "Z")))
     err_deg = math.degrees(math.acos(min(1.0, mod @ ref / np.linalg.norm(mod) / np.linalg.norm(ref))))
     assert 0.3 < err_deg < 0.45

@@ -1,11 +1,12 @@
-"""Julian date, decimal year and GMST against astropy/ERFA and textbook examples."""
+"""Julian date, decimal year and GMST (fmus/common/timescales.c) against astropy/ERFA and textbook
+examples."""
 import math
 import warnings
 
 import numpy as np
 import pytest
 
-from fmus.common import timescales as ts
+from test_common_support import C as ts
 
 astropy_time = pytest.importorskip("astropy.time")
 from astropy.utils import iers  # noqa: E402
@@ -52,9 +53,16 @@ def test_bad_epochs_raise_value_error(bad):
         ts.jd_from_iso(bad)
 
 
-def test_non_string_epoch_raises_value_error():
-    with pytest.raises(ValueError):
-        ts.jd_from_iso(2025.0)
+@pytest.mark.parametrize("seconds", ["06", "06.5", "12.345678901234567890123", "59.99999999999999"])
+def test_seconds_read_as_a_correctly_rounded_float_around_white_space(seconds):
+    # the C reads the seconds exactly as Python's float() does (short ones as an exact quotient,
+    # long ones through strtod), whatever the C locale
+    assert ts.jd_from_iso(f" \t2025-01-01T00:00:{seconds}Z\n") == 2460676.5 + float(seconds) / 86400.0
+
+
+def test_seconds_that_round_to_60_are_rejected():
+    with pytest.raises(ValueError):       # float("59.99999999999999999") == 60.0
+        ts.jd_from_iso("2025-01-01T00:00:59.99999999999999999")
 
 
 @pytest.mark.parametrize("iso", ["2025-01-01T00:00:00Z", "2025-07-02T12:00:00Z", "2026-12-31T23:59:59Z",
