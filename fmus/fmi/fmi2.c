@@ -89,7 +89,8 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 {
     INSTANCE(c);
     (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
-    CALL("fmi2SetupExperiment(startTime = %.17g)", startTime);
+    char a[NUM_TEXT];
+    CALL("fmi2SetupExperiment(startTime = %s)", fmt_repr(a, startTime));
     return (fmi2Status)adcs_setup(in, startTime);
 }
 
@@ -229,7 +230,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 {
     INSTANCE(c);
     (void)noSetFMUStatePriorToCurrentPoint;
-    CALL("fmi2DoStep(%.17g, %.17g)", currentCommunicationPoint, communicationStepSize);
+    char a[NUM_TEXT], b[NUM_TEXT];
+    CALL("fmi2DoStep(%s, %s)", fmt_repr(a, currentCommunicationPoint), fmt_repr(b, communicationStepSize));
     return (fmi2Status)adcs_do_step(in, currentCommunicationPoint, communicationStepSize);
 }
 

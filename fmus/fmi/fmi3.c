@@ -113,7 +113,9 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 {
     INSTANCE(instance);
     (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
-    CALL("fmi3EnterInitializationMode(startTime = %.17g)", startTime);
+    char a[NUM_TEXT];
+    CALL("fmi3EnterInitializationMode(startTime = %s)", fmt_repr(a, startTime));
+    if (in->x.phase != INSTANTIATED) return (fmi3Status)adcs_refuse(in, "entering initialisation mode");
     int s = adcs_setup(in, startTime);
     return (fmi3Status)(s ? s : adcs_enter_init(in));
 }
@@ -422,7 +424,8 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
 {
     INSTANCE(instance);
     (void)noSetFMUStatePriorToCurrentPoint;
-    CALL("fmi3DoStep(%.17g, %.17g)", currentCommunicationPoint, communicationStepSize);
+    char a[NUM_TEXT], b[NUM_TEXT];
+    CALL("fmi3DoStep(%s, %s)", fmt_repr(a, currentCommunicationPoint), fmt_repr(b, communicationStepSize));
     int s = adcs_do_step(in, currentCommunicationPoint, communicationStepSize);
     if (eventHandlingNeeded) *eventHandlingNeeded = false;
     if (terminateSimulation) *terminateSimulation = false;
