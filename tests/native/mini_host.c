@@ -1,9 +1,13 @@
 /* A minimal FMI 2.0 co-simulation host in C, unrelated to any simulation library: it loads
- * one unzipped FMU's linux64 binary RTLD_LOCAL and drives one instance.
+ * one unzipped FMU's binary (linux64 with dlopen RTLD_LOCAL; win64 with LoadLibrary when built
+ * with mingw-w64, to run under wine) and drives one instance.
  *
  *   mini_host UNZIPDIR MODEL_ID GUID STEP NSTEPS [TOKEN...]
  *     r:VR=X  i:VR=N  b:VR=0|1  s:VR=TEXT   set in initialization mode
  *     R:VR    I:VR    B:VR                  print after initialization and every step
+ *     u:r:VR  u:i:VR  u:b:VR                an input set before every doStep from stdin: line k,
+ *                                           for the step from k STEP, holds one number per u:
+ *                                           token, in their order
  *
  * Output lines: "LOG status category message" (newlines as \n), "STATUS call code" for any
  * call not returning fmi2OK, "OUT t v..." (%.17g), "TIME instantiate seconds",
@@ -11,7 +15,6 @@
  * host itself is misused: an FMU failing is reported, not a host failure.
  */
 #define _GNU_SOURCE
-#include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,6 +22,33 @@
 #include <time.h>
 
 #include "fmi2Functions.h"
+
+#ifdef _WIN32
+#include <windows.h>
+#define PLATFORM "win64"
+#define EXT ".dll"
+static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
+static void *symbol(void *lib, const char *name) { return (void *)GetProcAddress((HMODULE)lib, name); }
+static const char *library_error(void) { return "LoadLibrary failed"; }
+#else
+#include <dlfcn.h>
+#define PLATFORM "linux64"
+#define EXT ".so"
+static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *symbol(void *lib, const char *name) { return dlsym(lib, name); }
+static const char *library_error(void) { return dlerror(); }
+#endif
+
+#ifdef _WIN32
+static double now(void) { return 1e-3 * (double)GetTickCount64(); }
+#else
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+#endif
 
 static const char *STATUS[] = {"OK", "Warning", "Discard", "Error", "Fatal", "Pending"};
 
@@ -40,7 +70,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
 
 static void *load(void *lib, const char *name)
 {
-    void *f = dlsym(lib, name);
+    void *f = symbol(lib, name);
     if (!f) {
         fprintf(stderr, "mini_host: %s missing\n", name);
         exit(2);
@@ -65,11 +95,11 @@ int main(int argc, char **argv)
     double h = atof(argv[4]);
     int nsteps = atoi(argv[5]);
     char path[4096], resources[4200];
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id);
+    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" EXT, dir, id);
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    void *lib = open_library(path);
     if (!lib) {
-        fprintf(stderr, "mini_host: %s\n", dlerror());
+        fprintf(stderr, "mini_host: %s: %s\n", path, library_error());
         return 2;
     }
     LOAD(Instantiate); LOAD(FreeInstance); LOAD(SetupExperiment); LOAD(EnterInitializationMode);
@@ -78,24 +108,26 @@ int main(int argc, char **argv)
     LOAD(SetReal); LOAD(SetInteger); LOAD(SetBoolean); LOAD(SetString);
 
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    struct timespec t0, t1;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
+    double t0 = now();
     fmi2Component c = Instantiate("instance", fmi2CoSimulation, guid, resources, &cb, fmi2False, fmi2True);
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    printf("TIME instantiate %.6f\n", (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec));
+    printf("TIME instantiate %.6f\n", now() - t0);
     if (!c) {
         puts("INSTANTIATE_NULL");
         puts("DONE");
-        dlclose(lib);
         return 0;
     }
     int ok = check("fmi2SetupExperiment", SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0)) &&
              check("fmi2EnterInitializationMode", EnterInitializationMode(c));
-    char kinds[argc];
-    fmi2ValueReference outs[argc];
-    int nout = 0;
+    char kinds[argc], in_kinds[argc];
+    fmi2ValueReference outs[argc], ins[argc];
+    int nout = 0, nin = 0;
     for (int k = 6; ok && k < argc; ++k) {
         char kind = argv[k][0];
+        if (kind == 'u') {
+            in_kinds[nin] = argv[k][2];
+            ins[nin++] = (fmi2ValueReference)strtoul(argv[k] + 4, NULL, 10);
+            continue;
+        }
         fmi2ValueReference vr = (fmi2ValueReference)strtoul(argv[k] + 2, NULL, 10);
         const char *value = strchr(argv[k], '=');
         value = value ? value + 1 : "";
@@ -117,7 +149,21 @@ int main(int argc, char **argv)
     }
     ok = ok && check("fmi2ExitInitializationMode", ExitInitializationMode(c));
     for (int step = 0; ok && step <= nsteps; ++step) {
-        if (step > 0) ok = check("fmi2DoStep", DoStep(c, (step - 1) * h, h, fmi2True));
+        for (int j = 0; ok && step > 0 && j < nin; ++j) {   /* line step - 1: the inputs of that doStep */
+            double x;
+            if (scanf("%lf", &x) != 1) {
+                fprintf(stderr, "mini_host: stdin ended before step %d\n", step);
+                return 2;
+            }
+            if (in_kinds[j] == 'r') {
+                ok = check("fmi2SetReal", SetReal(c, &ins[j], 1, &x));
+            } else {
+                fmi2Integer n = (fmi2Integer)x;
+                ok = check(in_kinds[j] == 'i' ? "fmi2SetInteger" : "fmi2SetBoolean",
+                           (in_kinds[j] == 'i' ? SetInteger : SetBoolean)(c, &ins[j], 1, &n));
+            }
+        }
+        if (step > 0) ok = ok && check("fmi2DoStep", DoStep(c, (step - 1) * h, h, fmi2True));
         if (!ok) break;
         printf("OUT %.17g", step * h);
         for (int j = 0; ok && j < nout; ++j) {
