@@ -1,4 +1,4 @@
-"""Coarse sun sensors of the Sensors FMU, noise off: cosine law, faces turned away, umbra,
+"""Coarse sun sensors of the Sensors core, noise off: cosine law, faces turned away, umbra,
 illumination fraction, field-of-view cut-off, tilted normals (seed 001 eq. 21)."""
 from __future__ import annotations
 
@@ -7,19 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from test_sensors_support import SensorsFmu
+from test_sensors_support import SensorsCore
 
 FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
 
 
 def currents(sun, illumination=1.0, **params) -> np.ndarray:
-    fmu = SensorsFmu({"css_noise": 0.0, **params},
-                     inputs={"sun_B": tuple(sun), "illumination": illumination})
-    try:
-        fmu.step(0.1)
-        return np.array(fmu.read("css_I")["css_I"])
-    finally:
-        fmu.close()
+    s = SensorsCore({"css_noise": 0.0, **params}, inputs={"sun_B": tuple(sun), "illumination": illumination})
+    s.step(0.1)
+    return np.array(s.read("css_I")["css_I"])
 
 
 def direction(az_deg, el_deg):
@@ -47,13 +43,10 @@ def test_scales_with_illumination_and_zero_in_umbra(a):
 
 def test_umbra_reads_zero_with_noise_on():
     """The noise is multiplicative: no current without light, whatever tau."""
-    fmu = SensorsFmu({"css_noise": 0.5}, inputs={"sun_B": tuple(direction(10, 10)), "illumination": 0.0})
-    try:
-        for _ in range(50):
-            fmu.step(0.1)
-            assert fmu.read("css_I")["css_I"] == [0.0] * 6
-    finally:
-        fmu.close()
+    s = SensorsCore({"css_noise": 0.5}, inputs={"sun_B": tuple(direction(10, 10)), "illumination": 0.0})
+    for _ in range(50):
+        s.step(0.1)
+        assert s.read("css_I")["css_I"] == [0.0] * 6
 
 
 @pytest.mark.parametrize("fov", [30.0, 60.0, 85.0])

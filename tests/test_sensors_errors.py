@@ -1,4 +1,4 @@
-"""Deterministic sensor errors of the Sensors FMU, noise off: scale factor and misalignment
+"""Deterministic sensor errors of the Sensors core, noise off: scale factor and misalignment
 (against scipy's rotation), range saturation, quantisation, magnetorquer coupling."""
 from __future__ import annotations
 
@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from test_sensors_support import SensorsFmu
+from test_sensors_support import SensorsCore
 
 QUIET = {"gyro_noise_deg_h": 0.0, "gyro_bias_deg_h": (0.0,) * 3, "mag_noise_nT": 0.0,
          "mag_bias_nT": (0.0,) * 3, "tach_noise": 0.0}
 
 
 def measure(params: dict, inputs: dict, *outs) -> dict:
-    with SensorsFmu({**QUIET, **params}, inputs=inputs) as fmu:
-        fmu.step(0.1)
-        return {k: np.array(v) for k, v in fmu.read(*outs).items()}
+    s = SensorsCore({**QUIET, **params}, inputs=inputs)
+    s.step(0.1)
+    return {k: np.array(v) for k, v in s.read(*outs).items()}
 
 
 def sensor_matrix(scale, rotvec):

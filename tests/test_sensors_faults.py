@@ -1,4 +1,4 @@
-"""Fault injection of the Sensors FMU: each `*_fault` code on each sensor, against a
+"""Fault injection of the Sensors core: each `*_fault` code on each sensor, against a
 nominal twin with the same seed (same noise rows), before, during and after the fault.
 Codes: 1 stuck at the last value, 2 zero output, 3 bias jump (+ *_fault_bias), 4 noise
 increase (sigma x *_fault_noise_factor)."""
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from test_sensors_support import DEG_H, SensorsFmu
+from test_sensors_support import DEG_H, SensorsCore
 
 PARAMS = {"seed": 17, "st_on": True, "gnss_period": 0.1, "st_period": 0.1,
           "gyro_fault_bias": (0.01, -0.02, 0.03), "mag_fault_bias": (5e-6, -1e-6, 2e-6)}
@@ -33,19 +33,15 @@ def truth(j: int) -> dict:
 def twin_run(sensor: str, code: int):
     """Rows of (truth, nominal outputs, faulted outputs) for 30 samples of 0.1 s."""
     rows = []
-    nom, bad = SensorsFmu(PARAMS, inputs=truth(0)), SensorsFmu(PARAMS, inputs=truth(0))
-    try:
-        for j in range(30):
-            u = truth(j)
-            for fmu in (nom, bad):
-                fmu.put(**u)
-            bad.put(**{f"{sensor}_fault": code if ON <= j < OFF else 0})
-            nom.step(0.1)
-            bad.step(0.1)
-            rows.append((u, nom.read(*ALL_OUTS), bad.read(*ALL_OUTS)))
-    finally:
-        nom.close()
-        bad.close()
+    nom, bad = SensorsCore(PARAMS, inputs=truth(0)), SensorsCore(PARAMS, inputs=truth(0))
+    for j in range(30):
+        u = truth(j)
+        for s in (nom, bad):
+            s.put(**u)
+        bad.put(**{f"{sensor}_fault": code if ON <= j < OFF else 0})
+        nom.step(0.1)
+        bad.step(0.1)
+        rows.append((u, nom.read(*ALL_OUTS), bad.read(*ALL_OUTS)))
     return rows
 
 
@@ -135,12 +131,12 @@ def test_noise_increase_multiplies_the_noise(sensor):
 
 
 def test_gnss_outage_clears_valid_and_holds_the_last_fix():
-    with SensorsFmu(PARAMS, inputs=truth(0)) as fmu:
-        rows = []
-        for j in range(30):
-            fmu.put(**truth(j), gnss_outage=ON <= j < OFF)
-            fmu.step(0.1)
-            rows.append(fmu.read("gnss_r_I", "gnss_v_I", "gnss_valid"))
+    s = SensorsCore(PARAMS, inputs=truth(0))
+    rows = []
+    for j in range(30):
+        s.put(**truth(j), gnss_outage=ON <= j < OFF)
+        s.step(0.1)
+        rows.append(s.read("gnss_r_I", "gnss_v_I", "gnss_valid"))
     assert [r["gnss_valid"] for r in rows] == [j < ON or j >= OFF for j in range(30)]
     for r in rows[ON:OFF]:
         assert r["gnss_r_I"] == rows[ON - 1]["gnss_r_I"] and r["gnss_v_I"] == rows[ON - 1]["gnss_v_I"]
@@ -148,7 +144,19 @@ def test_gnss_outage_clears_valid_and_holds_the_last_fix():
 
 
 def test_star_tracker_off_gives_identity_and_invalid():
-    with SensorsFmu({"seed": 1}, inputs=truth(3)) as fmu:
-        for _ in range(5):
-            fmu.step(0.1)
-            assert fmu.read("st_q_BI", "st_valid") == {"st_q_BI": [0.0, 0.0, 0.0, 1.0], "st_valid": False}
+    s = SensorsCore({"seed": 1}, inputs=truth(3))
+    for _ in range(5):
+        s.step(0.1)
+        assert s.read("st_q_BI", "st_valid") == {"st_q_BI": [0.0, 0.0, 0.0, 1.0], "st_valid": False}
+
+
+@pytest.mark.parametrize("code", [1, 2])
+def test_stuck_or_zero_at_initialisation_leaves_the_outputs_before_any_sample(code):
+    """Sample 0 at initialisation obeys the fault codes too: stuck keeps, zero writes, the
+    outputs before any sample (zeros; the identity quaternion)."""
+    codes = {f"{s}_fault": code for s in SENSOR_OUT}
+    s = SensorsCore(PARAMS, inputs={**truth(0), **codes})
+    out = s.read(*ALL_OUTS)
+    for o in ALL_OUTS[:-2]:
+        assert out[o] == ([0.0, 0.0, 0.0, 1.0] if o == "st_q_BI" else [0.0] * len(out[o])), o
+    assert out["gnss_valid"] and out["st_valid"]

@@ -1,14 +1,15 @@
-"""Noise statistics of every sensor of the Sensors FMU, driven alone through fmpy.
+"""Noise statistics of every sensor of the Sensors core: each error's mean and standard
+deviation against its declared bias and sigma, the gyro's angle and rate random walks.
 
-Over N >= 10^4 samples the sample mean of each error lies within mean +- 2.576 sigma/sqrt(N)
-of the configured bias and the sample standard deviation within the 99 % chi-square
-interval sigma sqrt(chi2_{0.005, 0.995}(N - 1) / (N - 1)). The seed is fixed, so the test is
-deterministic; a wrong bias, sigma, unit conversion or correlation between samples fails it.
-
-Each of the 66 checks has a 1 % false-alarm rate, so a given seed leaves one or two out with
-a probability of about one half: seeds 1, 2 and 2026 do (one or two checks each, never far
-out), seed 3 leaves none. Over 60 seeds the gyro/magnetometer checks fell out 0.8 % (mean)
-and 1.1 % (std) of the time, i.e. the bounds are calibrated and seed 3 hides no bias.
+Over N >= 10^4 samples (2 x 10^4 for the nominal run) the sample mean of each error must lie
+within mean +- z sigma / sqrt(N) of the configured bias and the sample standard deviation
+within the chi-square interval sigma sqrt(chi2_{a/2, 1 - a/2}(N - 1) / (N - 1)), both at the
+false-alarm rate a = ALPHA / CHECKS per check (z the two-sided normal quantile at a): with
+ALPHA = 1 % and CHECKS = 65 checks in this file (Bonferroni), a correct model fails this file
+by chance with probability <= 1 %, whatever the seed. At N = 2 x 10^4 that is a mean bound of
+0.027 sigma and a standard-deviation bound of about +-1.9 %: a wrong bias, sigma, unit
+conversion, fault-free noise scaling or correlation between samples (which widens the spread
+of the mean) fails it. The seed is fixed, so the test is deterministic.
 """
 from __future__ import annotations
 
@@ -17,23 +18,26 @@ import math
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-from scipy.stats import chi2
+from scipy.stats import chi2, norm
 
-from test_sensors_support import ARCSEC, DEG_H, SensorsFmu
+from test_sensors_support import ARCSEC, DEG_H, SensorsCore
 
 N = 10_000
-Z99 = 2.576
+ALPHA, CHECKS = 0.01, 65
+A = ALPHA / CHECKS                 # false-alarm rate of one check
+Z = float(norm.isf(A / 2.0))       # 3.78
 PERIODS = {f"{s}_period": 0.1 for s in ("gyro", "mag", "css", "gnss", "tach", "st")}
 BIAS_G = (50.0 * DEG_H,) * 3
 BIAS_M = (400e-9, -300e-9, 200e-9)
 
 
 def check(err, mean: float, sigma: float):
+    """Two checks: the sample mean, the sample standard deviation."""
     err = np.asarray(err, dtype=float)
     n = err.size
     m, s = err.mean(), err.std(ddof=1)
-    half = Z99 * sigma / math.sqrt(n)
-    lo, hi = sigma * np.sqrt(chi2.ppf([0.005, 0.995], n - 1) / (n - 1))
+    half = Z * sigma / math.sqrt(n)
+    lo, hi = sigma * np.sqrt(chi2.ppf([A / 2.0, 1.0 - A / 2.0], n - 1) / (n - 1))
     assert n >= N
     assert abs(m - mean) <= half, f"mean {m!r} outside {mean!r} +- {half!r}"
     assert lo <= s <= hi, f"std {s!r} outside [{lo!r}, {hi!r}] (sigma {sigma!r})"
@@ -63,20 +67,17 @@ OUTS = ("gyro_w_B", "mag_B_B", "css_I", "gnss_r_I", "gnss_v_I", "tach_w_wheel", 
 
 def run(params: dict, n: int):
     """Truth and measurement arrays of n samples (one 0.1 s step each)."""
-    fmu = SensorsFmu({**PERIODS, "st_on": True, **params}, inputs=truth(0))
+    s = SensorsCore({**PERIODS, "st_on": True, **params}, inputs=truth(0))
     tru = {k: [] for k in truth(0)}
     meas = {k: [] for k in OUTS}
-    try:
-        for j in range(n):
-            u = truth(j)
-            fmu.put(**u)
-            fmu.step(0.1)
-            for k, v in u.items():
-                tru[k].append(v)
-            for k, v in fmu.read(*OUTS).items():
-                meas[k].append(v)
-    finally:
-        fmu.close()
+    for j in range(n):
+        u = truth(j)
+        s.put(**u)
+        s.step(0.1)
+        for k, v in u.items():
+            tru[k].append(v)
+        for k, v in s.read(*OUTS).items():
+            meas[k].append(v)
     return ({k: np.array(v) for k, v in tru.items()}, {k: np.array(v) for k, v in meas.items()})
 
 
@@ -157,7 +158,10 @@ def test_sun_vector_accuracy_of_the_chosen_tau_sigma(nominal):
 
 
 def test_gyro_angle_and_rate_random_walk():
-    """ARW N: white noise N/sqrt(T) per sample; RRW K: bias increments K sqrt(T) per sample."""
+    """ARW N: white noise N/sqrt(T) per sample. RRW K: the bias is a random walk, b_k - b_0 a
+    sum of k independent increments of sigma K sqrt(T): the increments' mean and spread, and
+    their lag-1 correlation (N(0, 1/N) for independent increments; white noise of the same
+    spread, differenced, would give -1/2) within Z / sqrt(N), one check per axis."""
     arw, rrw, T = 3e-4, 2e-6, 0.1
     tru, meas = run({"seed": 7, "gyro_noise_deg_h": 0.0, "gyro_arw": arw}, N)
     e = meas["gyro_w_B"] - tru["w_BI_B"]
@@ -165,6 +169,8 @@ def test_gyro_angle_and_rate_random_walk():
         check(e[:, axis], BIAS_G[axis], arw / math.sqrt(T))
     tru, meas = run({"seed": 7, "gyro_noise_deg_h": 0.0, "gyro_rrw": rrw}, N + 1)
     e = meas["gyro_w_B"] - tru["w_BI_B"]
-    assert np.array_equal(e[0], np.array(BIAS_G)) or np.allclose(e[0], BIAS_G, rtol=0, atol=1e-17)
+    assert np.allclose(e[0], BIAS_G, rtol=0, atol=1e-17)  # b_0: the walk starts at the bias
     for axis in range(3):
-        check(np.diff(e[:, axis]), 0.0, rrw * math.sqrt(T))
+        d = np.diff(e[:, axis])
+        check(d, 0.0, rrw * math.sqrt(T))
+        assert abs(np.corrcoef(d[:-1], d[1:])[0, 1]) <= Z / math.sqrt(d.size - 1)

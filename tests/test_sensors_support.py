@@ -1,75 +1,54 @@
-"""Helpers for the Sensors FMU tests (no tests here): vector-valued parameters and inputs,
-and one FMI call per type for reading or writing many scalars."""
+"""Helpers for the Sensors tests (no tests here): the model's C core (fmus.core.Core) with its
+own clock, vector-valued parameters and inputs, and reads as lists."""
 from __future__ import annotations
 
 import math
 
-from fmpy.fmi1 import FMICallException
-
-from fmu_harness import FmuRunner, flat
+from fmus.core import Core, CoreError
 
 ARCSEC = math.pi / 180.0 / 3600.0
 DEG_H = math.pi / 180.0 / 3600.0
+OUTS = ("gyro_w_B", "mag_B_B", "css_I", "gnss_r_I", "gnss_v_I", "gnss_valid", "tach_w_wheel",
+        "st_q_BI", "st_valid")
 
 
+class SensorsCore:
+    """One instance of the Sensors core, initialised at t0 with the parameters and inputs
+    (base names, vectors as tuples; FMI scalar names such as gyro_scale_factor[2] too)."""
 
-class SensorsFmu(FmuRunner):
-    """The Sensors FMU with vector-valued params/inputs and batched get/set."""
-
-    def __init__(self, params: dict | None = None, inputs: dict | None = None, **kw):
-        super().__init__("Sensors", flat(params or {}), inputs=flat(inputs or {}), **kw)
-        self._plans: dict = {}
-
-    def _scalars(self, base: str) -> list:
-        if base in self.vars:
-            return [self.vars[base]]
-        names = sorted((n for n in self.vars if n.startswith(base + "[")),
-                       key=lambda n: [int(i) for i in n[len(base) + 1:-1].split(",")])
-        if not names:
-            raise KeyError(base)
-        return [self.vars[n] for n in names]
+    def __init__(self, params: dict | None = None, inputs: dict | None = None, t0: float = 0.0,
+                 name: str = "sensors"):
+        self.core = Core.load("Sensors", name=name)
+        self.core.initialize(t0, {**(params or {}), **(inputs or {})})
+        self.time = t0
 
     def put(self, **inputs):
-        by_type: dict = {}
-        for base, value in inputs.items():
-            vs = self._scalars(base)
-            xs = list(value) if isinstance(value, (tuple, list)) else [value]
-            for v, x in zip(vs, xs, strict=True):
-                by_type.setdefault(v.type, ([], []))
-                by_type[v.type][0].append(v.valueReference)
-                by_type[v.type][1].append(x)
-        for typ, (vrs, xs) in by_type.items():
-            if typ == "Real":
-                self.slave.setReal(vrs, [float(x) for x in xs])
-            elif typ == "Integer":
-                self.slave.setInteger(vrs, [int(x) for x in xs])
-            else:
-                self.slave.setBoolean(vrs, [bool(x) for x in xs])
+        self.core.set(inputs)
 
-    def read(self, *bases) -> dict:
-        """{base: value or list of values} for each base name, one FMI call per type."""
-        key = bases
-        if key not in self._plans:
-            plan = []
-            for base in bases:
-                vs = self._scalars(base)
-                plan.append((base, vs[0].type, [v.valueReference for v in vs], base in self.vars))
-            self._plans[key] = plan
+    def set(self, values: dict):
+        self.core.set(values)
+
+    def step(self, h: float):
+        self.core.step(self.time, h)
+        self.time += h
+
+    def read(self, *names) -> dict:
+        """{name: value, or a list for a vector}."""
         out = {}
-        for base, typ, vrs, scalar in self._plans[key]:
-            get = self.slave.getReal if typ == "Real" else (
-                self.slave.getBoolean if typ == "Boolean" else self.slave.getInteger)
-            vals = get(vrs)
-            out[base] = vals[0] if scalar else list(vals)
+        for n in names:
+            v = self.core.get(n)
+            out[n] = list(v) if isinstance(v, tuple) else v
         return out
 
+    @property
+    def messages(self) -> list[str]:
+        return [m for _, _, m in self.core.messages]
 
-def init_failure(params: dict | None = None, inputs: dict | None = None):
-    """Instantiate with bad values: (the FMICallException, the FMU's log messages)."""
-    fmu = SensorsFmu.__new__(SensorsFmu)
+
+def init_failure(params: dict | None = None, inputs: dict | None = None) -> CoreError:
+    """Initialise with bad values: the CoreError (its message is the logged error)."""
     try:
-        fmu.__init__(params, inputs)
-    except FMICallException as err:
-        return err, fmu.messages
-    fmu.close()
+        SensorsCore(params, inputs)
+    except CoreError as err:
+        return err
     raise AssertionError(f"initialisation accepted {params} {inputs}")
