@@ -1,5 +1,6 @@
-"""Regression guard: the Sensors FMU reproduces its checked-in reference result
-(fmus/sensors/reference/) bit for bit (zero tolerance: the FMU is deterministic)."""
+"""Regression guard: the Sensors core reproduces its checked-in reference result
+(fmus/sensors/reference/) bit for bit (zero tolerance: the core is deterministic), and the
+README's variable table is the interface table's."""
 from __future__ import annotations
 
 from fmus.sensors.reference import make_reference as ref
@@ -24,3 +25,9 @@ def test_reference_shows_the_scripted_events():
     assert all(at[round(45.1 + 0.1 * k, 1)][g] == at[45.0][g] for k in range(50)) and at[50.1][g] != at[45.0][g]
     assert all(at[41.0][col[f"css_I[{k}]"]] == 0.0 for k in range(1, 7))
     assert at[52.0][col["mag_B_B[3]"]] - 1.5e-5 > 4e-6  # + mag_fault_bias (5 uT) on axis 3
+
+
+def test_readme_variable_table_is_current():
+    from fmus.sensors.reference import variable_table
+    text = variable_table.README.read_text()
+    assert variable_table.render(text) == text, "run fmus/sensors/reference/variable_table.py"

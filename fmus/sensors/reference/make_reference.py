@@ -1,21 +1,20 @@
-"""The Sensors FMU's reference result: `python -m fmus.sensors.reference.make_reference`
-writes sensors_reference.csv and sensors_reference.png beside this file.
+"""The Sensors model's reference result: `python -m fmus.sensors.reference.make_reference`
+writes sensors_reference.csv and sensors_reference.png beside this file, from the model's C
+core (fmus.core.Core, the binary every FMU flavour runs).
 
 60 s at a 0.1 s communication step, star tracker on, seed 1, prescribed truth: a slow
 tumble, the field and sun turning in body axes, an eclipse entry (illumination ramp from
 1 to 0 between 30 and 40 s), a GNSS outage (20-25 s), a stuck gyro (45-50 s) and a
-magnetometer bias jump (50-55 s). The FMU is deterministic, so tests/test_sensors_reference.py
+magnetometer bias jump (50-55 s). The core is deterministic, so tests/test_sensors_reference.py
 reruns this and demands bit-identical values.
 """
 from __future__ import annotations
 
 import csv
 import math
-import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[2]
 CSV = HERE / "sensors_reference.csv"
 PNG = HERE / "sensors_reference.png"
 H, N = 0.1, 600
@@ -42,23 +41,18 @@ def truth(t: float) -> dict:
 
 def simulate() -> tuple[list[str], list[list[float]]]:
     """Header and rows (time at the end of each step, then every output scalar)."""
-    sys.path.insert(0, str(ROOT / "tests"))
-    from test_sensors_support import SensorsFmu
+    from fmus.core import Core
 
+    core = Core.load("Sensors")
+    core.initialize(0.0, {**PARAMS, **truth(0.0)})
+    itf = core.interface
+    names = [n for o in OUTS for n in itf.by_name[o].scalar_names()]
     rows = []
-    with SensorsFmu(PARAMS, inputs=truth(0.0)) as fmu:
-        header = ["time"] + [n for o in OUTS for n in (
-            [o] if o in fmu.vars else [v.name for v in fmu._scalars(o)])]
-        for j in range(N):
-            fmu.put(**truth(j * H))
-            fmu.step(H)
-            vals = fmu.read(*OUTS)
-            row = [round((j + 1) * H, 10)]
-            for o in OUTS:
-                v = vals[o]
-                row += [float(x) for x in v] if isinstance(v, list) else [float(v)]
-            rows.append(row)
-    return header, rows
+    for j in range(N):
+        core.set(truth(j * H))
+        core.step(j * H, H)
+        rows.append([round((j + 1) * H, 10)] + [float(core.get_scalar(n)) for n in names])
+    return ["time"] + names, rows
 
 
 def write_csv(header, rows, path=CSV):
