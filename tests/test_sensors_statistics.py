@@ -5,7 +5,7 @@ Over N >= 10^4 samples (2 x 10^4 for the nominal run) the sample mean of each er
 within mean +- z sigma / sqrt(N) of the configured bias and the sample standard deviation
 within the chi-square interval sigma sqrt(chi2_{a/2, 1 - a/2}(N - 1) / (N - 1)), both at the
 false-alarm rate a = ALPHA / CHECKS per check (z the two-sided normal quantile at a): with
-ALPHA = 1 % and CHECKS = 65 checks in this file (Bonferroni), a correct model fails this file
+ALPHA = 1 % and CHECKS = 68 checks in this file (Bonferroni), a correct model fails this file
 by chance with probability <= 1 %, whatever the seed. At N = 2 x 10^4 that is a mean bound of
 0.027 sigma and a standard-deviation bound of about +-1.9 %: a wrong bias, sigma, unit
 conversion, fault-free noise scaling or correlation between samples (which widens the spread
@@ -23,9 +23,9 @@ from scipy.stats import chi2, norm
 from test_sensors_support import ARCSEC, DEG_H, SensorsCore
 
 N = 10_000
-ALPHA, CHECKS = 0.01, 65
+ALPHA, CHECKS = 0.01, 68
 A = ALPHA / CHECKS                 # false-alarm rate of one check
-Z = float(norm.isf(A / 2.0))       # 3.78
+Z = float(norm.isf(A / 2.0))       # 3.80
 PERIODS = {f"{s}_period": 0.1 for s in ("gyro", "mag", "css", "gnss", "tach", "st")}
 BIAS_G = (50.0 * DEG_H,) * 3
 BIAS_M = (400e-9, -300e-9, 200e-9)
@@ -174,3 +174,21 @@ def test_gyro_angle_and_rate_random_walk():
         d = np.diff(e[:, axis])
         check(d, 0.0, rrw * math.sqrt(T))
         assert abs(np.corrcoef(d[:-1], d[1:])[0, 1]) <= Z / math.sqrt(d.size - 1)
+
+
+def test_rate_random_walk_variance_grows_linearly():
+    """Across 100 seeds, b_k - b_0 at k = 100, 200, 400 has the variance k K^2 T of a Wiener
+    process: sum of squares / n ~ chi2(n) / n about it (mean 0 known), the interval at A / 2
+    per side for each of the 3 k (A, as above, is 1 % over this file's checks)."""
+    rrw, T, seeds, ks = 2e-6, 0.1, 100, (100, 200, 400)
+    d = np.empty((seeds, len(ks)))
+    for i in range(seeds):
+        s = SensorsCore({"seed": 1000 + i, "gyro_noise_deg_h": 0.0, "gyro_rrw": rrw, "gyro_bias_deg_h": (0.0,) * 3},
+                        inputs={"w_BI_B": (0.0, 0.0, 0.0)})
+        for j, k in enumerate(ks):
+            s.step((k - ks[j - 1]) * T if j else (k + 1) * T)   # the last sample taken is k: b_k
+            d[i, j] = s.read("gyro_w_B")["gyro_w_B"][0]
+    lo, hi = chi2.ppf([A / 6.0, 1.0 - A / 6.0], seeds) / seeds
+    for j, k in enumerate(ks):
+        ratio = np.mean(d[:, j] ** 2) / (k * rrw**2 * T)
+        assert lo <= ratio <= hi, (k, ratio, lo, hi)
