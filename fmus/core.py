@@ -67,18 +67,23 @@ _libraries: dict[str, ctypes.CDLL] = {}
 
 
 def library(path: Path) -> ctypes.CDLL:
-    """A core library, loaded once per path."""
+    """A core library, loaded once per path; OSError if it is not one (no adcs_* API)."""
     key = str(Path(path).resolve())
     if key not in _libraries:
-        _libraries[key] = _declare(ctypes.CDLL(key))
+        lib = ctypes.CDLL(key)
+        if not hasattr(lib, "adcs_do_step"):
+            raise OSError(f"{path} has no adcs_* functions: not a model core of this project")
+        _libraries[key] = _declare(lib)
     return _libraries[key]
 
 
 class Core:
     """One instance of a model's C core."""
 
-    def __init__(self, lib_path: Path, itf: Interface, name: str = "core", logging_on: bool = False,
+    def __init__(self, lib_path: Path, itf: Interface | None, name: str = "core", logging_on: bool = False,
                  logger=None):
+        """`itf` gives the names of the variables (None: by value reference only, get_vr/set_vr);
+        `logger(status, category, text)` sees every message as it is logged."""
         self.lib = library(lib_path)
         self.interface = itf
         self.messages: list[tuple[int, str, str]] = []  # (status, category, text) of every log call
@@ -97,9 +102,7 @@ class Core:
         self.handle = self.lib.adcs_new(name.encode(), self._logger, None, int(logging_on))
         if not self.handle:
             raise MemoryError("adcs_new failed")
-        self._vr = {}
-        for n, var, k in itf.scalars:
-            self._vr[n] = (itf.vr_of[var.name].start + k, var.type)
+        self._vr = {n: (itf.vr_of[var.name].start + k, var.type) for n, var, k in itf.scalars} if itf else {}
 
     @classmethod
     def load(cls, model, **kwargs) -> "Core":

@@ -59,8 +59,7 @@ def cmd_run(args) -> int:
     t = result.summary["timing"]
     print(f"{result.scenario.name}: {result.summary['reached_time']:g} s simulated in "
           f"{t['wall_s']:.1f} s ({t['real_time_factor']:.0f}x real time; "
-          f"{t['per_step_us']:.0f} us/step" +
-          (", fused C loop)" if t["loop"] == "fused" else f", master overhead {t['master_overhead_us']:.1f} us/step)"))
+          f"{t['per_step_us']:.1f} us/step, {t['loop']} loop, master overhead {t['master_overhead_us']:.1f} us/step)")
     print(f"results: {result.out_dir}")
     if (result.out_dir / "report.html").exists():
         print(f"report: {result.out_dir / 'report.html'}")

@@ -33,12 +33,10 @@ Initialisation runs in the order plant, sensors, fsw: each FMU is initialised wi
 of those initialised before it (the plant's inputs keep their start values, zero commands).
 
 Engines: "fmi" loads each FMU's binary with fmpy; "inprocess" (orchestration.inprocess) calls
-each FMU's own Python slave directly behind the same calls, so the buses and the sweep order
-are shared and the results are bit-identical; only the FMI layer is left out. With the
-Gauss-Seidel sweep and every multiple 1, "inprocess" runs this loop in C
-(orchestration/fused.py): the same sweep over the models' compiled steps, with Python only
-where a model needs it; otherwise (jacobi, multiples, no C compiler, ADCS_KERNELS=off) this
-loop. timing()["loop"] says which ran.
+each model core's adcs_* functions in the FMU's binary directly, behind the same calls, so the
+buses and the sweep order are shared and the results are bit-identical; only fmpy and the FMI
+layer are left out. Either way the loop runs in C (orchestration/loop.py: the same calls in the
+same order) wherever a C compiler is found, and here otherwise. timing()["loop"] says which ran.
 """
 from __future__ import annotations
 
@@ -57,8 +55,8 @@ from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
 from fmpy.logging import addLoggerProxy
 
 from .errors import FmuCallError, ScenarioError
-from .fused import FusedLoop
 from .inprocess import InProcessSlave
+from .loop import CLoop
 from .scenario import SWEEP_ORDER
 
 ENGINES = ("fmi", "inprocess")
@@ -170,7 +168,7 @@ class Master:
     start_values: [(component, scalar, value)] set before initialisation (parameter set,
     overrides, initial inputs); actions: events.Action list; record: [(component, scalar)]
     outputs to record every `record_every` steps into `recorder` (a CsvRecorder or None);
-    engine: "fmi" (the FMUs through fmpy) or "inprocess" (their Python slaves called directly);
+    engine: "fmi" (the FMUs through fmpy) or "inprocess" (their model cores called directly);
     algorithm: "gauss-seidel" (the sweep) or "jacobi" (see the module docstring).
     """
 
@@ -215,7 +213,7 @@ class Master:
         self.applied: list[tuple[float, float, str]] = []   # (requested, applied time, label)
         self.wall_time = 0.0
         self.cpu_time = 0.0   # s of this process's CPU time in run(): robust on a loaded machine
-        self._fused = None    # the C loop of engine "inprocess" (a FusedLoop), False: this one
+        self._loop = None     # the C loop (a CLoop), False: the Python loop here
         self._build_buses()
 
     # ------------------------------------------------------------------ exchange plan
@@ -287,10 +285,10 @@ class Master:
     def _bind_calls(self):
         """Replace type names by each instance's low-level functions (after loading): the FMU's
         C functions themselves, with the argument types fmpy gave them (fmpy's Python wrapper
-        around every call is left out of the loop), or the in-process slave's methods of the
-        same signature. Both return the FMI status, which the loop checks (_fail)."""
+        around every call is left out of the loop), or the model core's of the same signature.
+        Both return the FMI status, which the loop checks (_fail)."""
         for inst in self.instances.values():
-            lib = inst.fmu.dll if self.engine == "fmi" else inst.fmu
+            lib = inst.fmu.dll
             get = {t: getattr(lib, f"fmi2Get{t}") for t in _TYPES}
             put = {t: getattr(lib, f"fmi2Set{t}") for t in _TYPES}
             inst.gets = [(get[t], vr, n, ptr) for t, vr, n, ptr in inst.gets]
@@ -336,12 +334,12 @@ class Master:
         n_steps = self.n_steps
         end = n_steps if steps is None else min(n_steps, self.steps_done + int(steps))
         jacobi = self.algorithm == "jacobi"
-        if self._fused is None:
-            self._fused = FusedLoop.for_master(self) or False
+        if self._loop is None:
+            self._loop = CLoop.for_master(self) or False
         wall0, cpu0 = _time.perf_counter(), _time.process_time()
         try:
-            if self._fused:
-                self._run_fused(actions, end, progress, progress_every)
+            if self._loop:
+                self._run_c(actions, end, progress, progress_every)
             else:
                 for n in range(self.steps_done, end):
                     t = t0 + n * h
@@ -373,8 +371,8 @@ class Master:
         if progress is not None:
             progress(self.time)
 
-    def _run_fused(self, actions, end, progress, progress_every):
-        """The loop of run() in C (orchestration/fused.py): stretches of steps between the
+    def _run_c(self, actions, end, progress, progress_every):
+        """The loop of run() in C (orchestration/loop.py): stretches of steps between the
         events and the progress points, each event applied before its step as in run()."""
         h, t0 = self.step, self.start_time
         n = self.steps_done
@@ -385,7 +383,7 @@ class Master:
             stop = min(end, actions[0].step if actions else end)
             if progress is not None:
                 stop = min(stop, (n // progress_every + 1) * progress_every)
-            self._fused.run(n, stop)
+            self._loop.run(n, stop)
             self.time = t0 + (stop - 1) * h    # the last step's time, as run() leaves it
             n = stop
             if progress is not None and n % progress_every == 0:
@@ -502,14 +500,13 @@ class Master:
         """Wall time per communication step: inside each FMU's doStep, in the get/set calls
         (FMI call plus the FMU's own conversion), and the master's own work (loop, numpy
         takes, events, recording, progress): master_overhead_us = the rest. `loop` says which
-        loop ran: "master" (this one), or "fused" (the C loop of engine "inprocess", whose
-        steps are not split: doStep and get/set times are 0 there, the whole in the rest)."""
+        loop ran: "c" (orchestration/loop.c) or "python" (this module's)."""
         steps = max(self.steps_done, 1)
         fmu = {n: i.step_time for n, i in self.instances.items()}
         exchange = sum(i.exchange_time for i in self.instances.values())
         return {
             "steps": self.steps_done,
-            "loop": "fused" if self._fused else "master",
+            "loop": "c" if self._loop else "python",
             "wall_s": self.wall_time,
             "cpu_s": self.cpu_time,
             "per_step_us": 1e6 * self.wall_time / steps,

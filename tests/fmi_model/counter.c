@@ -30,6 +30,7 @@ int model_step(ModelData *d, double t, double h, Report *r)
     (void)t;
     const double *u = d->v + V_u;
     if (fabs(u[0]) > 1e6) return input_error(r, d, V_u, "within +-1e6 on each axis");
+    if (d->v[V_bump] < 0.0) return input_error(r, d, V_bump, ">= 0");
     if (d->v[V_enabled] != 0.0 && d->v[V_hold] == 0.0)
         for (int i = 0; i < 3; i++) d->m.x[i] += h * d->v[V_gain] * (u[i] + d->v[V_offset + i]);
     d->m.count += 1 + (long)d->v[V_bump];
