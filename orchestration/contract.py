@@ -167,7 +167,7 @@ def _definition(unit: str, fmu_units: dict):
     bu = fmu_units.get(unit)
     if bu is not None:
         return tuple(getattr(bu, b) for b in _BASES), float(bu.factor), float(bu.offset)
-    from fmus.common.fmi import UNITS
+    from fmus.common.units import UNITS
     if unit in UNITS:
         d = UNITS[unit]
         return (tuple(d.get(b, 0) for b in _BASES), float(d.get("factor", 1.0)),

@@ -29,7 +29,7 @@ from pathlib import Path
 from lxml import etree
 
 from fmus.adcs_fsw.interface import ADCS_FSW
-from fmus.common.fmi import UNITS
+from fmus.common.units import UNITS
 from fmus.common.interface import Interface, Var
 from fmus.plant.interface import PLANT
 from fmus.sensors.interface import SENSORS

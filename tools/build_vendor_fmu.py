@@ -30,7 +30,7 @@ DEFAULT_OUT = ROOT / "build" / "fmus" / "vendor"
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from fmus.common.fmi import UNITS  # noqa: E402
+from fmus.common.units import UNITS  # noqa: E402
 from fmus.sensors.interface import SENSORS  # noqa: E402
 
 MODEL_IDENTIFIER = "IdealSensors"
