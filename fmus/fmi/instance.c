@@ -177,18 +177,20 @@ static int check_inputs(const ModelData *d, Report *r)
     return 0;
 }
 
-static int check_outputs(const ModelData *d, Report *r, const char *where)
+/* where: "at initialisation", or NULL for "after doStep at t = <t> s" (formatted only on an error) */
+static int check_outputs(const ModelData *d, Report *r, const char *where, double t)
 {
     for (int g = 0; g < N_GROUPS; g++) {
         const Group *G = &GROUPS[g];
         if (G->causality != C_OUTPUT || G->type != T_REAL) continue;
         for (int i = 0; i < G->size; i++) {
             double x = d->v[G->first + i];
-            char t[NUM_TEXT];
-            if (!isfinite(x))
-                return model_error(r, "output %s = %s is not finite %s: the model overflowed or diverged "
-                                   "(check the parameters, the inputs and the step size)",
-                                   G->name, fmt_repr(t, x), where);
+            if (isfinite(x)) continue;
+            char a[NUM_TEXT], b[NUM_TEXT], after[2 * NUM_TEXT];
+            if (!where) snprintf(after, sizeof after, "after doStep at t = %s s", fmt_repr(b, t));
+            return model_error(r, "output %s = %s is not finite %s: the model overflowed or diverged "
+                               "(check the parameters, the inputs and the step size)",
+                               G->name, fmt_repr(a, x), where ? where : after);
         }
     }
     return 0;
@@ -197,7 +199,7 @@ static int check_outputs(const ModelData *d, Report *r, const char *where)
 static int initialise(ModelData *d, double t0, Report *r)
 {
     return check_parameters(d, r) || check_inputs(d, r) || model_init(d, t0, r)
-           || check_outputs(d, r, "at initialisation");
+           || check_outputs(d, r, "at initialisation", t0);
 }
 
 int adcs_exit_init(Instance *in)
@@ -227,9 +229,8 @@ int adcs_do_step(Instance *in, double t, double h)
         model_error(&r, "doStep at t = %s s but the instance is at t = %s s", fmt_repr(a, t), fmt_repr(b, x->time));
         return fail(in, &r);
     }
-    if (check_inputs(&x->d, &r) || model_step(&x->d, t, h, &r)) return fail(in, &r);
-    snprintf(a, sizeof a, "after doStep at t = %s s", fmt_repr(b, t));
-    if (check_outputs(&x->d, &r, a)) return fail(in, &r);
+    if (check_inputs(&x->d, &r) || model_step(&x->d, t, h, &r) || check_outputs(&x->d, &r, NULL, t))
+        return fail(in, &r);
     x->time = t + h;
     return ADCS_OK;
 }
