@@ -7,6 +7,7 @@ STAMP := $(VENV)/.installed
 .PHONY: demo test validate build fmus ssp bench clean
 
 $(STAMP): pyproject.toml
+	tools/system-deps
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[dev]"
