@@ -23,7 +23,8 @@ LOG_CATEGORIES = {
     "logStatusError": "Errors: invalid parameters and inputs, refused calls (always logged)",
     "logStatusWarning": "Warnings",
     "logEvents": "Model events: mode changes and what caused them",
-    "logCalls": "Every FMI call of the life cycle and doStep, with its arguments",
+    "logCalls": "Every FMI call of the life cycle and doStep, with its arguments (off unless asked for "
+                "by fmi2SetDebugLogging: loggingOn at instantiation leaves it off)",
 }
 _TYPES3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 

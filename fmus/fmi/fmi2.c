@@ -34,7 +34,9 @@ static void host_log(void *env, int status, const char *category, const char *me
 }
 
 #define INSTANCE(c) Instance *in = (Instance *)(c); if (!in) return fmi2Error
-#define CALL(fmt, ...) adcs_log(in, ADCS_OK, LOG_CALLS, "%s: " fmt, in->name, __VA_ARGS__)
+/* the arguments are formatted only when the host asked for logCalls */
+#define CALL(fmt, ...) \
+    do { if (in->categories & LOG_CALLS) adcs_log(in, ADCS_OK, LOG_CALLS, "%s: " fmt, in->name, __VA_ARGS__); } while (0)
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 

@@ -25,7 +25,9 @@ static void host_log(void *env, int status, const char *category, const char *me
 }
 
 #define INSTANCE(i) Instance *in = (Instance *)(i); if (!in) return fmi3Error
-#define CALL(fmt, ...) adcs_log(in, ADCS_OK, LOG_CALLS, "%s: " fmt, in->name, __VA_ARGS__)
+/* the arguments are formatted only when the host asked for logCalls */
+#define CALL(fmt, ...) \
+    do { if (in->categories & LOG_CALLS) adcs_log(in, ADCS_OK, LOG_CALLS, "%s: " fmt, in->name, __VA_ARGS__); } while (0)
 
 static fmi3Status not_provided(fmi3Instance instance, const char *what)
 {

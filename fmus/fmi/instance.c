@@ -9,6 +9,9 @@
 
 #define STATE_MAGIC 0x3145544154534441ULL   /* "ADSTATE1" */
 #define ALL_CATEGORIES (LOG_ERROR | LOG_WARNING | LOG_EVENTS | LOG_CALLS)
+/* what loggingOn at instantiation turns on: a trace of every call (logCalls) slows a host's
+   logger down at every step, so it takes fmi2SetDebugLogging (all categories, or by name) */
+#define DEFAULT_CATEGORIES (LOG_ERROR | LOG_WARNING | LOG_EVENTS)
 #define TIME_TOLERANCE 1e-9                 /* relative: a doStep must start where the last ended */
 
 static const char *const PHASE[] = {"instantiated", "initialisation mode", "step mode", "terminated",
@@ -101,7 +104,7 @@ Instance *adcs_new(const char *instance_name, adcs_logger logger, void *env, int
     snprintf(in->name, sizeof in->name, "%s", instance_name ? instance_name : "");
     in->logger = logger;
     in->env = env;
-    in->categories = logging_on ? ALL_CATEGORIES : 0;
+    in->categories = logging_on ? DEFAULT_CATEGORIES : 0;
     start_values(&in->x);
     return in;
 }
