@@ -33,9 +33,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fmus.common import rotation as rot
 
 from .errors import ScenarioError
+from .kpi import quat_angle
 
 SEED_MAX = 2**31 - 1
 _DEFAULT_TARGET = {"uniform_so3": "plant.q0", "rate": "plant.w0_BI_B_rpm", "seed": "sensors.seed"}
@@ -210,7 +210,7 @@ def _draw_so3(d, rng, _):
     ov = {d.target: _floats(q)}
     if d.target == "plant.q0":
         ov["plant.att0_euler_seq"] = 0
-    return ov, {".angle_deg": math.degrees(rot.rotation_angle(tuple(q)))}
+    return ov, {".angle_deg": math.degrees(float(quat_angle(q)))}
 
 
 def _draw_rate(d, rng, _):

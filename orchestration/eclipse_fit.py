@@ -2,9 +2,9 @@
 reports them (begin near 2240, 8065 and 13890 s, about 2130 s long): `python -m
 orchestration.eclipse_fit` prints the fit and the eclipse times it gives.
 
-Eclipse times come from the project's own environment models (fmus/common: orbit.py
-two-body + J2 gravity, sun.py, shadow.py conical shadow), with the orbit integrated by RK4 at
-`dt` and the illumination crossing 0.5 (mid-penumbra) located by linear interpolation.
+Eclipse times come from the plant's own model (its C core alone, fmus/core.py: the two-body +
+J2 orbit, the sun and the conical shadow of fmus/common), its illumination output sampled every
+`dt` and the crossing of 0.5 (mid-penumbra) located by linear interpolation.
 
 Geometry of the start guess: 2130 s is the longest eclipse of a 630 km circular orbit, so the
 sun lies in the orbit plane (beta = 0); a first entry at 2240 s then puts the sun at argument of
@@ -14,40 +14,30 @@ RAAN on the eclipse starts and durations.
 """
 from __future__ import annotations
 
-import math
 from datetime import datetime, timedelta, timezone
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from fmus.common import orbit, shadow, sun, timescales
+from fmus.core import Core
 
 TARGET_STARTS = (2240.0, 8065.0, 13890.0)
 TARGET_DURATION = 2130.0
-_DEG = math.pi / 180.0
 
 
 def illumination_history(epoch_utc: str, a: float, e: float, i_deg: float, raan_deg: float,
                          argp_deg: float, nu_deg: float, stop: float = 18000.0, dt: float = 2.0):
     """(t, illumination) sampled every dt from 0 to stop."""
-    r, v = orbit.elements_to_rv(a, e, i_deg * _DEG, raan_deg * _DEG, argp_deg * _DEG, nu_deg * _DEG)
-    jd0 = timescales.jd_from_iso(epoch_utc)
+    plant = Core.load("Plant")
+    plant.initialize(values={"epoch_utc": epoch_utc, "orbit_a": a, "orbit_e": e, "orbit_i_deg": i_deg,
+                             "orbit_raan_deg": raan_deg, "orbit_argp_deg": argp_deg, "orbit_nu_deg": nu_deg})
     n = int(round(stop / dt))
     t = np.arange(n + 1) * dt
     illum = np.empty(n + 1)
-    y = np.array([*r, *v], float)
-
-    def f(y):
-        acc = orbit.gravity_accel(tuple(y[:3]), True)
-        return np.array([y[3], y[4], y[5], *acc])
-
     for k in range(n + 1):
-        illum[k] = shadow.illumination(tuple(y[:3]), sun.sun_position_I(jd0 + t[k] / 86400.0))
-        k1 = f(y)
-        k2 = f(y + 0.5 * dt * k1)
-        k3 = f(y + 0.5 * dt * k2)
-        k4 = f(y + dt * k3)
-        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if k:
+            plant.step(t[k - 1], dt)
+        illum[k] = plant.get("illumination")
     return t, illum
 
 

@@ -27,7 +27,6 @@ from pathlib import Path
 
 import numpy as np
 
-from fmus.common import frames, orbit, rotation as rot
 
 from . import kpi
 from .parameter_sets import PARAMETER_SETS
@@ -46,7 +45,6 @@ WHEEL_TORQUE_MAX = _CONASAT["wheel_torque_max"][0]   # N.m
 WHEEL_H_MAX = _CONASAT["wheel_h_max"][0]             # N.m.s
 GOLIAT_TORQUE_MAX = _GOLIAT["wheel_torque_max"][0]   # N.m
 GOLIAT_CASES = {"goliat-case1": (-117.74, 172.71, -82.29), "goliat-case2": (131.62, -96.35, 109.76)}
-GOLIAT_ORBIT = dict(a=_GOLIAT["orbit_a"], e=_GOLIAT["orbit_e"], i_deg=_GOLIAT["orbit_i_deg"])
 
 
 # ---------------------------------------------------------------------------- running
@@ -108,17 +106,6 @@ def eclipses(sig):
 def max_after(t, x, after, before=math.inf):
     sel = (t >= after) & (t <= before)
     return float(np.max(x[sel])) if sel.any() else None
-
-
-def rest_in_lvlh_rate_rpm(euler121_deg, a, e, i_deg, raan_deg=0.0, argp_deg=0.0, nu_deg=0.0):
-    """w_BI_B (rpm) of a body at rest relative to LVLH at t = 0: C_BL w_LI_L, with the LVLH
-    frame turning at w_LI = (r x v)/|r|^2 (exact for the direction of r)."""
-    r, v = orbit.elements_to_rv(a, e, math.radians(i_deg), math.radians(raan_deg),
-                                math.radians(argp_deg), math.radians(nu_deg))
-    w_I = rot.scale(1.0 / rot.dot(r, r), rot.cross(r, v))
-    w_L = rot.mv(frames.lvlh_frame(r, v), w_I)
-    C_BL = rot.dcm_from_euler(121, tuple(math.radians(x) for x in euler121_deg))
-    return [x / RPM for x in rot.mv(C_BL, w_L)]
 
 
 # ---------------------------------------------------------------------------- report rows
@@ -282,8 +269,7 @@ class AcquisitionStop:
 
     def __call__(self, master) -> bool:
         q = [master.value("plant", f"q_BO[{k}]") for k in (1, 2, 3, 4)]
-        ok = master.value("fsw", "mode") == 2 and \
-            math.degrees(rot.rotation_angle(tuple(q))) < self.threshold
+        ok = master.value("fsw", "mode") == 2 and math.degrees(float(kpi.quat_angle(q))) < self.threshold
         t = master.time
         self.since = (self.since if self.since is not None else t) if ok else None
         return self.since is not None and t - self.since >= self.hold
@@ -460,15 +446,10 @@ def goliat_metrics(sig) -> dict:
 
 
 def goliat_random(n: int, seed: int = 0):
-    """n attitudes uniform on SO(3) relative to LVLH (Haar: normalised 4-D Gaussians), each at
-    rest relative to LVLH."""
+    """n attitudes q_BL uniform on SO(3) (Haar: normalised 4-D Gaussians); goliat-case1 starts
+    each at rest relative to LVLH (w0_relative_to_att0_frame)."""
     from .dispersions import uniform_so3
-    qs = uniform_so3(np.random.default_rng(seed), n)
-    out = []
-    for q in qs:
-        eul = [math.degrees(x) for x in rot.euler_from_quat(121, tuple(float(c) for c in q))]
-        out.append(eul)
-    return out
+    return [[float(c) for c in q] for q in uniform_so3(np.random.default_rng(seed), n)]
 
 
 def validate_goliat(reuse=False, n_random=20):
@@ -489,10 +470,9 @@ def validate_goliat(reuse=False, n_random=20):
         rows.append(Row(f"{case} with the CONASAT suite instead of the star tracker", "(the paper assumes perfect knowledge)",
                         f"{ms['final_error_deg']:.3f} deg, {ms['final_rate_deg_s']:.4f} deg/s", "-", None, sens.command))
     rand = []
-    for k, eul in enumerate(goliat_random(n_random)):
-        w0 = rest_in_lvlh_rate_rpm(eul, **GOLIAT_ORBIT)
+    for k, q in enumerate(goliat_random(n_random)):
         r = run("goliat-case1", f"goliat-random/{k:03d}", reuse=reuse,
-                overrides={"plant.att0_euler_deg": eul, "plant.w0_BI_B_rpm": w0})
+                overrides={"plant.att0_euler_seq": 0, "plant.q0": q})
         rand.append(goliat_metrics(r.sig))
     if rand:
         worst_e = max(m["final_error_deg"] for m in rand)

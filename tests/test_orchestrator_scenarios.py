@@ -5,7 +5,6 @@ from types import SimpleNamespace
 
 import pytest
 
-from orchestration.validation import GOLIAT_ORBIT, rest_in_lvlh_rate_rpm
 
 from orchestration import api, ssp_gen
 from orchestration.errors import ScenarioError
@@ -44,8 +43,8 @@ def test_the_scenarios_of_the_brief():
         assert g.parameter_set == "Goliat" and g.stop_time == 100.0
         assert g.parameters["plant.att0_euler_deg"] == angles
         # from rest relative to LVLH: the body turns with the frame at t = 0
-        rest = rest_in_lvlh_rate_rpm(angles, **GOLIAT_ORBIT)
-        assert g.parameters["plant.w0_BI_B_rpm"] == pytest.approx(rest, rel=1e-9, abs=1e-12)
+        assert g.parameters["plant.w0_relative_to_att0_frame"] is True
+        assert g.parameters["plant.w0_BI_B_rpm"] == [0.0, 0.0, 0.0]
 
 
 def _write(tmp_path, text):

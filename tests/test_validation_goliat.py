@@ -7,8 +7,7 @@ import pytest
 from orchestration import kpi
 from orchestration.api import run_scenario
 from orchestration.scenario import load_scenario
-from orchestration.validation import (GOLIAT_CASES, GOLIAT_ORBIT, GOLIAT_TORQUE_MAX, goliat_metrics,
-                                      rest_in_lvlh_rate_rpm)
+from orchestration.validation import GOLIAT_CASES, GOLIAT_TORQUE_MAX, goliat_metrics
 
 
 @pytest.fixture(scope="module", params=sorted(GOLIAT_CASES))
@@ -18,12 +17,12 @@ def case(request, tmp_path_factory):
     return request.param, r
 
 
-def test_scenarios_hold_the_rest_in_lvlh_rates():
+def test_scenarios_start_at_rest_in_lvlh():
     for name, euler in GOLIAT_CASES.items():
         sc = load_scenario(name)
         assert sc.parameters["plant.att0_euler_deg"] == list(euler)
-        assert sc.parameters["plant.w0_BI_B_rpm"] == pytest.approx(
-            rest_in_lvlh_rate_rpm(euler, **GOLIAT_ORBIT), rel=1e-10)
+        assert sc.parameters["plant.w0_relative_to_att0_frame"] is True
+        assert sc.parameters["plant.w0_BI_B_rpm"] == [0.0, 0.0, 0.0]
 
 
 def test_starts_at_rest_relative_to_lvlh(case):
@@ -41,11 +40,3 @@ def test_reaches_the_target_within_100_s_with_the_torque_limit(case):
     assert np.all(kpi.vec(r.signals, "plant.tau_wheel")[:, 2:] == 0.0)    # x and y wheels only
     assert set(np.asarray(r.signals["fsw.mode"]).astype(int)) == {3}       # TWO_AXIS throughout
     assert m["t_within_0.5deg_s"] is not None and m["t_within_0.5deg_s"] < 100.0
-
-
-def test_rest_in_lvlh_rate_at_identity_is_minus_the_perigee_orbit_rate_about_y():
-    # LVLH: y = -h/|h|, so the frame turns at -h/r^2 about y; at perigee h/r^2 = sqrt(mu p)/r_p^2
-    a, e = GOLIAT_ORBIT["a"], GOLIAT_ORBIT["e"]
-    n = (3.986004418e14 * a * (1 - e * e)) ** 0.5 / (a * (1 - e)) ** 2
-    w = np.array(rest_in_lvlh_rate_rpm((0.0, 0.0, 0.0), **GOLIAT_ORBIT)) * (2 * np.pi / 60)
-    assert w == pytest.approx([0.0, -n, 0.0], abs=1e-15)
