@@ -77,7 +77,7 @@ BAD_INPUTS = [
     ({"tach_fault": 5}, "tach_fault = 5", FAULTS),
     ({"st_fault": 6}, "st_fault = 6", FAULTS),  # checked even with the star tracker off
     ({"sun_B[1]": 0.5}, "sun_B = (0.5, 0, 0)", "a unit vector (| |s| - 1 | <= 1e-06)"),
-    ({"sun_B": (0.6, 0.8, 2e-3)}, "sun_B = (0.6, 0.8, 0.002)", "a unit vector (| |s| - 1 | <= 1e-06)"),
+    ({"sun_B": (0.6, 0.8, 1.45e-3)}, "sun_B = (0.6, 0.8, 0.00145)", "a unit vector (| |s| - 1 | <= 1e-06)"),
     ({"illumination": 1.5}, "illumination = 1.5", "in [0, 1]"),
     ({"illumination": -0.1}, "illumination = -0.1", "in [0, 1]"),
     # non-finite Reals: the wrapper's check, the offending scalar
@@ -106,8 +106,9 @@ def test_bad_input_at_initialisation_is_an_error(inputs, value, valid):
 
 
 def test_unit_checks_allow_their_tolerance():
-    """| |s|^2 - 1 | <= 2e-6 (|s| within 1e-6 of 1) is accepted."""
-    s = SensorsCore({"st_on": True}, {"sun_B": (0.6, 0.8, 1e-3), "q_BI": (0.0, 0.0, 0.6, 0.8 + 1e-6)})
+    """| |s|^2 - 1 | <= 2e-6 (|s| within 1e-6 of 1) is accepted: 1.88e-6 and 1.92e-6 here, where
+    2.10e-6 (above) and 2.08e-6 (below) are refused."""
+    s = SensorsCore({"st_on": True}, {"sun_B": (0.6, 0.8, 1.37e-3), "q_BI": (0.0, 0.0, 0.6, 0.8 + 1.2e-6)})
     s.step(0.1)
 
 
@@ -115,12 +116,13 @@ def test_non_unit_quaternion_checked_only_when_the_star_tracker_is_fitted():
     s = SensorsCore()  # st_on false: q_BI unused
     s.set({"q_BI[4]": 0.5})
     s.step(0.1)
-    s = SensorsCore({"st_on": True})
-    s.set({"q_BI[4]": 0.5})
-    with pytest.raises(CoreError) as err:
-        s.step(0.1)
-    assert err.value.message == ("sensors: input q_BI = (0, 0, 0, 0.5) is invalid: must be a unit quaternion "
-                                 "(| |q| - 1 | <= 1e-06)")
+    for q, text in (((0.0, 0.0, 0.0, 0.5), "(0, 0, 0, 0.5)"), ((0.0, 0.0, 0.6, 0.8 + 1.3e-6), "(0, 0, 0.6, 0.8000013)")):
+        s = SensorsCore({"st_on": True})
+        s.set({"q_BI": q})
+        with pytest.raises(CoreError) as err:
+            s.step(0.1)
+        assert err.value.message == (f"sensors: input q_BI = {text} is invalid: must be a unit quaternion "
+                                     "(| |q| - 1 | <= 1e-06)")
 
 
 @pytest.mark.parametrize("params, before, h, prefix", [

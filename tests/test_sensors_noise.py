@@ -22,8 +22,10 @@ from ctypes import POINTER, c_double, c_int, c_int64, c_uint32
 import numpy as np
 import pytest
 from scipy import stats
+from scipy.spatial.transform import Rotation
 
 import clib
+from test_sensors_support import ARCSEC, DEG_H, SensorsCore
 
 N = 1_000_000
 ALPHA = 1e-3
@@ -163,3 +165,54 @@ def test_seeds_are_independent(lib, seeds):
     a, b = (rows(lib, s, 0, 0, N, 1)[:, 0] for s in seeds)
     assert abs(np.corrcoef(a, b)[0, 1]) <= z_bound(1) / math.sqrt(N)
     assert not np.any(a == b)
+
+
+# ---------------------------------------------------------------- which rows the sensors use
+def test_each_sensor_takes_row_k_of_its_own_stream_for_sample_k(lib):
+    """The model's outputs recomputed from the streams' rows, with the C's arithmetic (so ==):
+    sample k of each sensor uses row k of its stream (gyro white 0 and random walk 1,
+    magnetometer 2, sun sensors 3, GNSS 4 with position n[0:3] and velocity n[3:6],
+    tachometers 5), and the random walk is b_(k+1) = b_k + K sqrt(T) m_k from b_0 = the bias."""
+    seed, n, T, rrw = 77, 25, 0.1, 1e-5
+    u = {"w_BI_B": (0.01, -0.02, 0.03), "B_B": (2e-5, -1e-5, 3e-5), "sun_B": (0.6, 0.0, 0.8),
+         "illumination": 0.9, "r_I": (7e6, 1e3, -2e3), "v_I": (1.0, 7.5e3, -3.0), "w_wheel": (100.0, -50.0, 3.0, 0.5)}
+    s = SensorsCore({"seed": seed, "gyro_rrw": rrw, "gnss_period": T}, u)
+    white, walk = rows(lib, seed, 0, 0, n, 3), rows(lib, seed, 1, 0, n, 3)
+    mag, css, gnss, tach = (rows(lib, seed, st, 0, n, d) for st, d in ((2, 3), (3, 6), (4, 6), (5, 4)))
+    sg = math.sqrt((5.0 * DEG_H) * (5.0 * DEG_H) + 0.0 * 0.0 / T)
+    b = [DEG_H * 50.0] * 3
+    bm = [1e-9 * 400.0, 1e-9 * -300.0, 1e-9 * 200.0]
+    c = [0.6, -0.6, 0.0, -0.0, 0.8, -0.8]   # the default normals . sun_B
+    for k in range(n):
+        s.step(T)
+        out = s.read("gyro_w_B", "mag_B_B", "css_I", "gnss_r_I", "gnss_v_I", "tach_w_wheel")
+        assert out["gyro_w_B"] == [u["w_BI_B"][i] + b[i] + sg * white[k, i] for i in range(3)]
+        b = [b[i] + walk[k, i] * (rrw * math.sqrt(T)) for i in range(3)]
+        assert out["mag_B_B"] == [u["B_B"][i] + bm[i] + 100.0 * 1e-9 * mag[k, i] for i in range(3)]
+        cur = [c[j] * 0.9 * (1.0 + 0.01 * css[k, j]) if c[j] > 0.0 else 0.0 for j in range(6)]
+        assert out["css_I"] == [x if x > 0.0 else 0.0 for x in cur]
+        assert out["gnss_r_I"] == [u["r_I"][i] + 10.0 * gnss[k, i] + 0.0 for i in range(3)]
+        assert out["gnss_v_I"] == [u["v_I"][i] + 0.1 * gnss[k, 3 + i] for i in range(3)]
+        assert out["tach_w_wheel"] == [u["w_wheel"][j] + 0.1 * tach[k, j] + 0.0 for j in range(4)]
+
+
+def test_star_tracker_takes_row_k_of_stream_6(lib):
+    """theta_k = sigma_c (n1 e1 + n2 e2) + sigma_a n3 e3 with n = row k of stream 6 and (e1, e2,
+    e3) sens_boresight_triad's for +z, recovered from q~ (x) q_BI^-1 within 1e-14 rad: the
+    quaternions' rounding (~1e-16 per component); a row swapped or another stream would be off
+    by ~1e-4 rad (20", 200")."""
+    seed, n = 5, 20
+    q = (0.1, -0.2, 0.3, math.sqrt(1.0 - 0.14))
+    s = SensorsCore({"seed": seed, "st_on": True, "st_period": 0.1}, {"q_BI": q})
+    noise = rows(lib, seed, 6, 0, n, 3)
+    triad = clib.zeros(9)
+    clib.fn(lib, "sens_boresight_triad", None, clib.D3, clib.D9)(clib.arr(0.0, 0.0, 1.0), triad)
+    e = np.array(list(triad)).reshape(3, 3)
+    worst = 0.0
+    for k in range(n):
+        s.step(0.1)
+        qm = s.read("st_q_BI")["st_q_BI"]
+        th = (Rotation.from_quat(q).inv() * Rotation.from_quat(qm)).as_rotvec()
+        expected = 20 * ARCSEC * (noise[k, 0] * e[0] + noise[k, 1] * e[1]) + 200 * ARCSEC * noise[k, 2] * e[2]
+        worst = max(worst, np.max(np.abs(th - expected)))
+    assert worst <= 1e-14, worst

@@ -1,15 +1,17 @@
 """Noise statistics of every sensor of the Sensors core: each error's mean and standard
-deviation against its declared bias and sigma, the gyro's angle and rate random walks.
+deviation against its declared bias and sigma, the independence of a sensor's components, the
+gyro's angle and rate random walks.
 
 Over N >= 10^4 samples (2 x 10^4 for the nominal run) the sample mean of each error must lie
-within mean +- z sigma / sqrt(N) of the configured bias and the sample standard deviation
-within the chi-square interval sigma sqrt(chi2_{a/2, 1 - a/2}(N - 1) / (N - 1)), both at the
-false-alarm rate a = ALPHA / CHECKS per check (z the two-sided normal quantile at a): with
-ALPHA = 1 % and CHECKS = 68 checks in this file (Bonferroni), a correct model fails this file
-by chance with probability <= 1 %, whatever the seed. At N = 2 x 10^4 that is a mean bound of
-0.027 sigma and a standard-deviation bound of about +-1.9 %: a wrong bias, sigma, unit
-conversion, fault-free noise scaling or correlation between samples (which widens the spread
-of the mean) fails it. The seed is fixed, so the test is deterministic.
+within mean +- Z sigma / sqrt(N) of the configured bias, the sample standard deviation within
+the chi-square interval sigma sqrt(chi2_{A/2, 1 - A/2}(N - 1) / (N - 1)) and a correlation
+within +- Z / sqrt(N), each at the false-alarm rate A = ALPHA / CHECKS (Z the two-sided normal
+quantile at A): with ALPHA = 1 % and CHECKS = 98 checks in this file (Bonferroni), a correct
+model fails this file by chance with probability <= 1 %, whatever the seed. At N = 2 x 10^4
+that is a mean bound of 0.027 sigma, a standard-deviation bound of about +-1.9 % and a
+correlation bound of 0.027: a wrong bias, sigma or unit conversion, noise shared between two
+components, or correlation between samples (which widens the spread of the mean) fails it.
+The seed is fixed, so the test is deterministic.
 """
 from __future__ import annotations
 
@@ -23,9 +25,9 @@ from scipy.stats import chi2, norm
 from test_sensors_support import ARCSEC, DEG_H, SensorsCore
 
 N = 10_000
-ALPHA, CHECKS = 0.01, 68
+ALPHA, CHECKS = 0.01, 98
 A = ALPHA / CHECKS                 # false-alarm rate of one check
-Z = float(norm.isf(A / 2.0))       # 3.80
+Z = float(norm.isf(A / 2.0))       # 3.89
 PERIODS = {f"{s}_period": 0.1 for s in ("gyro", "mag", "css", "gnss", "tach", "st")}
 BIAS_G = (50.0 * DEG_H,) * 3
 BIAS_M = (400e-9, -300e-9, 200e-9)
@@ -122,6 +124,24 @@ def test_gnss_position_and_velocity_noise(nominal, axis):
 def test_tachometer_noise(nominal, wheel):
     tru, meas = nominal
     check(meas["tach_w_wheel"][:, wheel] - tru["w_wheel"][:, wheel], 0.0, 0.1)
+
+
+@pytest.mark.parametrize("sensor", ["gyro", "mag", "gnss", "tach", "st"])
+def test_the_components_of_a_sensor_are_uncorrelated(nominal, sensor):
+    """Every pair of a sensor's error components (axes; GNSS position and velocity; wheels):
+    the sample correlation of independent errors is N(0, 1/N), within Z / sqrt(N) each."""
+    tru, meas = nominal
+    if sensor == "st":
+        e = star_tracker_errors(meas["st_q_BI"], tru["q_BI"])
+    elif sensor == "gnss":
+        e = np.hstack([meas["gnss_r_I"] - tru["r_I"], meas["gnss_v_I"] - tru["v_I"]])
+    else:
+        out, inp = {"gyro": ("gyro_w_B", "w_BI_B"), "mag": ("mag_B_B", "B_B"), "tach": ("tach_w_wheel", "w_wheel")}[sensor]
+        e = meas[out] - tru[inp]
+    r = np.corrcoef(e.T)
+    for i in range(e.shape[1]):
+        for j in range(i + 1, e.shape[1]):
+            assert abs(r[i, j]) <= Z / math.sqrt(e.shape[0]), (i, j, r[i, j])
 
 
 def star_tracker_errors(q_meas, q_true) -> np.ndarray:
