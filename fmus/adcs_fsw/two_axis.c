@@ -5,11 +5,9 @@
    Bit-identity with the reference (fmus/adcs_fsw/two_axis.py): the same IEEE operations in
    the same order, Python's left-to-right grouping written out (a * b * c is (a * b) * c),
    compiled with -ffp-contract=off, the libm functions that Python's math module calls (sin,
-   cos, sqrt, atan2 through rotation.h). Where Python's own arithmetic is not libm's:
-     - x ** 2 is libm pow(x, 2.0), which differs from x * x for some x; gcc folds a literal
-       pow(x, 2.0) into x * x, so pow2 hides the exponent from it;
-     - math.hypot is CPython's own algorithm (py_hypot), not libm's hypot;
-     - a % b is floored (the sign of b), fmod is truncated (wrap);
+   cos, sqrt, atan2 through rotation.h). Where Python's own arithmetic is not libm's,
+   pyfloat.h's: x ** 2 is libm pow(x, 2.0), not x * x (py_pow), math.hypot is CPython's own
+   algorithm (py_hypot), a % b is floored (py_mod). Besides:
      - min(a, b) keeps a unless b < a, max(a, b) keeps a unless b > a;
      - Python's ints (the profile's period counts) are held as exact doubles: every count
        and sum of counts below 2^53 rounds the same when it meets a float;
@@ -21,94 +19,18 @@
 #include <string.h>
 
 #include "model.h"
+#include "pyfloat.h"
 #include "rotation.h"
 #include "two_axis.h"
 
 static const double DEG = ROT_PI / 180.0;   /* math.radians' factor */
 
-/* ------------------------------------------------------------------ Python's arithmetic */
+/* ------------------------------------------------------------------ helpers */
 
-/* x ** 2 on floats: libm pow (the volatile keeps gcc from making it x * x) */
-static double pow2(double x)
-{
-    volatile double two = 2.0;
-    return pow(x, two);
-}
-
-/* math.hypot(x, y): CPython 3.11's vector_norm for two coordinates (Veltkamp split, three
-   compensated sums, one differential correction of the square root; a subnormal largest
-   coordinate divides by it instead of scaling) */
-static double py_hypot(double x, double y)
-{
-    static const double T27 = 134217729.0;   /* 2^27 + 1 */
-    double v[2] = {fabs(x), fabs(y)}, max = 0.0;
-    int found_nan = 0;
-    for (int i = 0; i < 2; i++) {
-        found_nan |= isnan(v[i]);
-        if (v[i] > max) max = v[i];
-    }
-    if (isinf(max)) return max;
-    if (found_nan) return NAN;
-    if (max == 0.0) return max;
-    int max_e;
-    frexp(max, &max_e);
-    double csum = 1.0, frac1 = 0.0, frac2 = 0.0, frac3 = 0.0, old, a, t, hi, lo;
-    if (max_e < -1023) {
-        for (int i = 0; i < 2; i++) {
-            a = v[i] / max;
-            a = a * a;
-            old = csum;
-            csum += a;
-            frac1 += (old - csum) + a;
-        }
-        return max * sqrt(csum - 1.0 + frac1);
-    }
-    double scale = ldexp(1.0, -max_e);
-    for (int i = 0; i < 2; i++) {
-        a = v[i] * scale;
-        t = a * T27;
-        hi = t - (t - a);
-        lo = a - hi;
-        a = hi * hi;
-        old = csum;
-        csum += a;
-        frac1 += (old - csum) + a;
-        a = 2.0 * hi * lo;
-        old = csum;
-        csum += a;
-        frac2 += (old - csum) + a;
-        frac3 += lo * lo;
-    }
-    double h = sqrt(csum - 1.0 + (frac1 + frac2 + frac3));
-    t = h * T27;
-    hi = t - (t - h);
-    lo = h - hi;
-    a = -hi * hi;
-    old = csum;
-    csum += a;
-    frac1 += (old - csum) + a;
-    a = -2.0 * hi * lo;
-    old = csum;
-    csum += a;
-    frac2 += (old - csum) + a;
-    a = -lo * lo;
-    old = csum;
-    csum += a;
-    frac3 += (old - csum) + a;
-    a = csum - 1.0 + (frac1 + frac2 + frac3);
-    return (h + a / (2.0 * h)) / scale;
-}
-
-/* (a + pi) % (2 pi) - pi, with Python's floored remainder */
+/* _wrap: (a + pi) % (2 pi) - pi, Python's floored remainder */
 static double wrap(double a)
 {
-    double x = a + ROT_PI, w = 2.0 * ROT_PI, m = fmod(x, w);
-    if (m != 0.0) {
-        if ((w < 0.0) != (m < 0.0)) m += w;
-    } else {
-        m = copysign(0.0, w);
-    }
-    return m - ROT_PI;
+    return py_mod(a + ROT_PI, 2.0 * ROT_PI) - ROT_PI;
 }
 
 static double clip(double x, double limit)
@@ -452,7 +374,7 @@ int two_axis_init(TwoAxis *c, const double J_B[9], const double torque_max_xy[2]
     c->accel_max[0] = o->accel_fraction * tm0 / diag[0];
     c->accel_max[1] = o->accel_fraction * tm1 / diag[1];
     c->rate_max = o->rate_max;
-    double wn2 = pow2(o->bandwidth);
+    double wn2 = py_pow(o->bandwidth, 2.0);
     c->kp[0] = diag[0] * wn2;
     c->kp[1] = diag[1] * wn2;
     c->kd[0] = 2.0 * o->damping * o->bandwidth * diag[0];
@@ -461,7 +383,7 @@ int two_axis_init(TwoAxis *c, const double J_B[9], const double torque_max_xy[2]
     c->zwn2 = 2.0 * o->damping * o->bandwidth;
     c->replan = o->replan_deg * DEG;
     c->settle_time = o->settle_time;
-    c->abort2 = pow2(2.0 * sin(0.5 * (o->abort_deg * DEG)));   /* on |2 eps|^2 */
+    c->abort2 = py_pow(2.0 * sin(0.5 * (o->abort_deg * DEG)), 2.0);   /* on |2 eps|^2 */
     c->rest_rate = o->rest_rate;
     c->phase = TWO_AXIS_DAMP;
     return 0;
