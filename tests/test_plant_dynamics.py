@@ -1,14 +1,18 @@
-"""Plant attitude dynamics through Plant.fmu: conservation laws, the analytic axisymmetric
-solution and an independent scipy reference of the full gyrostat equations."""
+"""Plant attitude dynamics through the plant's C core (fmus/plant/dynamics.c, plant.c):
+conservation laws, the analytic axisymmetric solution and an independent scipy reference of the
+full gyrostat equations; the RK4 stage torque through the C function itself."""
 from __future__ import annotations
 
+import ctypes
 import math
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from test_plant_support import QUIET, run
+import clib
+
+from test_plant_support import QUIET, config, lib, run
 
 RPM = 2.0 * math.pi / 60.0
 MU = 3.986004418e14
@@ -103,7 +107,7 @@ def _reference_gyrostat(J_B, axes, Jw, tau, C0, w0, Om0, r0, v0, t_end, gg_on):
 @pytest.mark.parametrize("gg_on", [False, True])
 def test_full_gyrostat_against_scipy_reference(gg_on):
     """Asymmetric inertia with products of inertia, four wheels (one skewed) with constant
-    torques and spinning rotors, gravity gradient on/off: FMU vs solve_ivp (DOP853, 1e-12)."""
+    torques and spinning rotors, gravity gradient on/off: the plant vs solve_ivp (DOP853, 1e-12)."""
     J = ((0.0547, 0.0012, -0.0008), (0.0012, 0.0519, 0.0005), (-0.0008, 0.0005, 0.0574))
     axes = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.57735026918962573,) * 3)
     Jw = np.array([1.88e-5, 1.88e-5, 1.88e-5, 2.5e-5])
@@ -156,19 +160,23 @@ def test_communication_step_changes_nothing(params, inputs):
 
 
 def test_rk4_stage_torque_is_external_torque():
-    """rk4 writes external_torque out in place: from rest (H_B = 0, so w = 0 at every stage),
-    one tiny sub-step changes H_B by dt g to O(dt^2) for the same attitude and environment;
+    """plant_rk4 writes the stage torque with its own products (and the gg_diag form for a
+    diagonal J_B): from rest (H_B = 0, so w = 0 at every stage), one tiny sub-step changes H_B
+    by dt g to O(dt^2) for the same attitude and environment, g from plant_external_torque;
     with products of inertia (the full matrix path) and the diagonal one."""
-    from fmus.plant import dynamics as dyn
+    L = lib()
     rng = np.random.default_rng(7)
     for J in (((0.0547, 0.0012, -0.0008), (0.0012, 0.0519, 0.0005), (-0.0008, 0.0005, 0.0574)), J_GOLIAT):
-        cfg = dyn.Config(J, J, [], True, True, (0.01, -0.02, 0.005))
+        cfg = config(J, cp=(0.01, -0.02, 0.005))
         for _ in range(20):
             q = rng.normal(size=4)
             q /= np.linalg.norm(q)
-            e = tuple(rng.normal(size=9) * np.repeat([3e-5, 3e-3, 1e-6], 3))   # B_I, g_I, f_I scales
-            m = tuple(rng.normal(size=3) * 0.05)
+            e = clib.arr(*(rng.normal(size=9) * np.repeat([3e-5, 3e-3, 1e-6], 3)))   # B_I, g_I, f_I scales
+            m = clib.arr(*(rng.normal(size=3) * 0.05))
             dt = 1e-7
-            y = dyn.rk4([*q, 0.0, 0.0, 0.0], dt, cfg, [], m, e, e, e)
-            g = dyn.external_torque(dyn.dcm_rows(*q), e, m, cfg)
+            y = clib.arr(*q, 0.0, 0.0, 0.0, *[0.0] * 4)
+            L.plant_rk4(ctypes.byref(cfg), y, dt, clib.zeros(4), m, e, e, e)
+            c, g = clib.arr(*dcm(q).ravel()), clib.zeros(3)
+            L.plant_external_torque(ctypes.byref(cfg), c, e, m, g)
+            g = np.array(g)
             assert np.allclose(np.array(y[4:7]) / dt, g, rtol=1e-12, atol=1e-12 * np.linalg.norm(g)), (y[4:7], g)

@@ -1,6 +1,7 @@
-"""Environment and disturbance outputs of Plant.fmu: geomagnetic field at the output position
-(and ppigrf), interpolation error of the environment grid, sun vector, eclipse fraction at
-beta = 0, and the disturbance torques against their formulas."""
+"""Environment and disturbance outputs of the plant's C core (grid.c, dynamics.c): geomagnetic
+field at the output position (and ppigrf), interpolation error of the environment grid against
+the exact models (fmus/common's C, evaluated at the output instant), sun vector, eclipse
+fraction at beta = 0, and the disturbance torques against their formulas."""
 from __future__ import annotations
 
 import datetime as dt
@@ -10,7 +11,7 @@ import numpy as np
 import ppigrf
 import pytest
 
-from fmus.common import frames, geomagnetic, sun, timescales
+from test_common_support import C
 from test_plant_dynamics import dcm
 from test_plant_support import QUIET
 from test_plant_support import run as _run
@@ -23,7 +24,7 @@ EPOCH = "2026-03-20T00:00:00Z"
 def run(params: dict, *args, **kw) -> dict:
     """The plant at this file's epoch (the expectations below are computed for it)."""
     return _run({"epoch_utc": EPOCH, **params}, *args, **kw)
-JD0 = timescales.jd_from_iso(EPOCH)
+JD0 = C.jd_from_iso(EPOCH)
 J_CONASAT = np.diag([0.0547, 0.0519, 0.0574])
 
 
@@ -34,10 +35,10 @@ def _jd(t):
 @pytest.mark.parametrize("kind, degree", [(0, 13), (0, 6), (1, 13)])
 def test_field_in_body_axes_is_the_model_field_at_the_output_position(kind, degree):
     rec = run({"field_model": kind, "igrf_degree": degree}, 600, 1.0, names=("q_BI", "r_I", "B_B"), every=20)
-    field = geomagnetic.FieldModel(kind, degree)
+    field = C.GeoField(kind, degree)
     worst = 0.0
     for t, q, r, B_B in zip(rec["t"], rec["q_BI"], rec["r_I"], rec["B_B"]):
-        B_I = np.array(field.field_I(tuple(r), float(_jd(t))))
+        B_I = np.array(C.field_I(field, tuple(r), float(_jd(t))))
         worst = max(worst, np.linalg.norm(dcm(q).T @ B_B - B_I) / np.linalg.norm(B_I))
     assert worst < 1e-13
     if (kind, degree) != (0, 13):
@@ -45,7 +46,7 @@ def test_field_in_body_axes_is_the_model_field_at_the_output_position(kind, degr
     # |B| against ppigrf (IGRF-14) at the Earth-fixed position of the output
     for t, r, B_B in list(zip(rec["t"], rec["r_I"], rec["B_B"]))[::5]:
         jd = float(_jd(t))
-        x, y, z = np.array(frames.eci_to_ecef(jd)) @ r
+        x, y, z = np.array(C.eci_to_ecef(jd)) @ r
         rn = math.sqrt(x * x + y * y + z * z)
         when = dt.datetime(2026, 3, 20) + dt.timedelta(seconds=float(t))
         Br, Bt, Bp = ppigrf.igrf_gc(rn / 1e3, math.degrees(math.acos(z / rn)), math.degrees(math.atan2(y, x)), when)
@@ -69,16 +70,15 @@ def _interpolation_errors(params, n_steps, h):
     output position r_I: max |B_I - FieldModel(r_I, t)| (B_I = C_BI^T B_B), max angle of sun_B
     to the sun direction, max |illumination - shadow.illumination|, and max |r_I - r_ref|
     against an independent DOP853 orbit with J2."""
-    from fmus.common import shadow
     from test_plant_orbit import _j2_reference
     rec = run(params, n_steps, h, names=("q_BI", "r_I", "v_I", "B_B", "sun_B", "illumination"))
-    field = geomagnetic.FieldModel(0, 13)
+    field = C.GeoField(0, 13)
     jd = _jd(np.arange(n_steps + 1) * h).tolist()     # plain floats: numpy scalars are slow here
     r = rec["r_I"]
     CT = _dcm_T(rec["q_BI"])
-    B_exact = np.array([field.field_I(x, d) for x, d in zip(r.tolist(), jd)])
-    r_sun = np.array([sun.sun_position_I(d) for d in jd])
-    ill = np.array([shadow.illumination(x, s) for x, s in zip(r.tolist(), r_sun.tolist())])
+    B_exact = np.array([C.field_I(field, x, d) for x, d in zip(r.tolist(), jd)])
+    r_sun = np.array([C.sun_position_I(d) for d in jd])
+    ill = np.array([C.illumination(x, s) for x, s in zip(r.tolist(), r_sun.tolist())])
     to_sun = (r_sun - r) / np.linalg.norm(r_sun - r, axis=1)[:, None]
     ref = _j2_reference(r[0], rec["v_I"][0], np.arange(n_steps + 1) * h)
     return (np.linalg.norm(np.einsum("kij,kj->ki", CT, rec["B_B"]) - B_exact, axis=1).max(),
@@ -88,7 +88,7 @@ def _interpolation_errors(params, n_steps, h):
 
 def test_environment_interpolation_error_against_exact_evaluation():
     """Orbit, field and sun are computed on the env_period grid and interpolated in between
-    (environment_grid.py). At env_period = 1 s on the 630 km orbit, against the exact models at
+    (grid.c). At env_period = 1 s on the 630 km orbit, against the exact models at
     every sub-step (0.05 s outputs over 200 s) and at the interval midpoints, where the linear
     interpolant of B_I is worst (0.5 s outputs over one orbit): B_I < 0.03 nT; sun direction
     < 1e-11 rad (JD round-off: 4e-5 s); illumination < 1e-8; r within 2e-5 m of DOP853.
@@ -110,7 +110,7 @@ def test_environment_interpolation_error_against_exact_evaluation():
 def test_sun_vector_and_eclipse_fraction_at_beta_zero():
     """630 km circular orbit whose plane contains the sun (beta = 0): the Earth's shadow covers
     2 asin(R/r) of the orbit, 36.4 % (seed 001 reports eclipses of about 2130 s per 5840 s)."""
-    s = np.array(sun.sun_direction_I(JD0))
+    s = np.array(C.sun_direction_I(JD0))
     i = math.radians(25.0)
     raan = math.atan2(s[1], s[0]) + math.asin(-math.cos(i) * s[2] / (math.hypot(s[0], s[1]) * math.sin(i)))
     a = RE + 630e3
@@ -130,7 +130,7 @@ def test_sun_vector_and_eclipse_fraction_at_beta_zero():
     ill = rec["illumination"]
     assert np.all((ill >= 0) & (ill <= 1)) and np.any((ill > 0) & (ill < 1))   # penumbra seen
     for t, q, r, s_B in list(zip(rec["t"], rec["q_BI"], rec["r_I"], rec["sun_B"]))[::100]:
-        d = np.array(sun.sun_position_I(float(_jd(t)))) - r
+        d = np.array(C.sun_position_I(float(_jd(t)))) - r
         assert np.allclose(dcm(q).T @ s_B, d / np.linalg.norm(d), rtol=0, atol=1e-14)
 
 
@@ -169,13 +169,12 @@ def test_aerodynamic_torque_formula(corotating):
     """tau_aero = c_p x F, F = -1/2 rho Cd A |v_rel| v_rel, v_rel = v - w_E x r (body axes);
     rho from the exponential atmosphere at the geodetic height (the plant's first-order
     height differs by < 100 m: 0.2 % in rho at 630 km)."""
-    from fmus.common import atmosphere
     w_E = 7.292115e-5
     rec = run({"residual_dipole_on": False, "gravity_gradient_on": False, "aero_on": True,
                "aero_corotating": corotating}, 60, 1.0,
               names=("q_BI", "r_I", "v_I", "tau_dist_B"), every=10)
     for t, q, r, v, tau in zip(rec["t"], rec["q_BI"], rec["r_I"], rec["v_I"], rec["tau_dist_B"]):
-        rho = atmosphere.density(_geodetic_height(np.array(frames.eci_to_ecef(float(_jd(t)))) @ r))
+        rho = C.density(_geodetic_height(np.array(C.eci_to_ecef(float(_jd(t)))) @ r))
         v_rel = dcm(q) @ (v - np.cross([0, 0, w_E if corotating else 0.0], r))
         F = -0.5 * rho * 2.2 * 0.06 * np.linalg.norm(v_rel) * v_rel
         ref = np.cross([0.01, 0.0, 0.0], F)

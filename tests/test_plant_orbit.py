@@ -1,5 +1,6 @@
-"""Truth orbit of Plant.fmu: Kepler periods of the two papers' orbits, agreement with the
-analytic two-body solution, J2 nodal regression and a scipy reference with J2."""
+"""Truth orbit of the plant's C core (grid.c, fmus/common/orbit.c): Kepler periods of the two
+papers' orbits, agreement with the analytic two-body solution, J2 nodal regression and a scipy
+reference with J2."""
 from __future__ import annotations
 
 import math

@@ -1,13 +1,15 @@
-"""Reaction wheels through Plant.fmu: momentum exchange, torque and momentum saturation,
-failure, friction laws, magnetorquer clipping and torque."""
+"""Reaction wheels through the plant's C core (fmus/plant/wheels.c, dynamics.c): momentum
+exchange, torque and momentum saturation, failure, friction laws, magnetorquer clipping and
+torque; the torque laws through their C functions."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import pytest
 from scipy.integrate import cumulative_simpson
 
-from test_plant_support import QUIET, run
+from test_plant_support import QUIET, lib, run
 
 JW = 1.88e-5
 J_DIAG = np.array([0.0547, 0.0519, 0.0574])
@@ -177,3 +179,19 @@ def test_goliat_two_wheel_configuration():
     w_expected = -np.linalg.solve(Jp, np.column_stack([rec["h_wheel"][:, :2], np.zeros(len(rec["t"]))]).T).T
     assert np.allclose(rec["w_BI_B"], w_expected, rtol=1e-12, atol=1e-16)
     assert np.abs(rec["H_I"]).max() < 1e-16
+
+
+def test_torque_laws_at_their_edges():
+    """plant_motor_torque cuts the torque so that h lands on h_max at the end of the sub-step
+    and lets a reversing torque through at once; plant_coulomb_torque holds a rotor at rest
+    against a weak motor; plant_sticks only when the motor cannot break it loose."""
+    L = lib()
+    mt, ct, st = L.plant_motor_torque, L.plant_coulomb_torque, L.plant_sticks
+    assert mt(1e-3, 0, 0.625e-3, 0.0118 - 1e-6, 0.0118, 0.05) == pytest.approx(1e-6 / 0.05, rel=1e-9)
+    assert mt(1e-3, 0, 0.625e-3, 0.0118, 0.0118, 0.05) == 0.0
+    assert mt(-1e-3, 0, 0.625e-3, 0.0118, 0.0118, 0.05) == -0.625e-3
+    assert mt(-1e-3, 0, 0.625e-3, -0.02, 0.0118, 0.05) == 0.0          # beyond the limit: no push out
+    assert mt(5e-4, 1, 0.625e-3, 0.0, 0.0118, 0.05) == 0.0             # failed
+    assert ct(0.0, 5e-6, 1e-5) == -5e-6 and ct(0.0, 3e-5, 1e-5) == -1e-5 and ct(1.0, 0.0, 1e-5) == -1e-5
+    assert ct(-1.0, 0.0, 1e-5) == 1e-5 and ct(5e-10, 3e-5, 1e-5) == -1e-5
+    assert st(1e-3, -1e-3, 5e-6, 1e-5) == 1 and st(1e-3, -1e-3, 3e-5, 1e-5) == 0 and st(1e-3, 5e-4, 0.0, 1e-5) == 0

@@ -52,9 +52,13 @@ PLANT = Interface(
               "0 = use q0 instead", "Integer"),
         param("att0_euler_deg", (60.0, 30.0, 40.0), "deg", "Initial Euler angles (t1, t2, t3)"),
         param("q0", (0.0, 0.0, 0.0, 1.0), "", "Initial quaternion (scalar last) when att0_euler_seq = 0"),
-        param("w0_BI_B_rpm", (0.6, 0.3, 0.9), "rpm", "Initial body rate relative to inertial, body axes"),
+        param("w0_BI_B_rpm", (0.6, 0.3, 0.9), "rpm", "Initial body rate, body axes: relative to inertial, "
+              "or to the att0_frame frame when w0_relative_to_att0_frame"),
+        param("w0_relative_to_att0_frame", False, "", "w0_BI_B_rpm is the rate relative to the att0_frame frame "
+              "(0 = at rest in the orbit frame or LVLH): w_BI = w0 + C_BA w_AI at t0", "Boolean"),
         # ---- numerics and evaluation
-        param("integrator_step", 0.05, "s", "RK4 sub-step; every communication step must be a whole multiple of it"),
+        param("integrator_step", 0.05, "s", "Longest RK4 sub-step: a communication step h takes ceil(h / integrator_step) "
+              "equal sub-steps"),
         param("env_period", 1.0, "s", "Period of the environment grid (orbit, field, sun, shadow, density), "
               "interpolated in between; a whole multiple of integrator_step, at most 60 s"),
         param("nadir_axis_B", (-1.0, 0.0, 0.0), "", "Body axis whose angle to nadir is output"),
