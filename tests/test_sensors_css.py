@@ -50,9 +50,10 @@ def test_umbra_reads_zero_with_noise_on():
 
 
 @pytest.mark.parametrize("fov", [30.0, 60.0, 85.0])
-@pytest.mark.parametrize("margin", [0.5, -0.5])
+@pytest.mark.parametrize("margin", [0.5, -0.5, 0.001, -0.001])
 def test_field_of_view_cut_off(fov, margin):
-    """Sun `margin` deg inside (+) or outside (-) the +z cell's half angle."""
+    """Sun `margin` deg inside (+) or outside (-) the +z cell's half angle (0.001 deg: the
+    cut-off is c >= cos(fov) to ~1e-5 in c)."""
     s = direction(0, 90 - fov + margin)
     i = currents(s, css_fov_deg=fov)
     c = FACES @ s
