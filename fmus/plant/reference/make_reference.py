@@ -1,8 +1,9 @@
-"""Reference result of Plant.fmu: the default tumbling case (seed 001 initial state, all inputs
-zero, default disturbances: residual dipole and gravity gradient) over 600 s, simulated with
-fmpy at a 1 s communication step. Writes tumbling.csv and tumbling.png beside this file.
+"""Reference result of the plant: the default tumbling case (seed 001 initial state, all inputs
+zero, default disturbances: residual dipole and gravity gradient) over 600 s, run through the
+plant's C core (fmus.core.Core, the same binary as the FMUs) at a 1 s communication step.
+Writes tumbling.csv and tumbling.png beside this file.
 
-    .venv/bin/python -m fmus.build Plant && .venv/bin/python fmus/plant/reference/make_reference.py
+    .venv/bin/python fmus/plant/reference/make_reference.py
 """
 from __future__ import annotations
 
@@ -10,18 +11,28 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from fmpy import simulate_fmu
 from fmpy.util import write_csv
 
+from fmus.core import Core
+
 HERE = Path(__file__).resolve().parent
-FMU = HERE.parents[2] / "build" / "fmus" / "Plant.fmu"
 STOP_TIME, STEP = 600.0, 1.0
-OUTPUTS = [f"{n}[{k}]" for n, size in (("q_BI", 4), ("w_BI_B", 3), ("euler123_BO", 3), ("H_I", 3),
-                                       ("tau_dist_B", 3)) for k in range(1, size + 1)] + ["E_kin", "nadir_angle"]
+# in the interface's order (the CSV's columns)
+OUTPUTS = [f"{n}[{k}]" for n, size in (("q_BI", 4), ("w_BI_B", 3), ("tau_dist_B", 3), ("H_I", 3))
+           for k in range(1, size + 1)] + ["E_kin"] + [f"euler123_BO[{k}]" for k in (1, 2, 3)] + ["nadir_angle"]
 
 
-def simulate(fmu: Path = FMU) -> np.ndarray:
-    return simulate_fmu(str(fmu), stop_time=STOP_TIME, output_interval=STEP, output=OUTPUTS)
+def simulate() -> np.ndarray:
+    """The run as a structured array: time, then OUTPUTS."""
+    core = Core.load("Plant")
+    core.initialize(0.0)
+    rows = []
+    n = int(round(STOP_TIME / STEP))
+    for k in range(n + 1):
+        if k:
+            core.step((k - 1) * STEP, STEP)
+        rows.append((k * STEP, *[core.get(name) for name in OUTPUTS]))
+    return np.array(rows, dtype=[("time", float)] + [(name, float) for name in OUTPUTS])
 
 
 def plot(result: np.ndarray, path: Path):
@@ -47,7 +58,7 @@ def plot(result: np.ndarray, path: Path):
     for a in ax:
         a.grid(True)
         a.legend(loc="best", fontsize=8)
-    fig.suptitle("Plant.fmu reference: default tumbling, 600 s")
+    fig.suptitle("Plant reference (C core): default tumbling, 600 s")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
 
