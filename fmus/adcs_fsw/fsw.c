@@ -1,0 +1,745 @@
+/* fsw.c: the ADCS flight software's model core: onboard reference models, attitude
+   determination, operating modes and control, run as a discrete cycle every fsw_period.
+
+   Per cycle at t_k = t0 + k fsw_period (integer k; the commands are held between cycles):
+    1. orbit: the latest GNSS fix (r, v), propagated on board with RK4 on orbit_gravity_accel
+       from the cycle it arrived (between fixes and through an outage); frames C_OI, C_LI and
+       the orbit-frame rate w_OI_I = (r x v) / |r|^2;
+    2. references: sun direction and field (IGRF at igrf_degree or the tilted dipole) in I at
+       epoch_utc + t_k, evaluated every ref_model_period; the field is linearly extrapolated
+       from the last two evaluations in between (error ~ (2 n T)^2 |B|, 5e-6 |B| at T = 1 s);
+    3. measurements: sun vector and eclipse from the six currents (sun_sensing.c), field from
+       the magnetometer; single-frame attitude C_BI by TRIAD or QUEST (attitude.c) when the sun
+       is valid;
+    4. modes (modes.c) from rates, filter state, faults and telecommands;
+    5. the MEKF (mekf.c), started in the background once the rates are low in ACQUISITION (or
+       on entry to a wheel mode), propagated every cycle with the previous cycle's gyro
+       reading and updated with the star-tracker quaternion when valid, else the single-frame
+       quaternion when the sun is valid (no update in eclipse);
+    6. control of the mode (control.c): STANDBY none; ACQUISITION magnetic PD on the TRIAD
+       attitude w.r.t. the target frame with the finite-difference rate (eqs. 26-30,
+       rate_fd.c) in sunlight, B-dot (eqs. 31-32) otherwise, and once the MEKF runs
+       (acq_point_mekf) the safe-mode pointing PD on its attitude and the gyro, in sunlight
+       and eclipse, with the residual dipole estimated and cancelled; NOMINAL wheel PID
+       (eq. 25) with momentum dumping; TWO_AXIS the wheels on x and y with magnetic help on z,
+       or, without magnetorquers, the slew planner (two_axis.c).
+
+   Frames: I inertial (GCRF ~ J2000), O seed 001's orbit frame (x zenith, z orbit normal),
+   L seed 000's LVLH (z nadir, y anti-normal), T the target frame (O or L), B body. Every
+   check and message is the reference's (fmus/adcs_fsw/README.md, "Errors"). */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "frames.h"
+#include "geomagnetic.h"
+#include "model.h"
+#include "orbit.h"
+#include "rotation.h"
+#include "sun.h"
+#include "timescales.h"
+#include "two_axis.h"
+
+#define SECONDS_PER_DAY 86400.0
+/* a GNSS position closer to the centre than this is not a fix (sensor start-up zeros) */
+#define MIN_FIX_RADIUS (0.5 * R_EARTH)
+#define MAX_FIX_RADIUS 1e9      /* m, beyond the Moon's orbit */
+#define MAX_FIX_SPEED 2e4       /* m/s, above the escape speed at the Earth's surface (11.2 km/s) */
+/* cycles one doStep may run (10 to 30 s of computing): beyond, the host asked for an absurd
+   step (h = 1e300) and gets an error instead of a hang */
+#define MAX_CYCLES_PER_STEP 100000
+/* residual-dipole estimator: 60 s blocks, those with a rate above 0.01 rad/s (~9 times the
+   orbit rate) dropped, an estimate once 10 blocks are in, old blocks forgotten with a time
+   constant of 100 blocks (about one orbit) */
+#define MRES_BLOCK_S 60.0
+#define MRES_RATE_MAX 0.01
+#define MRES_MIN_BLOCKS 10
+#define MRES_FORGET 0.99
+#define FD_MAX_INTERVAL 60.0    /* s, the longest wait of the finite-difference rate */
+
+static const double ZERO3[3] = {0.0, 0.0, 0.0};
+static const double E_X[3] = {1.0, 0.0, 0.0}, E_Y[3] = {0.0, 1.0, 0.0};
+
+static void copy(double *to, const double *from, int n)
+{
+    for (int i = 0; i < n; i++) to[i] = from[i];
+}
+
+static double max_abs3(const double v[3])
+{
+    double m = fabs(v[0]);
+    if (fabs(v[1]) > m) m = fabs(v[1]);
+    if (fabs(v[2]) > m) m = fabs(v[2]);
+    return m;
+}
+
+static double det3(const double m[9])
+{
+    return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6])
+           + m[2] * (m[3] * m[7] - m[4] * m[6]);
+}
+
+static int is_01(double x) { return x == 0.0 || x == 1.0; }
+
+/* ------------------------------------------------------------------ inputs */
+
+static int check_inputs(const ModelData *d, Report *r)
+{
+    const double q = d->v[V_mode_request];
+    if (!(-1.0 <= q && q <= 3.0))
+        return input_error(r, d, V_mode_request, "-1 (automatic) or a mode 0 .. 3");
+    return 0;
+}
+
+/* ------------------------------------------------------------------ orbit and references */
+
+/* Restart the onboard orbit from a new GNSS fix (always taken as valid at initialisation):
+   1 taken, 0 none, -1 an error reported */
+static int take_fix(ModelData *d, double tc, int at_init, Report *r)
+{
+    ModelState *s = &d->m;
+    const double *rf = d->v + V_gnss_r_I, *vf = d->v + V_gnss_v_I;
+    if (!at_init && d->v[V_gnss_valid] == 0.0) return 0;
+    if (s->has_fix) {
+        int same = 1;
+        for (int i = 0; i < 3; i++) same = same && rf[i] == s->fix[i] && vf[i] == s->fix[3 + i];
+        if (same) return 0;
+    }
+    const double rn = rot_norm(rf);
+    if (rn < MIN_FIX_RADIUS) return 0;
+    /* a fix far outside any Earth orbit would overflow the onboard orbit and frames */
+    if (rn > MAX_FIX_RADIUS) {
+        input_error(r, d, V_gnss_r_I, "a position within %g m of the Earth's centre", MAX_FIX_RADIUS);
+        return -1;
+    }
+    const double vn = rot_norm(vf);
+    if (vn > MAX_FIX_SPEED) {
+        input_error(r, d, V_gnss_v_I, "a velocity below %g m/s", MAX_FIX_SPEED);
+        return -1;
+    }
+    double h[3];
+    rot_cross(rf, vf, h);
+    if (rot_norm(h) <= 1e-9 * rn * vn) {
+        input_error(r, d, V_gnss_v_I, "a velocity not parallel to gnss_r_I (the orbit frame needs the orbit "
+                    "normal r x v)");
+        return -1;
+    }
+    copy(s->fix, rf, 3);
+    copy(s->fix + 3, vf, 3);
+    s->has_fix = 1;
+    copy(s->r, rf, 3);
+    copy(s->v, vf, 3);
+    s->t_orbit = tc;
+    return 1;
+}
+
+/* RK4 on r'' = orbit_gravity_accel(r, j2_on) over dt_total (s), in steps of at most P;
+   returns the number of steps (0: r, v unchanged) */
+int64_t fsw_propagate_orbit(double r[3], double v[3], double dt_total, double P, int j2_on)
+{
+    const double nd = ceil(dt_total / P - 1e-9);
+    if (nd <= 0.0) return 0;
+    const int64_t n = (int64_t)nd;
+    const double dt = dt_total / nd;
+    for (int64_t i = 0; i < n; i++) orbit_rk4_step(r, v, dt, j2_on, r, v);
+    return n;
+}
+
+/* B_I of cycle k at the Julian date jd: the models every n_ref cycles (and the sun with
+   them), the linear extrapolation of the last two evaluations in between */
+static int field_I(ModelData *d, int64_t k, double jd, double B[3], Report *r)
+{
+    ModelState *s = &d->m;
+    const int n = s->n_refs;
+    if (n == 0 || k - s->ref_k[n - 1] >= s->n_ref || k < s->ref_k[n - 1]) {
+        if (geo_field_I(&s->field, s->r, jd, B)) {   /* the run has left the model's years */
+            char t[NUM_TEXT];
+            return model_error(r, "onboard geomagnetic field at epoch_utc + %s s: date %.3f outside the "
+                               "IGRF-14 range %.0f .. %.0f", fmt_repr(t, (double)k * s->P),
+                               ts_decimal_year(jd), GEO_YEAR_MIN, GEO_YEAR_MAX);
+        }
+        sun_direction_I(jd, s->sun_I);
+        if (n == 2) {            /* the older goes */
+            s->ref_k[0] = s->ref_k[1];
+            copy(s->ref_B[0], s->ref_B[1], 3);
+        }
+        const int i = n == 2 ? 1 : n;
+        s->ref_k[i] = k;
+        copy(s->ref_B[i], B, 3);
+        s->n_refs = i + 1;
+        return 0;
+    }
+    const double *bb = s->ref_B[n - 1], *ba = s->ref_B[0];
+    if (n == 1) {
+        copy(B, bb, 3);
+        return 0;
+    }
+    const double f = (double)(k - s->ref_k[1]) / (double)(s->ref_k[1] - s->ref_k[0]);
+    for (int i = 0; i < 3; i++) B[i] = bb[i] + f * (bb[i] - ba[i]);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ wheels */
+
+/* the wheel configuration of the failure flags `failed` (a bit per wheel): three-axis when
+   the usable axes span 3-D, x-y when they reach body x and y (and J_B is diagonal), else
+   none; the allocator set to the usable wheels */
+static void wheel_config(ModelState *s, int failed)
+{
+    if (failed == s->wheels_failed) return;
+    s->wheels_failed = failed;
+    const int active = ~failed & ((1 << s->n_w) - 1);
+    fsw_alloc_configure(&s->alloc, active);
+    if (s->alloc.rank == 3) {
+        s->wheels = FSW_WHEELS_3AXIS;
+        return;
+    }
+    int xy = s->xy_ok && active != 0;
+    const double *e[2] = {E_X, E_Y};
+    for (int j = 0; j < 2 && xy; j++) {
+        /* the body torque delivered for a request along e */
+        double tau[FSW_MAX_WHEELS], t[3];
+        for (int k = 0; k < s->n_w; k++) tau[k] = rot_dot(s->alloc.rows[k], e[j]);
+        fsw_alloc_body_torque(&s->alloc, tau, t);
+        xy = rot_dot(t, e[j]) > 1.0 - 1e-9;
+    }
+    s->wheels = xy ? FSW_WHEELS_XY : FSW_WHEELS_NONE;
+}
+
+/* ------------------------------------------------------------------ control */
+
+/* magnetic PD (eq. 30) on the error theta of the MEKF's q_BT with the gyro rate relative to
+   the target frame */
+static void mekf_mag_pd(const ModelState *s, const double theta[3], const double q_BT[4], const double w_gyro[3],
+                        const double w_OI_I[3], const double B_B[3], double kp, double kd, const double bias[3],
+                        double m[3], double m_pd[3])
+{
+    double rq[3], w_BT[3];
+    rot_rotate(s->mekf.q, w_OI_I, rq);
+    for (int i = 0; i < 3; i++) w_BT[i] = w_gyro[i] - rq[i];
+    fsw_mag_pd_dipole(theta, rot_rotation_angle(q_BT), w_BT, B_B, kp, kd, s->deadzone, s->projection, s->m_max,
+                      s->clip_axes, bias, m, m_pd);
+}
+
+/* TWO_AXIS: the wheel torques and the dipole (B_B NULL: no usable magnetorquer).
+
+   With magnetorquers: PD on x and y (wheels, the NOMINAL gains), PD on z made by the coils,
+   and the x-y wheel momentum dumped through the coils along the one direction normal to B and
+   z (two_axis_magnetic_assist_dipole); the wheels cancel the dipole's x-y torque, so that
+   torque goes into their momentum, not into the attitude. Steady pointing with stored
+   momentum needs exactly this: a momentum component along the orbit normal (the failed
+   wheel's, say) is inertially fixed and compatible with it, while the x-y wheels carry the
+   rest as it turns in the body at the orbit rate. Without magnetorquers: the slew planner
+   (Goliat). */
+static void two_axis(ModelState *s, double tc, const double q_BT[4], const double w_BT[3], const double *B_B,
+                     const double h_k[], double tau[FSW_MAX_WHEELS], double m[3])
+{
+    double txy[2];
+    m[0] = m[1] = m[2] = 0.0;
+    if (s->mtq) {
+        two_axis_fine_pointing_xy(q_BT, w_BT, s->xy_kp, s->xy_kd, s->xy_tmax, txy);
+        if (B_B) {
+            const double u_z = two_axis_fine_pointing_z(q_BT, w_BT, s->kp_z, s->kd_z);
+            double dxy[2] = {0.0, 0.0}, leak[3];
+            if (s->dump_on) {
+                double hx = 0.0, hy = 0.0;
+                for (int k = 0; k < s->n_w; k++)
+                    if (s->alloc.active & (1 << k)) {
+                        hx += s->axes[k][0] * h_k[k];
+                        hy += s->axes[k][1] * h_k[k];
+                    }
+                dxy[0] = -s->dump_gain * hx;
+                dxy[1] = -s->dump_gain * hy;
+            }
+            two_axis_magnetic_assist_dipole(u_z, dxy, B_B, s->m_max, m);
+            rot_cross(m, B_B, leak);
+            txy[0] = txy[0] - leak[0];
+            txy[1] = txy[1] - leak[1];
+        }
+    } else {
+        if (s->two_axis_fresh) {
+            two_axis_reset(&s->planner, tc, q_BT, w_BT);
+            s->two_axis_fresh = 0;
+        }
+        two_axis_command(&s->planner, tc, q_BT, w_BT, txy);
+    }
+    const double u[3] = {txy[0], txy[1], 0.0};
+    fsw_alloc_allocate(&s->alloc, u, tau);
+}
+
+/* ------------------------------------------------------------------ one cycle */
+
+static int cycle(ModelData *d, int64_t k, Report *r)
+{
+    ModelState *s = &d->m;
+    double *v = d->v;
+    const double tc = s->t0 + (double)k * s->P;
+    const double *gyro = v + V_gyro_w_B, *B_B = v + V_mag_B_B, *css = v + V_css_I;
+    char t_text[NUM_TEXT];
+    /* 1. onboard orbit */
+    const int fix = take_fix(d, tc, 0, r);
+    if (fix < 0) return 1;
+    if (!fix && fsw_propagate_orbit(s->r, s->v, tc - s->t_orbit, s->P, s->onboard_j2) > 0) s->t_orbit = tc;
+    /* 2. references */
+    double B_I[3];
+    if (field_I(d, k, s->jd0 + tc / SECONDS_PER_DAY, B_I, r)) return 1;
+    int failed = 0;
+    for (int i = 0; i < s->n_w; i++)
+        if (v[V_wheel_failed_tc + i] != 0.0) failed |= 1 << i;
+    wheel_config(s, failed);
+    /* 1, 3: frames, measurements, single-frame attitude */
+    double c[9], q_OI[4], q_TI[4], w_OI_I[3], s_B[3], q_meas[4], C_BO[9], qc[4], tmp[4];
+    frames_orbit_frame(s->r, s->v, c);
+    rot_quat_from_dcm(c, q_OI);
+    if (s->target == 0) {
+        copy(q_TI, q_OI, 4);
+    } else {
+        frames_lvlh_frame(s->r, s->v, c);
+        rot_quat_from_dcm(c, q_TI);
+    }
+    {   /* rate of O (and L) w.r.t. I: (r x v) / |r|^2 */
+        const double x = s->r[0], y = s->r[1], z = s->r[2], vx = s->v[0], vy = s->v[1], vz = s->v[2];
+        const double f = 1.0 / (x * x + y * y + z * z);
+        w_OI_I[0] = f * (y * vz - z * vy);
+        w_OI_I[1] = f * (z * vx - x * vz);
+        w_OI_I[2] = f * (x * vy - y * vx);
+    }
+    const int sun_valid = fsw_sun_vector(css, s->css_normals, s->css_min, s_B);
+    const int ecl = fsw_eclipse(css, s->css_min);
+    const int mag_valid = rot_norm(B_B) > s->mag_min;
+    int meas = 0;
+    if (sun_valid && mag_valid) {
+        if (s->method == 0) {
+            meas = s->sun_first ? fsw_triad(s_B, B_B, s->sun_I, B_I, c) : fsw_triad(B_B, s_B, B_I, s->sun_I, c);
+        } else {
+            const double b[6] = {s_B[0], s_B[1], s_B[2], B_B[0], B_B[1], B_B[2]};
+            const double ref[6] = {s->sun_I[0], s->sun_I[1], s->sun_I[2], B_I[0], B_I[1], B_I[2]};
+            meas = fsw_quest(2, b, ref, s->quest_w, tmp);
+            if (meas) rot_dcm(tmp, c);
+        }
+        if (meas) rot_quat_from_dcm(c, q_meas);
+    }
+    /* 5. the MEKF: propagated with the previous reading, updated when a measurement exists */
+    int mekf_on = s->has_mekf;
+    double innovation = 0.0;
+    if (mekf_on) {
+        if (s->has_gyro_prev) fsw_mekf_propagate(&s->mekf, s->gyro_prev, s->P);
+        double st[4];
+        const double *q_upd = NULL;
+        if (v[V_st_valid] != 0.0) {
+            if (rot_qnorm(v + V_st_q_BI) == 0.0)
+                return input_error(r, d, V_st_q_BI, "a non-zero quaternion while st_valid is true");
+            rot_qnormalize(v + V_st_q_BI, st);
+            q_upd = st;
+        } else if (meas) {
+            q_upd = q_meas;
+        }
+        if (q_upd) {
+            rot_qconj(s->mekf.q, qc);
+            rot_qmul(q_upd, qc, tmp);
+            innovation = rot_rotation_angle(tmp);
+            fsw_mekf_update(&s->mekf, q_upd);
+        }
+    }
+    double bias[3], w_gyro[3];
+    copy(bias, mekf_on ? s->mekf.b : ZERO3, 3);
+    for (int i = 0; i < 3; i++) w_gyro[i] = gyro[i] - bias[i];
+    const double w_gyro_max = max_abs3(w_gyro);
+    /* the attitude w.r.t. the orbit frame (finite-difference rate) and the target frame */
+    if (meas) {
+        rot_qconj(q_OI, qc);
+        rot_qmul(q_meas, qc, tmp);
+        rot_dcm(tmp, C_BO);
+    }
+    const int att = mekf_on || meas;   /* never a stale attitude */
+    double q_att[4], q_BT[4], C_BT[9], angle_BT = 0.0;
+    if (att) {
+        copy(q_att, mekf_on ? s->mekf.q : q_meas, 4);
+        rot_qconj(q_TI, qc);
+        rot_qmul(q_att, qc, q_BT);
+        rot_dcm(q_BT, C_BT);
+        angle_BT = rot_rotation_angle(q_BT);
+    }
+    const int converged = mekf_on && fsw_mekf_converged(&s->mekf, s->conv_deg);
+    double h_B[3], h_k[FSW_MAX_WHEELS] = {0.0};
+    fsw_wheel_momentum(s->axes, s->wheel_J, v + V_tach_w_wheel, s->n_w, h_B, h_k);
+    double frac = 0.0;
+    for (int i = 0; i < s->n_w; i++)
+        if (s->alloc.active & (1 << i)) {
+            const double f_i = fabs(h_k[i]) / s->h_max[i];
+            if (f_i > frac) frac = f_i;
+        }
+    copy(s->gyro_prev, gyro, 3);
+    s->has_gyro_prev = 1;
+    const int use_mtq = mag_valid && s->mtq;
+    /* the finite-difference rate of the body w.r.t. the orbit frame (eqs. 26-29) */
+    double w_fd[3];
+    int fd_ok = 0;
+    if (meas) {
+        fsw_rate_update(&s->fd, tc, C_BO, w_fd);
+        fd_ok = s->fd.valid;
+    } else {
+        fsw_rate_reset(&s->fd);
+    }
+    /* 4. modes */
+    const int rates_low = w_gyro_max < s->rate_thr && (!fd_ok || max_abs3(w_fd) < s->rate_thr);
+    double att_err[3];
+    if (att) rot_euler_from_dcm(123, C_BT, att_err);
+    const double safe_err = s->logic.mode == FSW_TWO_AXIS ? s->safe_err_2ax : s->safe_err;
+    const int request = (int)v[V_mode_request];
+    const int mode = fsw_modes_update(&s->logic, request, rates_low, converged, s->wheels, att && angle_BT > safe_err,
+                                      frac >= s->sat_fraction, innovation > s->diverge, !mag_valid);
+    if (mode != s->mode_prev) {
+        char why[128];
+        fsw_modes_reason(&s->logic, why, sizeof why);
+        model_event(r, "t = %s s: mode %s -> %s (%s)", fmt_repr(t_text, tc), fsw_mode_name(s->mode_prev),
+                    fsw_mode_name(mode), why);
+        if (s->logic.last_faults & (1 << FSW_FAULT_FILTER)) s->has_mekf = mekf_on = 0;   /* restart it */
+        for (int i = 0; i < 3; i++) s->pid.integral[i] = 0.0;
+        s->dumping.active = 0;
+        s->two_axis_fresh = 1;
+        s->acq_bdot = s->bdot_rate > 0.0;
+        s->ecl_bdot = 1;
+    }
+    s->mode_prev = mode;
+    if (!s->has_mekf && meas
+        && (mode == FSW_NOMINAL || mode == FSW_TWO_AXIS || (mode == FSW_ACQUISITION && rates_low))) {
+        /* the first update on the next cycle */
+        fsw_mekf_init(&s->mekf, q_meas, ZERO3, s->mekf_P0_q, s->mekf_P0_b, s->mekf_Q_q, s->mekf_Q_b, s->mekf_R);
+        s->has_mekf = 1;
+    }
+    /* 6. control */
+    double tau[FSW_MAX_WHEELS] = {0.0}, m[3] = {0.0, 0.0, 0.0}, m_pd[3], w_est[3];
+    copy(w_est, w_gyro, 3);
+    int mres_fed = 0;
+    if (mode == FSW_ACQUISITION && use_mtq) {
+        if (fd_ok && s->bdot_rate > 0.0)
+            s->acq_bdot = max_abs3(w_fd) > (s->acq_bdot ? s->bdot_rate : 2.0 * s->bdot_rate);
+        if (fd_ok) {
+            double wr[3];
+            rot_rotate(q_meas, w_OI_I, wr);
+            for (int i = 0; i < 3; i++) w_est[i] = w_fd[i] + wr[i];
+        }
+        double bias_m[3];
+        for (int i = 0; i < 3; i++) bias_m[i] = s->dipole_int.b[i] + s->m_comp[i];
+        if (!meas && s->ecl_rate > 0.0)
+            s->ecl_bdot = w_gyro_max > (s->ecl_bdot ? s->ecl_rate : 2.0 * s->ecl_rate);
+        if (s->point_mekf && mekf_on) {
+            double theta[3];
+            if (s->mres_on)
+                for (int i = 0; i < 3; i++) bias_m[i] = bias_m[i] - s->mres.estimate[i];
+            fsw_attitude_error(q_BT, theta);
+            mekf_mag_pd(s, theta, q_BT, w_gyro, w_OI_I, B_B, s->point_kp, s->point_kd, bias_m, m, m_pd);
+            fsw_dipole_integral_update(&s->dipole_int, m_pd, s->P);
+            if (s->mres_on) {   /* it estimates what the calibration leaves over */
+                double m_left[3];
+                for (int i = 0; i < 3; i++) m_left[i] = m[i] - s->m_comp[i];
+                if (fsw_mres_update(&s->mres, w_gyro, m_left, B_B, h_B))
+                    return model_error(r, "the residual-dipole estimator at t = %s s: its normal equations "
+                                       "are singular (the field summed to zero over every block)",
+                                       fmt_repr(t_text, tc));
+                mres_fed = 1;
+            }
+        } else if (meas && !s->acq_bdot) {
+            double q_BT_meas[4], theta[3];
+            rot_qconj(q_TI, qc);
+            rot_qmul(q_meas, qc, q_BT_meas);
+            rot_euler_from_quat(123, q_BT_meas, theta);
+            fsw_mag_pd_dipole(theta, rot_rotation_angle(q_BT_meas), fd_ok ? w_fd : ZERO3, B_B, s->mag_kp,
+                              s->mag_kd, s->deadzone, s->projection, s->m_max, s->clip_axes, bias_m, m, m_pd);
+            if (fd_ok) fsw_dipole_integral_update(&s->dipole_int, m_pd, s->P);
+        } else if (!meas && !s->ecl_bdot) {
+            /* eclipse at low rates: keep the attitude instead of B-dot's spin-up to ~2n */
+            if (s->ecl_mekf_pd && mekf_on) {
+                double theta[3];
+                rot_euler_from_quat(123, q_BT, theta);
+                mekf_mag_pd(s, theta, q_BT, w_gyro, w_OI_I, B_B, s->mag_kp, s->mag_kd, bias_m, m, m_pd);
+            } else {
+                fsw_clip_axes(bias_m, s->m_max, m);
+            }
+        } else if (s->has_B_prev) {
+            fsw_bdot_dipole(B_B, s->B_prev, s->P, s->bdot_gain, s->m_max, s->clip_axes, bias_m, m);
+        }
+    } else if (mode == FSW_NOMINAL && att) {
+        /* wheel PID (eq. 25) on att_err, its derivative term on the rate w.r.t. the target
+           frame (zero when pointing steadily), allocated to the active wheels; the
+           momentum-dumping dipole when dumping */
+        const int dump = s->dump_on && use_mtq && fsw_dumping_update(&s->dumping, frac);
+        double rq[3], w_BT[3], torque[3];
+        rot_rotate(q_att, w_OI_I, rq);
+        for (int i = 0; i < 3; i++) w_BT[i] = w_gyro[i] - rq[i];
+        fsw_pid_command(&s->pid, att_err, w_BT, s->P, &s->alloc, torque);
+        fsw_alloc_allocate(&s->alloc, torque, tau);
+        if (dump) fsw_dump_dipole(h_B, B_B, s->dump_gain, s->m_max, m);
+    } else if (mode == FSW_TWO_AXIS && att) {
+        if (!s->mtq && !s->xy_ok)   /* the reference has no planner here either (it fails) */
+            return model_error(r, "TWO_AXIS at t = %s s: without magnetorquers it needs the x-y slew planner, "
+                               "which needs a diagonal J_B and n_wheels >= 2", fmt_repr(t_text, tc));
+        double rq[3], w_BT[3];
+        rot_rotate(q_att, w_OI_I, rq);
+        for (int i = 0; i < 3; i++) w_BT[i] = w_gyro[i] - rq[i];
+        two_axis(s, tc, q_BT, w_BT, use_mtq ? B_B : NULL, h_k, tau, m);
+    }
+    if (s->mres_on && !mres_fed) fsw_mres_reset(&s->mres);   /* a block must not span unseen cycles */
+    s->has_B_prev = mag_valid;
+    if (mag_valid) copy(s->B_prev, B_B, 3);
+    /* 7. outputs */
+    if (att) {
+        copy(v + V_q_BI_est, q_att, 4);
+        copy(v + V_att_err_euler123, att_err, 3);
+    }
+    copy(v + V_tau_w_cmd, tau, FSW_MAX_WHEELS);
+    copy(v + V_m_cmd_B, m, 3);
+    v[V_mode] = mode;
+    copy(v + V_w_BI_B_est, w_est, 3);
+    copy(v + V_gyro_bias_est, bias, 3);
+    if (mekf_on) {
+        v[V_P_att_diag] = 4.0 * s->mekf.A[0];
+        v[V_P_att_diag + 1] = 4.0 * s->mekf.A[4];
+        v[V_P_att_diag + 2] = 4.0 * s->mekf.A[8];
+        v[V_P_bias_diag] = s->mekf.D[0];
+        v[V_P_bias_diag + 1] = s->mekf.D[4];
+        v[V_P_bias_diag + 2] = s->mekf.D[8];
+    }
+    copy(v + V_sun_B_est, s_B, 3);
+    v[V_sun_valid] = sun_valid;
+    v[V_eclipse] = ecl;
+    v[V_filter_converged] = converged;
+    return 0;
+}
+
+/* ------------------------------------------------------------------ contract */
+
+#define PARAM(name) (d->v[V_##name])
+
+/* x is a value of the parameter's range, else its error */
+#define CHECK(name, ok, ...) do { const double x = PARAM(name); (void)x; \
+        if (!(ok)) return parameter_error(r, d, V_##name, __VA_ARGS__); } while (0)
+
+int model_init(ModelData *d, double t0, Report *r)
+{
+    ModelState *s = &d->m;
+    double *v = d->v;
+    memset(s, 0, sizeof *s);
+    if (ts_jd_from_iso(d->s[S_epoch_utc], &s->jd0))
+        return parameter_error(r, d, V_epoch_utc, "an ISO 8601 UTC time 'YYYY-MM-DDTHH:MM:SS[.fff]Z'");
+    const double year = ts_decimal_year(s->jd0);
+    if (!(GEO_YEAR_MIN <= year && year <= GEO_YEAR_MAX))
+        return parameter_error(r, d, V_epoch_utc, "a date within the onboard field model's range %.0f to %.0f",
+                               GEO_YEAR_MIN, GEO_YEAR_MAX);
+    /* a microsecond at least: the cycle counts (ref_model_period / P, ...) stay finite integers */
+    CHECK(fsw_period, 1e-6 <= x && x <= 10.0, "1e-6 s <= fsw_period <= 10 s");
+    const double P = s->P = PARAM(fsw_period);
+    /* ---- spacecraft knowledge */
+    const double *J = v + V_J_B;
+    int sym = 1;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) sym = sym && fabs(J[3 * i + j] - J[3 * j + i]) <= 1e-12 * fabs(J[4 * i]);
+    if (!(sym && J[0] > 0.0 && J[0] * J[4] - pow(J[1], 2.0) > 0.0 && det3(J) > 0.0))
+        return parameter_error(r, d, V_J_B, "a symmetric positive-definite matrix");
+    copy(s->J, J, 9);
+    CHECK(n_wheels, 0.0 <= x && x <= FSW_MAX_WHEELS, "0 .. %d", FSW_MAX_WHEELS);
+    const int nw = s->n_w = (int)PARAM(n_wheels);
+    for (int k = 0; k < nw; k++) {
+        const double *a = v + V_wheel_axis_B + 3 * k, n = rot_norm(a);
+        if (!(n > 1e-6)) return parameter_error(r, d, V_wheel_axis_B, "non-zero axes for the %d fitted wheels", nw);
+        const double f = 1.0 / n;
+        for (int i = 0; i < 3; i++) s->axes[k][i] = f * a[i];
+    }
+    const int positive[3] = {V_wheel_J, V_wheel_torque_max, V_wheel_h_max};
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < nw; k++)
+            if (!(v[positive[i] + k] > 0.0)) return parameter_error(r, d, positive[i], "positive values");
+    copy(s->wheel_J, v + V_wheel_J, FSW_MAX_WHEELS);
+    copy(s->h_max, v + V_wheel_h_max, FSW_MAX_WHEELS);
+    const double *m_max = v + V_mtq_dipole_max;
+    if (!((m_max[0] > 0.0 && m_max[1] > 0.0 && m_max[2] > 0.0) || (m_max[0] == 0.0 && m_max[1] == 0.0 && m_max[2] == 0.0)))
+        return parameter_error(r, d, V_mtq_dipole_max, "three positive values, or three zeros (no magnetorquers fitted)");
+    copy(s->m_max, m_max, 3);
+    s->mtq = m_max[0] > 0.0;
+    /* ---- reference models and determination */
+    CHECK(field_model, is_01(x), "0 (IGRF) or 1 (tilted dipole)");
+    CHECK(igrf_degree, 1.0 <= x && x <= GEO_MAX_DEGREE, "1 .. %d", GEO_MAX_DEGREE);
+    geo_init(&s->field, (int)PARAM(field_model), (int)PARAM(igrf_degree));
+    CHECK(ref_model_period, 0.0 <= x && x <= 86400.0, "0 to 86400 s");
+    const double n_ref = rint(PARAM(ref_model_period) / P);
+    s->n_ref = n_ref > 1.0 ? (int64_t)n_ref : 1;
+    s->onboard_j2 = PARAM(onboard_j2) != 0.0;
+    CHECK(attitude_method, is_01(x), "0 (TRIAD) or 1 (QUEST)");
+    s->method = (int)PARAM(attitude_method);
+    CHECK(triad_primary, is_01(x), "0 (sun) or 1 (magnetic field)");
+    s->sun_first = PARAM(triad_primary) == 0.0;
+    /* 1/sigma^2 neither overflows nor underflows */
+    CHECK(quest_sigma_sun_deg, 1e-6 <= x && x <= 180.0, "1e-6 to 180 deg");
+    const double ws = 1.0 / pow(PARAM(quest_sigma_sun_deg) * FSW_DEG, 2.0);
+    CHECK(quest_sigma_mag_deg, 1e-6 <= x && x <= 180.0, "1e-6 to 180 deg");
+    const double wm = 1.0 / pow(PARAM(quest_sigma_mag_deg) * FSW_DEG, 2.0);
+    s->quest_w[0] = ws / (ws + wm);
+    s->quest_w[1] = wm / (ws + wm);
+    CHECK(css_min_current, x >= 0.0, ">= 0");
+    s->css_min = PARAM(css_min_current);
+    for (int k = 0; k < 6; k++)
+        if (!(fabs(rot_norm(v + V_css_normals_B + 3 * k) - 1.0) < 1e-6))
+            return parameter_error(r, d, V_css_normals_B, "six unit vectors");
+    copy(s->css_normals, v + V_css_normals_B, 18);
+    CHECK(mekf_R, x > 0.0, "> 0");
+    CHECK(mekf_P0_q, x > 0.0, "> 0");
+    CHECK(mekf_P0_b, x > 0.0, "> 0");
+    CHECK(mekf_Q_q, x >= 0.0, ">= 0");
+    CHECK(mekf_Q_b, x >= 0.0, ">= 0");
+    s->mekf_R = PARAM(mekf_R);
+    s->mekf_P0_q = PARAM(mekf_P0_q);
+    s->mekf_P0_b = PARAM(mekf_P0_b);
+    s->mekf_Q_q = PARAM(mekf_Q_q);
+    s->mekf_Q_b = PARAM(mekf_Q_b);
+    CHECK(mekf_converged_deg, x > 0.0, "> 0 deg");
+    s->conv_deg = PARAM(mekf_converged_deg);
+    CHECK(mekf_diverge_deg, 0.0 < x && x <= 180.0, "0 < x <= 180 deg");
+    s->diverge = PARAM(mekf_diverge_deg) * FSW_DEG;
+    /* > 0 once in radians (a subnormal number of degrees is 0 rad) */
+    CHECK(fd_dtheta_deg, x * FSW_DEG > 0.0, "> 0 deg");
+    fsw_rate_init(&s->fd, PARAM(fd_dtheta_deg) * FSW_DEG, FD_MAX_INTERVAL);
+    CHECK(mag_min_field, x >= 0.0, ">= 0 T");
+    s->mag_min = PARAM(mag_min_field);
+    /* ---- control laws */
+    CHECK(bdot_gain, x >= 0.0, ">= 0 (a gain)");
+    CHECK(mag_kp, x >= 0.0, ">= 0 (a gain)");
+    CHECK(mag_kd, x >= 0.0, ">= 0 (a gain)");
+    CHECK(pid_kp, x >= 0.0, ">= 0 (a gain)");
+    CHECK(pid_kd, x >= 0.0, ">= 0 (a gain)");
+    CHECK(pid_ki, x >= 0.0, ">= 0 (a gain)");
+    CHECK(dump_gain, x >= 0.0, ">= 0 (a gain)");
+    s->bdot_gain = PARAM(bdot_gain);
+    s->mag_kp = PARAM(mag_kp);
+    s->mag_kd = PARAM(mag_kd);
+    CHECK(mag_deadzone_deg, 0.0 <= x && x < 180.0, "0 <= x < 180 deg");
+    s->deadzone = PARAM(mag_deadzone_deg) * FSW_DEG;
+    CHECK(mag_projection, is_01(x), "0 (B x u / |B|^2) or 1 (B x u / |B|)");
+    s->projection = (int)PARAM(mag_projection);
+    CHECK(mag_clip, is_01(x), "0 (scale the dipole) or 1 (clip each axis)");
+    s->clip_axes = PARAM(mag_clip) == 1.0;
+    /* B-dot also in sunlight while the finite-difference rate is high (hysteresis 1 : 2) */
+    CHECK(acq_bdot_rate_rpm, x >= 0.0, ">= 0 rpm (0: never in sunlight)");
+    s->bdot_rate = PARAM(acq_bdot_rate_rpm) * FSW_RPM;
+    s->acq_bdot = s->bdot_rate > 0.0;
+    for (int i = 0; i < 3; i++) s->m_comp[i] = -v[V_m_residual_comp_B + i];   /* the dipole that cancels it */
+    for (int i = 0; i < 3; i++)
+        if (!(fabs(s->m_comp[i]) <= m_max[i]))
+            return parameter_error(r, d, V_m_residual_comp_B,
+                                   "|m_i| <= mtq_dipole_max_i (the coils must be able to cancel it)");
+    /* eclipse: B-dot only while the gyro rate is high (hysteresis 1 : 2) */
+    CHECK(acq_eclipse_bdot_rpm, x >= 0.0, ">= 0 rpm (0: B-dot throughout)");
+    s->ecl_rate = PARAM(acq_eclipse_bdot_rpm) * FSW_RPM;
+    s->ecl_bdot = 1;
+    s->ecl_mekf_pd = PARAM(acq_eclipse_mekf_pd) != 0.0;
+    /* pointing once the MEKF runs: gyro-aided PD in sunlight and eclipse, its own gains */
+    s->point_mekf = PARAM(acq_point_mekf) != 0.0;
+    CHECK(acq_point_kp, x >= 0.0, ">= 0 (a gain)");
+    CHECK(acq_point_kd, x >= 0.0, ">= 0 (a gain)");
+    s->point_kp = PARAM(acq_point_kp);
+    s->point_kd = PARAM(acq_point_kd);
+    s->mres_on = PARAM(acq_mres_estimate) != 0.0;
+    if (s->mres_on) {
+        const double n_block = rint(MRES_BLOCK_S / P);
+        fsw_mres_init(&s->mres, J, P, n_block > 1.0 ? (int64_t)n_block : 1, MRES_MIN_BLOCKS, MRES_FORGET,
+                      MRES_RATE_MAX);
+    }
+    CHECK(mag_ki_dipole, x >= 0.0, ">= 0 1/s (a gain)");
+    s->dipole_int.k = PARAM(mag_ki_dipole);
+    for (int i = 0; i < 3; i++) s->dipole_int.lim[i] = 0.5 * m_max[i];
+    s->alloc.n = nw;
+    for (int k = 0; k < nw; k++) {
+        copy(s->alloc.axes[k], s->axes[k], 3);
+        s->alloc.tmax[k] = v[V_wheel_torque_max + k];
+    }
+    CHECK(pid_int_torque_max, x >= 0.0, ">= 0 N.m");
+    s->pid.kp = PARAM(pid_kp);
+    s->pid.ki = PARAM(pid_ki);
+    s->pid.kd = PARAM(pid_kd);
+    s->pid.i_max = s->pid.ki > 0.0 ? PARAM(pid_int_torque_max) / s->pid.ki : 0.0;
+    s->dump_on = PARAM(dump_on) != 0.0;
+    CHECK(dump_threshold, 0.0 < x && x <= 1.0, "0 < x <= 1");
+    s->dumping.on_level = PARAM(dump_threshold);
+    s->dumping.off_level = 0.5 * PARAM(dump_threshold);
+    s->dump_gain = PARAM(dump_gain);
+    CHECK(target_frame, x == 0.0 || x == 2.0, "0 (orbit frame) or 2 (LVLH)");
+    s->target = (int)PARAM(target_frame);
+    CHECK(wheel_sat_fraction, 0.0 < x && x <= 1.0, "0 < x <= 1");
+    s->sat_fraction = PARAM(wheel_sat_fraction);
+    CHECK(two_axis_kp_z, x >= 0.0, ">= 0 (a gain)");
+    CHECK(two_axis_kd_z, x >= 0.0, ">= 0 (a gain)");
+    s->kp_z = PARAM(two_axis_kp_z);
+    s->kd_z = PARAM(two_axis_kd_z);
+    for (int i = 0; i < 2; i++) {
+        s->xy_kp[i] = PARAM(pid_kp);
+        s->xy_kd[i] = PARAM(pid_kd);
+        s->xy_tmax[i] = v[V_wheel_torque_max + i];
+    }
+    /* x-y fine pointing with magnetic z help when magnetorquers are fitted, else the planner,
+       which needs principal body axes and the x and y wheels (1 and 2) */
+    s->xy_ok = nw >= 2 && J[1] == 0.0 && J[2] == 0.0 && J[3] == 0.0 && J[5] == 0.0 && J[6] == 0.0 && J[7] == 0.0;
+    if (s->xy_ok && !s->mtq) {
+        const double r0 = v[V_wheel_h_max] / J[0], r1 = v[V_wheel_h_max + 1] / J[4];
+        TwoAxisOptions o;
+        two_axis_options(&o);
+        o.rate_max = 0.8 * (r1 < r0 ? r1 : r0);
+        o.bandwidth = 0.3 / P < 1.5 ? 0.3 / P : 1.5;
+        CHECK(two_axis_replan_deg, x > 0.0, "> 0 deg");
+        o.replan_deg = PARAM(two_axis_replan_deg);
+        char error[TWO_AXIS_ERROR_MAX];
+        if (two_axis_init(&s->planner, J, s->xy_tmax, P, &o, error, sizeof error)) return model_error(r, "%s", error);
+    }
+    s->two_axis_fresh = 1;
+    /* ---- modes */
+    CHECK(mode_initial, 0.0 <= x && x <= 3.0, "0 .. 3 (STANDBY, ACQUISITION, NOMINAL, TWO_AXIS)");
+    CHECK(separation_delay, 0.0 <= x && x <= 1e9, "0 to 1e9 s");   /* counted in cycles */
+    CHECK(acq_persistence, 0.0 <= x && x <= 1e9, "0 to 1e9 s");
+    CHECK(safe_persistence, 0.0 <= x && x <= 1e9, "0 to 1e9 s");
+    CHECK(acq_rate_threshold_rpm, x > 0.0, "> 0 rpm");
+    s->rate_thr = PARAM(acq_rate_threshold_rpm) * FSW_RPM;
+    CHECK(safe_error_deg, 0.0 < x && x <= 180.0, "0 < x <= 180 deg");
+    s->safe_err = PARAM(safe_error_deg) * FSW_DEG;
+    CHECK(two_axis_safe_error_deg, 0.0 < x && x <= 180.0, "0 < x <= 180 deg");
+    s->safe_err_2ax = PARAM(two_axis_safe_error_deg) * FSW_DEG;
+    CHECK(two_axis_safe_persistence, 0.0 <= x && x <= 1e9, "0 to 1e9 s");
+    const int mode0 = (int)PARAM(mode_initial);
+    fsw_modes_init(&s->logic, P, mode0, PARAM(separation_delay), PARAM(acq_persistence), PARAM(safe_persistence),
+                   PARAM(two_axis_safe_persistence));
+    /* ---- state */
+    s->t0 = t0;
+    s->t_orbit = t0;
+    s->mode_prev = mode0;
+    s->wheels_failed = -1;
+    if (check_inputs(d, r)) return 1;
+    if (take_fix(d, t0, 1, r) < 0) return 1;   /* the start values are a state */
+    if (!s->has_fix)
+        return input_error(r, d, V_gnss_r_I, "a position farther than %.0f m from the Earth's centre at "
+                           "initialisation (the onboard orbit needs a start)", MIN_FIX_RADIUS);
+    /* ---- outputs before the first cycle */
+    static const double IDENTITY_Q[4] = {0.0, 0.0, 0.0, 1.0};
+    for (int i = V_tau_w_cmd; i <= V_filter_converged; i++) v[i] = 0.0;
+    v[V_mode] = mode0;
+    copy(v + V_q_BI_est, IDENTITY_Q, 4);
+    return 0;
+}
+
+int model_step(ModelData *d, double t, double h, Report *r)
+{
+    ModelState *s = &d->m;
+    if (check_inputs(d, r)) return 1;
+    /* the cycles at instants in [t, t + h); the indices are integers, so the rounding of t
+       never adds or drops a cycle */
+    const double P = s->P, eps = 1e-9, x_end = (t + h - s->t0) / P - eps;
+    if (x_end - (double)s->k > MAX_CYCLES_PER_STEP) {
+        char a[NUM_TEXT], b[NUM_TEXT];
+        return model_error(r, "communication step size %s s must be at most %d x fsw_period = %s s (cycles one "
+                           "doStep may run)", fmt_repr(a, h), MAX_CYCLES_PER_STEP, fmt_repr(b, P));
+    }
+    const double first = ceil((t - s->t0) / P - eps);
+    int64_t k = first > (double)s->k ? (int64_t)first : s->k;
+    const int64_t k_end = (int64_t)ceil(x_end);
+    for (; k < k_end; k++)
+        if (cycle(d, k, r)) return 1;
+    s->k = k;
+    return 0;
+}

@@ -1,0 +1,300 @@
+/* mekf.c: quaternion and gyro-bias Kalman filter with a reduced 6x6 covariance (seed 001
+   sec. 3, eqs. 8-20, after Lefferts, Markley & Shuster 1982).
+
+   State x = (q, b): q = q_BI (scalar last), b the gyro bias (rad/s); the gyro reads
+   w~ = w + b + v (eq. 6) and the rate estimate is w^ = w~ - b^ (eq. 13).
+
+   Propagation over dt with w^ held (eqs. 10-11): q- = Phi_q(w^) q^ with
+       Phi_q = cos(|w|dt/2) I4 + sin(|w|dt/2)/|w| Omega(w),  Omega = [[-[w x], w], [-w^T, 0]],
+   which equals phi (x) q^ with phi = (sin(|w|dt/2) w/|w|, cos(|w|dt/2)); b- = b^.
+
+   Reduced covariance (eqs. 14-16). The 7x7 covariance is replaced by P^r = S^T P S with
+   S = blockdiag(Xi(q), I3) and
+       Xi(q) = [[eta I3 + [e x]], [-e^T]]          (4x3; the last row is (-e1, -e2, -e3)),
+   the standard form. The seed prints the last row as (e1, -e2, -e3), a sign misprint: only the
+   standard form satisfies Xi^T q = 0 and Xi^T Xi = I3, which eqs. 14-20 rely on.
+   Xi(q) a = (a, 0) (x) q, so the reduced attitude state is the vector part de of the body-frame
+   error quaternion dq = q_true (x) q^-1 (small-angle error dtheta = 2 de). P^r is kept in the
+   seed's units (quaternion components) as three 3x3 blocks
+       P^r = [[A, B], [B^T, D]],  A = cov(de), B = cov(de, db), D = cov(db).
+
+   Covariance propagation (eqs. 17-19). For unit quaternions Lambda = Xi^T(q-) Phi_q Xi(q^) is
+   the rotation C(phi) = exp(-[w x] dt), and
+       K* = -1/2 int_0^dt Lambda = -1/2 [dt I - (1 - cos th)/|w|^2 [w x] + (th - sin th)/|w|^3 [w x]^2],
+   th = |w| dt (closed form; series for small th). These follow from the error dynamics
+   de_dot = -[w^ x] de - db/2 - v/2. The seed's Q is a spectral density (per second), diagonal
+   Q_q on the four quaternion components and Q_b on the bias; reduced, Q^r = S^T Q S =
+   blockdiag(Q_q I3, Q_b I3), and the integral of eq. 17 is (to first order in th for the tiny
+   bias-noise cross terms)
+       Qd = [[(Q_q dt + Q_b dt^3/12) I, -Q_b dt^2/4 I], [-Q_b dt^2/4 I, Q_b dt I]].
+
+   Measurement update (eqs. 12, 20) with a TRIAD/QUEST quaternion q~, H = [I4 0], R = r I4.
+   Because [Xi(q-), q-] is an orthogonal 4x4 matrix, the 4-dimensional update with
+   H~ = H S(q-) = [Xi(q-), 0] and an isotropic R is exactly the 3-dimensional update with
+       z = Xi^T(q-) q~ = vector part of q~ (x) q-^-1,   H3 = [I3 0],   R3 = r I3:
+       W = (A + R3)^-1,  de^ = A W z,  db^ = B^T W z,
+       A+ = R3 W A,  B+ = R3 W B,  D+ = D - B^T W B        (= (I - K H) P, cancellation-free).
+   The state update of eq. 12, q^ = q- + Xi(q-) de^, is exactly (de^, 1) (x) q-: renormalised,
+   it is the multiplicative (reset) update used here; b^ = b- + db^. q~ and -q~ are one
+   attitude: the sign giving a non-negative scalar part of q~ (x) q-^-1 is used.
+
+   Units: a quaternion-component variance s maps to an attitude-angle variance 4 s
+   (dtheta = 2 de): seed P0 = 0.0025 is a 1-sigma error of 0.1 rad (5.7 deg) per axis,
+   R = 1e-4 one of 0.02 rad (1.15 deg), Q_q = 1e-4 /s an angle random walk of 0.02 rad/sqrt(s).
+   A gyro with white noise sigma_v per sample at period T corresponds to Q_q = sigma_v^2 T / 4.
+
+   The 3x3 products are written out element by element in a fixed order (the reference's). */
+#include <math.h>
+
+#include "state.h"
+
+#define SERIES_TH 0.1   /* below this th = |w| dt the (th - sin th) term uses its Taylor series */
+
+static void diag3(double x, double m[9])
+{
+    for (int i = 0; i < 9; i++) m[i] = 0.0;
+    m[0] = m[4] = m[8] = x;
+}
+
+/* q0 (normalised here), b0 and the seed's variances: P0_q, Q_q and R of a quaternion
+   component (Q_q per second), P0_b (rad/s)^2, Q_b (rad/s)^2/s */
+void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0_q, double P0_b,
+                   double Q_q, double Q_b, double R)
+{
+    const double n = sqrt(q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2] + q0[3] * q0[3]);
+    for (int i = 0; i < 4; i++) f->q[i] = q0[i] / n;
+    for (int i = 0; i < 3; i++) {
+        f->b[i] = b0[i];
+        f->qq[i] = Q_q;
+        f->qb[i] = Q_b;
+        f->w_meas[i] = 0.0;
+    }
+    diag3(P0_q, f->A);
+    for (int i = 0; i < 9; i++) f->B[i] = f->qd[i] = 0.0;
+    diag3(P0_b, f->D);
+    diag3(R, f->R);
+    f->qd_dt = 0.0;
+}
+
+/* P- = Phi~ P^ Phi~^T + Qd (eq. 17), Phi~ = [[Lambda, K*], [0, I]], blockwise: G = Lambda B,
+   B- = G + K* D, A- = Lambda A Lambda^T + G K*^T + K* B-^T (symmetric: the upper triangle,
+   mirrored), D- = D; then Qd's diagonals are added */
+static void propagated_blocks(const double *lam, const double *kst, FswMekf *f)
+{
+    const double *a = f->A, *b = f->B, *d = f->D, *qd = f->qd;
+    const double l0 = lam[0], l1 = lam[1], l2 = lam[2], l3 = lam[3], l4 = lam[4], l5 = lam[5], l6 = lam[6],
+                 l7 = lam[7], l8 = lam[8];
+    const double k0 = kst[0], k1 = kst[1], k2 = kst[2], k3 = kst[3], k4 = kst[4], k5 = kst[5], k6 = kst[6],
+                 k7 = kst[7], k8 = kst[8];
+    const double a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3], a4 = a[4], a5 = a[5], a6 = a[6], a7 = a[7],
+                 a8 = a[8];
+    const double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3], b4 = b[4], b5 = b[5], b6 = b[6], b7 = b[7],
+                 b8 = b[8];
+    const double d0 = d[0], d1 = d[1], d2 = d[2], d3 = d[3], d4 = d[4], d5 = d[5], d6 = d[6], d7 = d[7],
+                 d8 = d[8];
+    /* G = Lambda B */
+    const double g0 = l0 * b0 + l1 * b3 + l2 * b6;
+    const double g1 = l0 * b1 + l1 * b4 + l2 * b7;
+    const double g2 = l0 * b2 + l1 * b5 + l2 * b8;
+    const double g3 = l3 * b0 + l4 * b3 + l5 * b6;
+    const double g4 = l3 * b1 + l4 * b4 + l5 * b7;
+    const double g5 = l3 * b2 + l4 * b5 + l5 * b8;
+    const double g6 = l6 * b0 + l7 * b3 + l8 * b6;
+    const double g7 = l6 * b1 + l7 * b4 + l8 * b7;
+    const double g8 = l6 * b2 + l7 * b5 + l8 * b8;
+    /* B- = G + K* D (before Qd) */
+    const double m0 = g0 + (k0 * d0 + k1 * d3 + k2 * d6);
+    const double m1 = g1 + (k0 * d1 + k1 * d4 + k2 * d7);
+    const double m2 = g2 + (k0 * d2 + k1 * d5 + k2 * d8);
+    const double m3 = g3 + (k3 * d0 + k4 * d3 + k5 * d6);
+    const double m4 = g4 + (k3 * d1 + k4 * d4 + k5 * d7);
+    const double m5 = g5 + (k3 * d2 + k4 * d5 + k5 * d8);
+    const double m6 = g6 + (k6 * d0 + k7 * d3 + k8 * d6);
+    const double m7 = g7 + (k6 * d1 + k7 * d4 + k8 * d7);
+    const double m8 = g8 + (k6 * d2 + k7 * d5 + k8 * d8);
+    /* C = Lambda A */
+    const double c0 = l0 * a0 + l1 * a3 + l2 * a6;
+    const double c1 = l0 * a1 + l1 * a4 + l2 * a7;
+    const double c2 = l0 * a2 + l1 * a5 + l2 * a8;
+    const double c3 = l3 * a0 + l4 * a3 + l5 * a6;
+    const double c4 = l3 * a1 + l4 * a4 + l5 * a7;
+    const double c5 = l3 * a2 + l4 * a5 + l5 * a8;
+    const double c6 = l6 * a0 + l7 * a3 + l8 * a6;
+    const double c7 = l6 * a1 + l7 * a4 + l8 * a7;
+    const double c8 = l6 * a2 + l7 * a5 + l8 * a8;
+    /* A- = C Lambda^T + (G K*^T + K* B-^T) */
+    const double x01 = (c0 * l3 + c1 * l4 + c2 * l5) + (g0 * k3 + g1 * k4 + g2 * k5 + k0 * m3 + k1 * m4 + k2 * m5);
+    const double x02 = (c0 * l6 + c1 * l7 + c2 * l8) + (g0 * k6 + g1 * k7 + g2 * k8 + k0 * m6 + k1 * m7 + k2 * m8);
+    const double x12 = (c3 * l6 + c4 * l7 + c5 * l8) + (g3 * k6 + g4 * k7 + g5 * k8 + k3 * m6 + k4 * m7 + k5 * m8);
+    double *an = f->A, *bn = f->B, *dn = f->D;
+    an[0] = (c0 * l0 + c1 * l1 + c2 * l2) + (g0 * k0 + g1 * k1 + g2 * k2 + k0 * m0 + k1 * m1 + k2 * m2) + qd[0];
+    an[1] = x01; an[2] = x02; an[3] = x01;
+    an[4] = (c3 * l3 + c4 * l4 + c5 * l5) + (g3 * k3 + g4 * k4 + g5 * k5 + k3 * m3 + k4 * m4 + k5 * m5) + qd[1];
+    an[5] = x12; an[6] = x02; an[7] = x12;
+    an[8] = (c6 * l6 + c7 * l7 + c8 * l8) + (g6 * k6 + g7 * k7 + g8 * k8 + k6 * m6 + k7 * m7 + k8 * m8) + qd[2];
+    bn[0] = m0 + qd[3]; bn[1] = m1; bn[2] = m2; bn[3] = m3; bn[4] = m4 + qd[4]; bn[5] = m5;
+    bn[6] = m6; bn[7] = m7; bn[8] = m8 + qd[5];
+    dn[0] = d0 + qd[6]; dn[1] = d1; dn[2] = d2; dn[3] = d3; dn[4] = d4 + qd[7]; dn[5] = d5;
+    dn[6] = d6; dn[7] = d7; dn[8] = d8 + qd[8];
+}
+
+/* q, b and P^r over dt > 0 with the gyro reading w_meas (rad/s) held (eqs. 10-19) */
+void fsw_mekf_propagate(FswMekf *f, const double w_meas[3], double dt)
+{
+    const double mx = w_meas[0], my = w_meas[1], mz = w_meas[2];
+    f->w_meas[0] = mx; f->w_meas[1] = my; f->w_meas[2] = mz;
+    const double wx = mx - f->b[0], wy = my - f->b[1], wz = mz - f->b[2];
+    const double wn2 = wx * wx + wy * wy + wz * wz;
+    const double wn = sqrt(wn2);
+    const double th = wn * dt;
+    const double half = 0.5 * th;
+    const double k = wn > 0.0 ? sin(half) / wn : 0.5 * dt;
+    const double c = cos(half);
+    /* increment phi = (k w, c); q- = phi (x) q^ = Phi_q(w) q^ (eq. 11) */
+    const double p1 = k * wx, p2 = k * wy, p3 = k * wz;
+    const double e1 = f->q[0], e2 = f->q[1], e3 = f->q[2], eta = f->q[3];
+    const double q1 = c * e1 + eta * p1 - (p2 * e3 - p3 * e2);
+    const double q2 = c * e2 + eta * p2 - (p3 * e1 - p1 * e3);
+    const double q3 = c * e3 + eta * p3 - (p1 * e2 - p2 * e1);
+    const double q4 = c * eta - (p1 * e1 + p2 * e2 + p3 * e3);
+    const double n = 1.0 / sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4);
+    f->q[0] = q1 * n; f->q[1] = q2 * n; f->q[2] = q3 * n; f->q[3] = q4 * n;
+    /* Lambda = C(phi) = exp(-[w x] dt) */
+    const double cc = c * c;
+    const double lam[9] = {cc + p1 * p1 - p2 * p2 - p3 * p3, 2.0 * (p1 * p2 + c * p3), 2.0 * (p1 * p3 - c * p2),
+                           2.0 * (p1 * p2 - c * p3), cc - p1 * p1 + p2 * p2 - p3 * p3, 2.0 * (p2 * p3 + c * p1),
+                           2.0 * (p1 * p3 + c * p2), 2.0 * (p2 * p3 - c * p1), cc - p1 * p1 - p2 * p2 + p3 * p3};
+    /* K* = -1/2 [(dt - beta |w|^2) I + beta w w^T - alpha [w x]] (eq. 19, closed form) */
+    const double alpha = 2.0 * k * k;   /* (1 - cos th) / |w|^2 */
+    double beta;
+    if (th < SERIES_TH) {
+        const double t2 = th * th;
+        beta = dt * dt * dt / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0));
+    } else {
+        beta = (th - sin(th)) / (wn2 * wn);
+    }
+    const double d0 = dt - beta * wn2;
+    const double bxy = beta * wx * wy, bxz = beta * wx * wz, byz = beta * wy * wz;
+    const double ax = alpha * wx, ay = alpha * wy, az = alpha * wz;
+    const double kst[9] = {-0.5 * (d0 + beta * wx * wx), -0.5 * (bxy + az), -0.5 * (bxz - ay),
+                           -0.5 * (bxy - az), -0.5 * (d0 + beta * wy * wy), -0.5 * (byz + ax),
+                           -0.5 * (bxz + ay), -0.5 * (byz - ax), -0.5 * (d0 + beta * wz * wz)};
+    /* Qd's diagonals (A's, B's, D's), kept while the step is the same */
+    if (dt != f->qd_dt) {
+        const double dt2 = dt * dt;
+        f->qd_dt = dt;
+        for (int i = 0; i < 3; i++) {
+            f->qd[i] = f->qq[i] * dt + f->qb[i] * dt2 * dt / 12.0;
+            f->qd[3 + i] = -0.25 * f->qb[i] * dt2;
+            f->qd[6 + i] = f->qb[i] * dt;
+        }
+    }
+    propagated_blocks(lam, kst, f);
+}
+
+/* The 3-dimensional update (eq. 20 reduced): W = (A + R3)^-1 (symmetric, by cofactors), the
+   corrections de = (W A)^T z, db = (W B)^T z, and A+ = R3 W A, B+ = R3 W B, D+ = D - B^T W B
+   (A+, D+ symmetrised); the bias corrected, de returned */
+static void updated_blocks(FswMekf *f, double z1, double z2, double z3, double *de)
+{
+    const double *a = f->A, *b = f->B, *d = f->D, *r = f->R;
+    const double a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3], a4 = a[4], a5 = a[5], a6 = a[6], a7 = a[7],
+                 a8 = a[8];
+    const double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3], b4 = b[4], b5 = b[5], b6 = b[6], b7 = b[7],
+                 b8 = b[8];
+    const double r0 = r[0], r1 = r[1], r2 = r[2], r3 = r[3], r4 = r[4], r5 = r[5], r6 = r[6], r7 = r[7],
+                 r8 = r[8];
+    /* W = (A + R3)^-1 (A + R3 symmetric positive definite) */
+    const double s0 = a0 + r0, s1 = a1 + r1, s2 = a2 + r2, s4 = a4 + r4, s5 = a5 + r5, s8 = a8 + r8;
+    const double c0 = s4 * s8 - s5 * s5;
+    const double c1 = s2 * s5 - s1 * s8;
+    const double c2 = s1 * s5 - s2 * s4;
+    const double fi = 1.0 / (s0 * c0 + s1 * c1 + s2 * c2);
+    const double w0 = c0 * fi, w1 = c1 * fi, w2 = c2 * fi;
+    const double w4 = (s0 * s8 - s2 * s2) * fi, w5 = (s1 * s2 - s0 * s5) * fi, w8 = (s0 * s4 - s1 * s1) * fi;
+    /* W A = (A W)^T and W B = (B^T W)^T, the gains transposed */
+    const double wa0 = w0 * a0 + w1 * a3 + w2 * a6;
+    const double wa1 = w0 * a1 + w1 * a4 + w2 * a7;
+    const double wa2 = w0 * a2 + w1 * a5 + w2 * a8;
+    const double wa3 = w1 * a0 + w4 * a3 + w5 * a6;
+    const double wa4 = w1 * a1 + w4 * a4 + w5 * a7;
+    const double wa5 = w1 * a2 + w4 * a5 + w5 * a8;
+    const double wa6 = w2 * a0 + w5 * a3 + w8 * a6;
+    const double wa7 = w2 * a1 + w5 * a4 + w8 * a7;
+    const double wa8 = w2 * a2 + w5 * a5 + w8 * a8;
+    const double wb0 = w0 * b0 + w1 * b3 + w2 * b6;
+    const double wb1 = w0 * b1 + w1 * b4 + w2 * b7;
+    const double wb2 = w0 * b2 + w1 * b5 + w2 * b8;
+    const double wb3 = w1 * b0 + w4 * b3 + w5 * b6;
+    const double wb4 = w1 * b1 + w4 * b4 + w5 * b7;
+    const double wb5 = w1 * b2 + w4 * b5 + w5 * b8;
+    const double wb6 = w2 * b0 + w5 * b3 + w8 * b6;
+    const double wb7 = w2 * b1 + w5 * b4 + w8 * b7;
+    const double wb8 = w2 * b2 + w5 * b5 + w8 * b8;
+    de[0] = wa0 * z1 + wa3 * z2 + wa6 * z3;
+    de[1] = wa1 * z1 + wa4 * z2 + wa7 * z3;
+    de[2] = wa2 * z1 + wa5 * z2 + wa8 * z3;
+    const double bx = f->b[0], by = f->b[1], bz = f->b[2];
+    f->b[0] = bx + wb0 * z1 + wb3 * z2 + wb6 * z3;
+    f->b[1] = by + wb1 * z1 + wb4 * z2 + wb7 * z3;
+    f->b[2] = bz + wb2 * z1 + wb5 * z2 + wb8 * z3;
+    /* A+ = R3 W A, symmetrised */
+    double x01 = 0.5 * ((r0 * wa1 + r1 * wa4 + r2 * wa7) + (r3 * wa0 + r4 * wa3 + r5 * wa6));
+    double x02 = 0.5 * ((r0 * wa2 + r1 * wa5 + r2 * wa8) + (r6 * wa0 + r7 * wa3 + r8 * wa6));
+    double x12 = 0.5 * ((r3 * wa2 + r4 * wa5 + r5 * wa8) + (r6 * wa1 + r7 * wa4 + r8 * wa7));
+    double *an = f->A, *bn = f->B, *dn = f->D;
+    an[0] = r0 * wa0 + r1 * wa3 + r2 * wa6; an[1] = x01; an[2] = x02;
+    an[3] = x01; an[4] = r3 * wa1 + r4 * wa4 + r5 * wa7; an[5] = x12;
+    an[6] = x02; an[7] = x12; an[8] = r6 * wa2 + r7 * wa5 + r8 * wa8;
+    bn[0] = r0 * wb0 + r1 * wb3 + r2 * wb6; bn[1] = r0 * wb1 + r1 * wb4 + r2 * wb7;
+    bn[2] = r0 * wb2 + r1 * wb5 + r2 * wb8;
+    bn[3] = r3 * wb0 + r4 * wb3 + r5 * wb6; bn[4] = r3 * wb1 + r4 * wb4 + r5 * wb7;
+    bn[5] = r3 * wb2 + r4 * wb5 + r5 * wb8;
+    bn[6] = r6 * wb0 + r7 * wb3 + r8 * wb6; bn[7] = r6 * wb1 + r7 * wb4 + r8 * wb7;
+    bn[8] = r6 * wb2 + r7 * wb5 + r8 * wb8;
+    /* D+ = D - B^T W B, symmetrised */
+    const double d0 = d[0], d1 = d[1], d2 = d[2], d3 = d[3], d4 = d[4], d5 = d[5], d6 = d[6], d7 = d[7],
+                 d8 = d[8];
+    x01 = 0.5 * ((d1 - (b0 * wb1 + b3 * wb4 + b6 * wb7)) + (d3 - (b1 * wb0 + b4 * wb3 + b7 * wb6)));
+    x02 = 0.5 * ((d2 - (b0 * wb2 + b3 * wb5 + b6 * wb8)) + (d6 - (b2 * wb0 + b5 * wb3 + b8 * wb6)));
+    x12 = 0.5 * ((d5 - (b1 * wb2 + b4 * wb5 + b7 * wb8)) + (d7 - (b2 * wb1 + b5 * wb4 + b8 * wb7)));
+    dn[0] = d0 - (b0 * wb0 + b3 * wb3 + b6 * wb6); dn[1] = x01; dn[2] = x02;
+    dn[3] = x01; dn[4] = d4 - (b1 * wb1 + b4 * wb4 + b7 * wb7); dn[5] = x12;
+    dn[6] = x02; dn[7] = x12; dn[8] = d8 - (b2 * wb2 + b5 * wb5 + b8 * wb8);
+}
+
+/* Process a measured q_BI (TRIAD, QUEST or the star tracker) with the constant R (eqs. 12, 20) */
+void fsw_mekf_update(FswMekf *f, const double q_meas[4])
+{
+    const double e1 = f->q[0], e2 = f->q[1], e3 = f->q[2], eta = f->q[3];
+    const double m1 = q_meas[0], m2 = q_meas[1], m3 = q_meas[2], m4 = q_meas[3];
+    /* z = Xi^T(q-) q~ = vector part of q~ (x) q-^-1; sign from its scalar part */
+    double z1 = eta * m1 - m4 * e1 + (m2 * e3 - m3 * e2);
+    double z2 = eta * m2 - m4 * e2 + (m3 * e1 - m1 * e3);
+    double z3 = eta * m3 - m4 * e3 + (m1 * e2 - m2 * e1);
+    if (m4 * eta + m1 * e1 + m2 * e2 + m3 * e3 < 0.0) {
+        z1 = -z1;
+        z2 = -z2;
+        z3 = -z3;
+    }
+    double de[3];
+    updated_blocks(f, z1, z2, z3, de);
+    const double d1 = de[0], d2 = de[1], d3 = de[2];
+    /* q^ = normalised (de, 1) (x) q- = q- + Xi(q-) de (eq. 12) */
+    const double q1 = e1 + eta * d1 + (e2 * d3 - e3 * d2);
+    const double q2 = e2 + eta * d2 + (e3 * d1 - e1 * d3);
+    const double q3 = e3 + eta * d3 + (e1 * d2 - e2 * d1);
+    const double q4 = eta - (e1 * d1 + e2 * d2 + e3 * d3);
+    const double n = 1.0 / sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4);
+    f->q[0] = q1 * n; f->q[1] = q2 * n; f->q[2] = q3 * n; f->q[3] = q4 * n;
+}
+
+/* the 3-sigma attitude uncertainty of every axis is below sigma3_deg: the attitude-angle
+   variances are 4 A_ii */
+int fsw_mekf_converged(const FswMekf *f, double sigma3_deg)
+{
+    double m = 4.0 * f->A[0];
+    if (4.0 * f->A[4] > m) m = 4.0 * f->A[4];
+    if (4.0 * f->A[8] > m) m = 4.0 * f->A[8];
+    return 3.0 * sqrt(m) < sigma3_deg * FSW_DEG;
+}

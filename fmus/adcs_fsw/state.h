@@ -1,0 +1,204 @@
+/* state.h: everything the flight software remembers between calls (model.h's ModelState), as
+   plain data, and the interfaces of its parts (one C file each):
+
+     sun_sensing.c  sun vector and eclipse from the six coarse-sun-sensor currents
+     attitude.c     single-frame attitude: TRIAD and QUEST
+     mekf.c         the quaternion and gyro-bias Kalman filter
+     rate_fd.c      the safe mode's finite-difference rate
+     control.c      B-dot, magnetic PD, wheel PID, allocation, dumping, the residual-dipole
+                    estimator and the dipole integral
+     modes.c        the operating-mode state machine
+     fsw.c          parameters, the onboard orbit and references, the cycle, the outputs
+
+   Conventions (project README): quaternions scalar last, q_BA the attitude of B relative to A
+   with v_B = C(q_BA) v_A; vectors double[3], matrices double[9] row-major. Each function is
+   the C of the reference Python it is named after (fmus/adcs_fsw/README.md), with the same
+   operations in the same order, so that the results have the same bits. */
+#ifndef ADCS_FSW_STATE_H
+#define ADCS_FSW_STATE_H
+
+#include <stdint.h>
+
+#include "geomagnetic.h"
+#include "two_axis.h"
+
+#define FSW_MAX_WHEELS 4     /* interface.MAX_WHEELS */
+#define FSW_PI 3.141592653589793
+#define FSW_DEG (FSW_PI / 180.0)
+#define FSW_RPM (2.0 * FSW_PI / 60.0)
+
+/* ------------------------------------------------------------------ sun_sensing.c */
+/* the cube arrangement (+x, -x, +y, -y, +z, -z) of the six sensor normals */
+extern const double FSW_CUBE_NORMALS[18];
+int fsw_css_is_cube(const double normals[18]);
+int fsw_eclipse(const double css[6], double min_current);
+int fsw_sun_vector(const double css[6], const double normals[18], double min_current, double s[3]);
+
+/* ------------------------------------------------------------------ attitude.c */
+int fsw_triad_frame(const double v1[3], const double v2[3], double s[9]);
+int fsw_triad(const double b1[3], const double b2[3], const double r1[3], const double r2[3], double c[9]);
+int fsw_quest(int n, const double b[], const double r[], const double w[], double q[4]);
+
+/* ------------------------------------------------------------------ mekf.c */
+/* the filter: what propagate and update change, then its constants; 3x3 blocks row-major */
+typedef struct {
+    double q[4], b[3], A[9], B[9], D[9];
+    double qd[9], qd_dt, w_meas[3];          /* Qd's diagonals for the step qd_dt (0: none yet) */
+    double R[9], qq[3], qb[3];
+} FswMekf;
+
+void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0_q, double P0_b,
+                   double Q_q, double Q_b, double R);
+void fsw_mekf_propagate(FswMekf *f, const double w_meas[3], double dt);
+void fsw_mekf_update(FswMekf *f, const double q_meas[4]);
+int fsw_mekf_converged(const FswMekf *f, double sigma3_deg);
+
+/* ------------------------------------------------------------------ rate_fd.c */
+typedef struct {
+    double dtheta, max_interval;
+    int has_ref, valid, has_estimate;
+    double t_ref, c_ref[9], w[3], interval, t_estimate;
+} FswRate;
+
+void fsw_rate_init(FswRate *fd, double dtheta, double max_interval);
+void fsw_rate_reset(FswRate *fd);
+double fsw_rate_required_interval(const FswRate *fd);
+int fsw_rate_update(FswRate *fd, double t, const double c[9], double w[3]);
+
+/* ------------------------------------------------------------------ control.c */
+void fsw_clip_vector(const double *v, const double *limits, int n, double *out);
+void fsw_clip_axes(const double v[3], const double limits[3], double out[3]);
+void fsw_bdot_dipole(const double B[3], const double B_prev[3], double dt, double gain, const double m_max[3],
+                     int per_axis, const double bias[3], double m[3]);
+void fsw_torque_to_dipole(const double u[3], const double B[3], int projection, const double m_max[3],
+                          int per_axis, double m[3]);
+void fsw_mag_pd_dipole(const double theta[3], double error_angle, const double w[3], const double B[3],
+                       double kp, double kd, double deadzone, int projection, const double m_max[3],
+                       int per_axis, const double bias[3], double m[3], double m_pd[3]);
+void fsw_attitude_error(const double q[4], double theta[3]);
+void fsw_dump_dipole(const double h_B[3], const double B[3], double gain, const double m_max[3], double m[3]);
+void fsw_wheel_momentum(const double axes[][3], const double wheel_J[], const double w_wheel[], int n,
+                        double h_B[3], double h_k[]);
+
+/* ResidualDipoleEstimator: least squares of the residual dipole over blocks of n cycles */
+typedef struct {
+    double J[9], P, forget, rate_max;
+    int64_t n, min_blocks, blocks, count;
+    double M[9], c[3], estimate[3];
+    int open, calm;                      /* a block is open (w0, count, tau, S hold it) */
+    double w0[3], tau[3], S[3];
+} FswMres;
+
+void fsw_mres_init(FswMres *e, const double J[9], double period, int64_t block_cycles, int64_t min_blocks,
+                   double forget, double rate_max);
+void fsw_mres_reset(FswMres *e);
+int fsw_mres_update(FswMres *e, const double w[3], const double m[3], const double B[3], const double h[3]);
+
+/* DipoleIntegral: b <- b + k dt m_pd, each axis clamped to +-lim */
+typedef struct {
+    double k, lim[3], b[3];
+} FswDipoleIntegral;
+
+void fsw_dipole_integral_update(FswDipoleIntegral *di, const double m_pd[3], double dt);
+
+/* MomentumDumping: hysteresis on the largest wheel-momentum fraction */
+typedef struct {
+    double on_level, off_level;
+    int active;
+} FswDumping;
+
+int fsw_dumping_update(FswDumping *dm, double fraction);
+
+/* Pid, eq. 25, with conditional integration and a clamped integral */
+typedef struct {
+    double kp, ki, kd, i_max, integral[3];
+} FswPid;
+
+/* WheelAllocator: tau = -pinv(A_active) u, scaled into the limits. rows and rank are those of
+   the active set `active` (a bit per wheel) */
+typedef struct {
+    int n;
+    double axes[FSW_MAX_WHEELS][3], tmax[FSW_MAX_WHEELS];
+    int active, rank;
+    double rows[FSW_MAX_WHEELS][3];
+} FswAllocator;
+
+void fsw_alloc_configure(FswAllocator *a, int active);
+void fsw_alloc_raw(const FswAllocator *a, const double u[3], double tau[]);
+int fsw_alloc_saturates(const FswAllocator *a, const double u[3]);
+int fsw_alloc_allocate(const FswAllocator *a, const double u[3], double tau[FSW_MAX_WHEELS]);
+void fsw_alloc_body_torque(const FswAllocator *a, const double tau[], double t[3]);
+void fsw_pid_command(FswPid *pid, const double theta[3], const double w[3], double dt, const FswAllocator *a,
+                     double u[3]);
+
+/* ------------------------------------------------------------------ modes.c */
+enum { FSW_STANDBY, FSW_ACQUISITION, FSW_NOMINAL, FSW_TWO_AXIS };
+enum { FSW_WHEELS_3AXIS, FSW_WHEELS_XY, FSW_WHEELS_NONE };
+/* faults of NOMINAL and TWO_AXIS (bits of FswModes.last_faults), in this order */
+enum { FSW_FAULT_POINTING, FSW_FAULT_SATURATION, FSW_FAULT_FILTER, FSW_FAULT_SENSORS, FSW_N_FAULTS };
+/* why the latest transition happened */
+enum { FSW_WHY_INITIAL, FSW_WHY_TELECOMMAND, FSW_WHY_SEPARATION, FSW_WHY_ACQUIRED, FSW_WHY_NO_WHEELS,
+       FSW_WHY_WHEELS_CHANGED, FSW_WHY_FAULT };
+
+typedef struct {
+    int64_t n, count;
+} FswPersistence;
+
+typedef struct {
+    int mode, last_reason, last_faults;
+    int64_t n_sep, cycles_in_mode;
+    FswPersistence rates_low, faults[FSW_N_FAULTS], two_axis_pointing;
+} FswModes;
+
+int64_t fsw_cycles(double persistence, double period);
+void fsw_modes_init(FswModes *lg, double period, int mode_initial, double separation_delay,
+                    double acq_persistence, double safe_persistence, double two_axis_persistence);
+int fsw_modes_update(FswModes *lg, int request, int rates_low, int filter_converged, int wheels,
+                     int pointing_fault, int wheel_saturation, int filter_fault, int sensor_fault);
+const char *fsw_mode_name(int mode);
+void fsw_modes_reason(const FswModes *lg, char *text, int size);
+
+/* ------------------------------------------------------------------ fsw.c */
+int64_t fsw_propagate_orbit(double r[3], double v[3], double dt_total, double P, int j2_on);
+
+/* the model's state */
+typedef struct {
+    /* ---- configuration (from the parameters, at initialisation) */
+    double t0, jd0, P;
+    double J[9];
+    int n_w, mtq, xy_ok;
+    double axes[FSW_MAX_WHEELS][3], wheel_J[FSW_MAX_WHEELS], h_max[FSW_MAX_WHEELS], m_max[3];
+    GeoField field;
+    int64_t n_ref;
+    int onboard_j2, method, sun_first, target, projection, clip_axes, ecl_mekf_pd, point_mekf, dump_on;
+    int mres_on;
+    double quest_w[2], css_min, css_normals[18], mag_min;
+    double mekf_P0_q, mekf_P0_b, mekf_Q_q, mekf_Q_b, mekf_R, conv_deg, diverge;
+    double bdot_gain, mag_kp, mag_kd, deadzone, bdot_rate, m_comp[3], ecl_rate, point_kp, point_kd;
+    double dump_gain, sat_fraction, kp_z, kd_z, xy_kp[2], xy_kd[2], xy_tmax[2];
+    double rate_thr, safe_err, safe_err_2ax;
+    /* ---- the cycle's state */
+    int64_t k;                            /* index of the next cycle */
+    double r[3], v[3], t_orbit;           /* onboard orbit at t_orbit */
+    int has_fix;
+    double fix[6];                        /* the last GNSS fix taken (r, v) */
+    int n_refs;
+    int64_t ref_k[2];                     /* cycles of the last two field evaluations, older first */
+    double ref_B[2][3], sun_I[3];
+    int has_mekf, has_gyro_prev, has_B_prev;
+    FswMekf mekf;
+    double gyro_prev[3], B_prev[3];
+    int mode_prev, acq_bdot, ecl_bdot;
+    int wheels, wheels_failed;            /* the wheel configuration of the failure flags wheels_failed */
+    FswRate fd;
+    FswModes logic;
+    FswAllocator alloc;
+    FswPid pid;
+    FswDumping dumping;
+    FswMres mres;
+    FswDipoleIntegral dipole_int;
+    int two_axis_fresh;                   /* the planner restarts on its next command */
+    TwoAxis planner;                      /* TWO_AXIS without magnetorquers */
+} ModelState;
+
+#endif
