@@ -5,7 +5,7 @@
    Python's // and % on integers round towards -infinity, C's towards zero; its float % takes
    the divisor's sign; x ** 2 is libm's pow, which a C compiler would turn into x * x (not
    always the same bits: glibc's pow is not correctly rounded); round() rounds halves to even;
-   math.hypot is CPython's own algorithm, not libm's. */
+   math.hypot is CPython's own algorithm, not libm's (which differs on ~0.1 % of pairs). */
 #ifndef ADCS_PYFLOAT_H
 #define ADCS_PYFLOAT_H
 
@@ -53,42 +53,54 @@ static inline double py_round(double x)
     return r;
 }
 
-/* math.hypot(a, b): CPython's vector_norm, the sum of squares in double-length arithmetic
-   (exact products by Veltkamp-Dekker splitting), its square root and one correction step */
-static inline double py_hypot_scaled(double x, double y, double max)
-{
-    int max_e;
-    frexp(max, &max_e);
-    if (max_e < -1023) {  /* subnormals: make them normal first */
-        const double tiny = 2.2250738585072014e-308;   /* DBL_MIN */
-        return tiny * py_hypot_scaled(x / tiny, y / tiny, max / tiny);
-    }
-    const double scale = ldexp(1.0, -max_e), vec[2] = {x, y};
-    double csum = 1.0, frac1 = 0.0, frac2 = 0.0, h = 0.0;
-    for (int k = 0; k < 3; k++) {
-        /* k < 2: the squares of the scaled coordinates; k = 2: -h^2, the correction */
-        const double p = k < 2 ? vec[k] * scale : -h, q = k < 2 ? p : h;
-        const double sp = 134217729.0 * p, sq = 134217729.0 * q;   /* 2^27 + 1 */
-        const double p1 = sp - (sp - p), p2 = p - p1, q1 = sq - (sq - q), q2 = q - q1;
-        const double hi = p * q, lo = ((p1 * q1 - hi) + p1 * q2 + p2 * q1) + p2 * q2;
-        const double s = csum + hi, s_lo = (csum - s) + hi;
-        csum = s;
-        frac1 += lo;
-        frac2 += s_lo;
-        if (k == 1) h = sqrt(csum - 1.0 + (frac1 + frac2));
-    }
-    h += (csum - 1.0 + (frac1 + frac2)) / (2.0 * h);
-    return h / scale;
-}
-
+/* math.hypot(a, b) of CPython 3.11 (the project's Python), its vector_norm for two numbers:
+   coordinates scaled by a power of two and split (Veltkamp, 2^27 + 1) so that their squares are
+   sums of exact parts, three compensated sums, the square root, one differential correction;
+   a subnormal largest coordinate divides by it instead, with one compensated sum. */
 static inline double py_hypot(double a, double b)
 {
-    const double x = fabs(a), y = fabs(b);
-    if (isinf(x) || isinf(y)) return INFINITY;
-    if (isnan(x) || isnan(y)) return NAN;
-    const double max = x > y ? x : y;
+    const double T27 = 134217729.0, v[2] = {fabs(a), fabs(b)};
+    double max = 0.0;
+    for (int i = 0; i < 2; i++)
+        if (v[i] > max) max = v[i];
+    if (isinf(v[0]) || isinf(v[1])) return INFINITY;
+    if (isnan(v[0]) || isnan(v[1])) return NAN;
     if (max == 0.0) return max;
-    return py_hypot_scaled(x, y, max);
+    int max_e;
+    frexp(max, &max_e);
+    double csum = 1.0, frac1 = 0.0, frac2 = 0.0, frac3 = 0.0, old, t, hi, lo, x;
+    if (max_e >= -1023) {
+        const double scale = ldexp(1.0, -max_e);
+        for (int i = 0; i < 2; i++) {
+            x = v[i] * scale;                       /* lossless scaling */
+            t = x * T27;
+            hi = t - (t - x);
+            lo = x - hi;
+            x = hi * hi;
+            old = csum; csum += x; frac1 += (old - csum) + x;
+            x = 2.0 * hi * lo;
+            old = csum; csum += x; frac2 += (old - csum) + x;
+            frac3 += lo * lo;
+        }
+        double h = sqrt(csum - 1.0 + (frac1 + frac2 + frac3));
+        t = h * T27;
+        hi = t - (t - h);
+        lo = h - hi;
+        x = -hi * hi;
+        old = csum; csum += x; frac1 += (old - csum) + x;
+        x = -2.0 * hi * lo;
+        old = csum; csum += x; frac2 += (old - csum) + x;
+        x = -lo * lo;
+        old = csum; csum += x; frac3 += (old - csum) + x;
+        x = csum - 1.0 + (frac1 + frac2 + frac3);
+        return (h + x / (2.0 * h)) / scale;
+    }
+    for (int i = 0; i < 2; i++) {
+        x = v[i] / max;
+        x = x * x;
+        old = csum; csum += x; frac1 += (old - csum) + x;
+    }
+    return max * sqrt(csum - 1.0 + frac1);
 }
 
 #endif
