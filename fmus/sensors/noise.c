@@ -8,9 +8,9 @@
        (h0, l0) = M0 ctr0,  (h1, l1) = M1 ctr2
        ctr = (h1 ^ ctr1 ^ key0, l1, h0 ^ ctr3 ^ key1, l0)
    ten rounds, the key bumped by the Weyl constants (0x9E3779B9, 0xBB67AE85) between rounds.
-   It passes TestU01's BigCrush with a margin (7 rounds already do), and tests/
-   test_sensors_noise.py checks this implementation against Random123's published
-   known-answer vectors.
+   It passes TestU01's BigCrush with a margin (7 rounds already do);
+   tests/test_sensors_noise.py checks this implementation against Random123's published
+   known-answer vectors and the statistics of its normals.
 
    Why a counter-based generator: the noise of sample k of a source is a pure function of
    (seed, source, k), so the model state holds nothing but the seed, the numbers cannot depend
@@ -30,7 +30,7 @@
    The normals are Box and Muller's (G. E. P. Box, M. E. Muller, "A note on the generation of
    random normal deviates", Ann. Math. Statist. 29(2), 1958): exact, two independent N(0, 1)
    per pair of uniforms, no rejection, so a fixed number of generator calls per sample. Each
-   uniform keeps the top 53 bits of its 64-bit word, every double in its grid; u1 excludes 0
+   uniform is the top 53 bits of its 64-bit word, on the grid of multiples of 2^-53; u1 excludes 0
    (ln 0) and may be 1 (radius 0), so |z| <= sqrt(106 ln 2) = 8.57. The values depend on libm's
    log, sqrt, cos and sin: bit for bit across machines with the same libm, to an ulp across
    libms. */
@@ -43,7 +43,7 @@
 #define PHILOX_W0 0x9E3779B9u
 #define PHILOX_W1 0xBB67AE85u
 #define PHILOX_ROUNDS 10
-#define TWO_PI 6.283185307179586          /* 2 math.pi */
+#define TWO_PI (2.0 * ROT_PI)
 
 void sens_philox4x32_10(const uint32_t ctr[4], const uint32_t key[2], uint32_t out[4])
 {
@@ -80,7 +80,8 @@ void sens_normal_pair(uint32_t seed, uint32_t stream, int64_t k, uint32_t pair, 
     z[1] = radius * sin(phase);
 }
 
-/* rows k .. k + rows - 1 of a stream of `dim` normals per row, row-major into out */
+/* rows k .. k + rows - 1 of a stream of `dim` normals per row, row-major into out (the model
+   asks for one row per sample; the tests for many) */
 void sens_noise_rows(uint32_t seed, uint32_t stream, int64_t k, int64_t rows, int dim, double *out)
 {
     for (int64_t i = 0; i < rows; i++) {
