@@ -166,6 +166,11 @@ class Interface:
                     flat += row
         return flat
 
+    def socket(self, model_name: str, description: str, parameters: list[Var] = ()) -> "Interface":
+        """Another component for the same socket: these inputs and outputs, its own parameters
+        (a replacement written in Python, fmus.python.slave.Prototype)."""
+        return Interface(model_name, description, [*parameters, *self.of("input"), *self.of("output")])
+
     def of(self, causality: str) -> list[Var]:
         return [v for v in self.variables if v.causality == causality]
 

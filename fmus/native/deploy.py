@@ -1,5 +1,5 @@
-"""Point built FMUs at a Python interpreter for non-Python hosts on this machine:
-`python -m fmus.native.deploy build/fmus/*.fmu [--python PATH]`.
+"""Point built Python-flavour FMUs at a Python interpreter for non-Python hosts on this machine:
+`python -m fmus.native.deploy build/fmus/python/*.fmu [--python PATH]`.
 
 Writes resources/python_host.txt (the interpreter's absolute path, default: the one running
 this command) into each FMU in place. The loader tries it after ADCS_FMU_PYTHON. The build
@@ -10,15 +10,19 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import zipfile
 from pathlib import Path
 
-from fmus.build import _rewrite
+from fmus.build import write_zip
 
 ENTRY = "resources/python_host.txt"
 
 
 def deploy(fmu: Path, python: str) -> None:
-    _rewrite(fmu, fmu, {ENTRY: (os.path.abspath(python) + "\n").encode()})
+    with zipfile.ZipFile(fmu) as z:
+        entries = {name: z.read(name) for name in z.namelist()}
+    entries[ENTRY] = (os.path.abspath(python) + "\n").encode()
+    write_zip(Path(fmu), entries)
 
 
 def main(argv=None) -> int:

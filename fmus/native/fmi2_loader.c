@@ -4,9 +4,9 @@
  * in CPython but leaves every Python symbol unresolved, so it only loads into a process
  * that already holds libpython. This loader
  *   1. at the first fmi2Instantiate, when no Python is in the process, finds a CPython
- *      >= 3.11 with numpy (order in README.md: ADCS_FMU_PYTHON, resources/python_host.txt,
+ *      >= 3.11 (order in README.md: ADCS_FMU_PYTHON, resources/python_host.txt,
  *      python3 on PATH, libpython3.X.so.1.0 known to the dynamic linker), loads its
- *      libpython RTLD_GLOBAL (numpy's extension modules resolve against it) and starts it;
+ *      libpython RTLD_GLOBAL (extension modules resolve against it) and starts it;
  *      failing that, fmi2Instantiate logs why through the host's logger and returns NULL;
  *   2. loads pythonfmu's binary RTLD_LOCAL and forwards every FMI 2.0 co-simulation call;
  *   3. reports an FmuError of our adapter as fmi2Error instead of pythonfmu's fmi2Fatal;
@@ -21,7 +21,7 @@
  *      and 3. and 4. depend on seeing them. The loader then passes on to the host what the
  *      host asked for (fmi2Instantiate's loggingOn, fmi2SetDebugLogging's switch and
  *      categories), and every error whatever the switch.
- * Python, once started here, stays loaded until the process exits (numpy cannot be
+ * Python, once started here, stays loaded until the process exits (extension modules such as numpy cannot be
  * initialised twice in one process).
  */
 #define _GNU_SOURCE
@@ -107,18 +107,16 @@ typedef struct {
     int major, minor;
     char libdir[PATH_MAX];  /* sysconfig LIBDIR */
     char soname[256];       /* sysconfig INSTSONAME, e.g. libpython3.11.so.1.0 */
-    int has_numpy;
     char sites[4096];       /* repr() of the site-packages directories */
 } Interpreter;
 
 static const char QUERY[] =
-    "import sys, site, sysconfig, importlib.util\n"
+    "import sys, site, sysconfig\n"
     "v = sysconfig.get_config_var\n"
     "print(sys.executable)\n"
     "print('%d.%d' % sys.version_info[:2])\n"
     "print(v('LIBDIR') or '')\n"
     "print(v('INSTSONAME') or v('LDLIBRARY') or '')\n"
-    "print(int(importlib.util.find_spec('numpy') is not None))\n"
     "print(repr(site.getsitepackages()"
     " + ([site.getusersitepackages()] if site.ENABLE_USER_SITE else [])))\n";
 
@@ -154,13 +152,13 @@ static int query_interpreter(const char *exe, Interpreter *it, char *why, size_t
     out[len] = '\0';
     int status = 0;
     int waited = waitpid(pid, &status, 0) == pid; /* a host that reaps children itself: rely on the output */
-    char *lines[6] = {0};
+    char *lines[5] = {0};
     int count = 0;
-    for (char *s = out, *nl; count < 6 && (nl = strchr(s, '\n')); s = nl + 1) {
+    for (char *s = out, *nl; count < 5 && (nl = strchr(s, '\n')); s = nl + 1) {
         *nl = '\0';
         lines[count++] = s;
     }
-    if ((waited && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) || count < 6 ||
+    if ((waited && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) || count < 5 ||
         sscanf(lines[1], "%d.%d", &it->major, &it->minor) != 2) {
         snprintf(why, n, "%s did not answer the query (exit status %d): %.600s", exe,
                  WIFEXITED(status) ? WEXITSTATUS(status) : -1, out);
@@ -169,8 +167,7 @@ static int query_interpreter(const char *exe, Interpreter *it, char *why, size_t
     snprintf(it->exe, sizeof it->exe, "%s", lines[0]);
     snprintf(it->libdir, sizeof it->libdir, "%s", lines[2]);
     snprintf(it->soname, sizeof it->soname, "%s", lines[3]);
-    it->has_numpy = lines[4][0] == '1';
-    snprintf(it->sites, sizeof it->sites, "%s", lines[5]);
+    snprintf(it->sites, sizeof it->sites, "%s", lines[4]);
     return 1;
 }
 
@@ -184,10 +181,6 @@ static const char CHECK[] =
     "        site.addsitedir(p)\n"
     "    if sys.version_info < (3, %d):\n"
     "        return 'Python %%d.%%d is too old: the FMU needs CPython >= 3.%d' %% sys.version_info[:2]\n"
-    "    try:\n"
-    "        import numpy\n"
-    "    except Exception as e:\n"
-    "        return 'numpy cannot be imported (%%r); sys.path = %%r' %% (e, sys.path)\n"
     "    return ''\n"
     "sys._adcs_fmu_check = _adcs_fmu_check(%s)\n"
     "del _adcs_fmu_check\n";
@@ -258,10 +251,6 @@ static int try_interpreter(const char *label, const char *path, char *why, size_
     if (it.major != 3 || it.minor < MIN_MINOR) {
         snprintf(why, n, "%s = %s: Python %d.%d is too old, the FMU needs CPython >= 3.%d", label, path,
                  it.major, it.minor, MIN_MINOR);
-        return 0;
-    }
-    if (!it.has_numpy) {
-        snprintf(why, n, "%s = %s: numpy is not installed for %s (pip install numpy)", label, path, it.exe);
         return 0;
     }
     char lib[PATH_MAX];
@@ -352,8 +341,8 @@ static int python_ready(char *err, size_t n)
         }
         note(tried, sizeof tried, "no libpython3.11-3.20 (libpython3.X.so.1.0) known to the dynamic linker");
     }
-    snprintf(err, n, "cannot start Python for this FMU, which needs CPython >= 3.%d (shared libpython) "
-             "with numpy: %s. Set ADCS_FMU_PYTHON to a python executable or venv directory.",
+    snprintf(err, n, "cannot start Python for this FMU, which needs CPython >= 3.%d (shared libpython)"
+             ": %s. Set ADCS_FMU_PYTHON to a python executable or venv directory.",
              MIN_MINOR, tried);
     return 0;
 final:

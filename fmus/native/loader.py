@@ -6,6 +6,7 @@ fixed flags, so one compiler gives the same bytes on every build.
 from __future__ import annotations
 
 import functools
+import importlib.metadata
 import subprocess
 import tempfile
 from pathlib import Path
@@ -32,7 +33,11 @@ def loader_binary() -> bytes:
         return out.read_bytes()
 
 
+def pythonfmu_package() -> Path:
+    """The installed pythonfmu package (not a copy that an FMU loaded in this process put first
+    on sys.path: those carry no binaries)."""
+    return Path(importlib.metadata.distribution("pythonfmu").locate_file("pythonfmu"))
+
+
 def pythonfmu_binary() -> bytes:
-    import pythonfmu
-    return (Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64"
-            / "libpythonfmu-export.so").read_bytes()
+    return (pythonfmu_package() / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so").read_bytes()

@@ -6,9 +6,10 @@ The archive is pythonfmu's layout, written directly (reproducibly): resources/ h
 script, the Python modules it needs and `slavemodule.txt` naming the script's module;
 binaries/win64/<id>.dll is pythonfmu's binary and binaries/linux64/<id>.so our loader in front
 of it (fmus/native: it reports a rejected call as fmi2Error, never crashes after one, and
-starts CPython when the host has none). Our models' flavour also carries the model's compiled
-core in resources/core/<platform>/, which fmus.python.slave.CoreSlave calls. A host needs
-CPython >= 3.11 (built as a shared library for a C host); the core needs nothing else.
+starts CPython when the host has none); pythonfmu's own Python package travels in resources/.
+Our models' flavour also carries the model's compiled core in resources/core/<platform>/, which
+fmus.python.slave.CoreSlave calls. A host needs CPython >= 3.11 (built as a shared library for a
+C host) and nothing else.
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from pathlib import Path
 from .. import compile as cc
 from .. import model_description as md
 from ..build import documentation, write_zip
-from ..native.loader import PYTHONFMU_BINARY, loader_binary, pythonfmu_binary
+from ..native.loader import PYTHONFMU_BINARY, loader_binary, pythonfmu_binary, pythonfmu_package
 
 HERE = Path(__file__).resolve().parent
 FMUS = HERE.parent
@@ -33,10 +34,13 @@ _MODULES = ("__init__.py", "core.py", "common/__init__.py", "common/interface.py
             "python/slave.py")
 
 
-def _binaries(model_identifier: str) -> dict[str, bytes]:
-    import pythonfmu
-    win = Path(pythonfmu.__file__).parent / "resources" / "binaries" / "win64" / "pythonfmu-export.dll"
-    return {f"binaries/linux64/{model_identifier}.so": loader_binary(),
+def _pythonfmu(model_identifier: str) -> dict[str, bytes]:
+    """pythonfmu's binaries, and its Python package in resources/ (as its own builder embeds it:
+    the host needs no pythonfmu)."""
+    here = pythonfmu_package()
+    win = here / "resources" / "binaries" / "win64" / "pythonfmu-export.dll"
+    files = {f"resources/pythonfmu/{p.name}": p.read_bytes() for p in sorted(here.glob("*.py"))}
+    return {**files, f"binaries/linux64/{model_identifier}.so": loader_binary(),
             f"binaries/linux64/{PYTHONFMU_BINARY}": pythonfmu_binary(),
             f"binaries/win64/{model_identifier}.dll": win.read_bytes()}
 
@@ -83,7 +87,7 @@ def python_fmu(m: "str | cc.Model", out_dir: Path) -> Path:
     entries["resources/slavemodule.txt"] = f"{pkg}_slave".encode()
     for platform, (_, ext, _, _) in cc.PLATFORMS.items():
         entries[f"resources/core/{platform}/{model_identifier}{ext}"] = cc.binary(m, platform)
-    entries.update(_binaries(model_identifier))
+    entries.update(_pythonfmu(model_identifier))
     entries["documentation/index.html"] = documentation(m)
     flavour_guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"cubesat-adcs/python/{guid}")) + "}"
     root = md.fmi2(m.interface, model_identifier, flavour_guid, [],
@@ -108,7 +112,7 @@ def prototype_fmu(script: Path, out_dir: Path) -> Path:
     entries = _package("", folders)
     entries[f"resources/{script.name}"] = script.read_bytes()
     entries["resources/slavemodule.txt"] = script.stem.encode()
-    entries.update(_binaries(cls.__name__))
+    entries.update(_pythonfmu(cls.__name__))
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"cubesat-adcs/prototype/{cls.__name__}/"
                                  f"{script.read_text()}")) + "}"
     root = md.fmi2(cls.interface, cls.__name__, guid, [], needs_execution_tool=True,
