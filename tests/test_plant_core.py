@@ -256,11 +256,6 @@ def test_reference_result_is_reproduced():
         assert np.array_equal(new[name], ref[name]), name
 
 
-def test_readme_variable_table_is_current():
-    from fmus.plant.reference import variable_table
-    text = variable_table.README.read_text()
-    assert variable_table.render(text) == text, "run fmus/plant/reference/variable_table.py"
-
 
 def test_orbit_frame_rate_of_a_circular_orbit():
     """plant_orbit_frame_rate on a circular two-body orbit: (0, 0, n), n the mean motion; with

@@ -25,9 +25,3 @@ def test_reference_shows_the_scripted_events():
     assert all(at[round(45.1 + 0.1 * k, 1)][g] == at[45.0][g] for k in range(50)) and at[50.1][g] != at[45.0][g]
     assert all(at[41.0][col[f"css_I[{k}]"]] == 0.0 for k in range(1, 7))
     assert at[52.0][col["mag_B_B[3]"]] - 1.5e-5 > 4e-6  # + mag_fault_bias (5 uT) on axis 3
-
-
-def test_readme_variable_table_is_current():
-    from fmus.sensors.reference import variable_table
-    text = variable_table.README.read_text()
-    assert variable_table.render(text) == text, "run fmus/sensors/reference/variable_table.py"

@@ -1,13 +1,12 @@
-"""Write the variable table of fmus/plant/README.md from the interface table (between the
-`<!-- variables -->` markers): `.venv/bin/python fmus/plant/reference/variable_table.py`."""
+"""The variable table of each model's README, written from its interface table between the
+`<!-- variables -->` markers: `python -m fmus.readme_tables` (tests/test_readme_tables.py
+checks that each README is current)."""
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-from fmus.plant.interface import PLANT
+from .compile import MODELS, Model
 
-README = Path(__file__).resolve().parents[1] / "README.md"
 BEGIN, END = "<!-- variables -->", "<!-- /variables -->"
 
 
@@ -20,23 +19,26 @@ def _start(v) -> str:
     return f"({text})" if v.shape else text
 
 
-def table() -> str:
+def table(model: Model) -> str:
     rows = ["| name | start | unit | causality | variability | description |",
             "|---|---|---|---|---|---|"]
-    for v in PLANT.variables:
+    for v in model.interface.variables:
         name = v.name + ("[" + ",".join(map(str, v.shape)) + "]" if v.shape else "")
         rows.append(f"| `{name}` | {_start(v)} | {v.unit} | {v.causality} | {v.variability} | {v.description} |")
     return "\n".join(rows)
 
 
-def render(text: str) -> str:
+def render(model: Model, text: str) -> str:
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
-    return f"{head}{BEGIN}\n{table()}\n{END}{tail}"
+    return f"{head}{BEGIN}\n{table(model)}\n{END}{tail}"
 
 
 def main() -> int:
-    README.write_text(render(README.read_text()))
+    for model in MODELS.values():
+        readme = model.folder / "README.md"
+        if BEGIN in readme.read_text():
+            readme.write_text(render(model, readme.read_text()))
     return 0
 
 
