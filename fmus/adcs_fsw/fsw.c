@@ -35,6 +35,7 @@
 #include "geomagnetic.h"
 #include "model.h"
 #include "orbit.h"
+#include "pyfloat.h"
 #include "rotation.h"
 #include "sun.h"
 #include "timescales.h"
@@ -535,7 +536,7 @@ int model_init(ModelData *d, double t0, Report *r)
     int sym = 1;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) sym = sym && fabs(J[3 * i + j] - J[3 * j + i]) <= 1e-12 * fabs(J[4 * i]);
-    if (!(sym && J[0] > 0.0 && J[0] * J[4] - pow(J[1], 2.0) > 0.0 && det3(J) > 0.0))
+    if (!(sym && J[0] > 0.0 && J[0] * J[4] - py_pow(J[1], 2.0) > 0.0 && det3(J) > 0.0))
         return parameter_error(r, d, V_J_B, "a symmetric positive-definite matrix");
     copy(s->J, J, 9);
     CHECK(n_wheels, 0.0 <= x && x <= FSW_MAX_WHEELS, "0 .. %d", FSW_MAX_WHEELS);
@@ -562,7 +563,7 @@ int model_init(ModelData *d, double t0, Report *r)
     CHECK(igrf_degree, 1.0 <= x && x <= GEO_MAX_DEGREE, "1 .. %d", GEO_MAX_DEGREE);
     geo_init(&s->field, (int)PARAM(field_model), (int)PARAM(igrf_degree));
     CHECK(ref_model_period, 0.0 <= x && x <= 86400.0, "0 to 86400 s");
-    const double n_ref = rint(PARAM(ref_model_period) / P);
+    const double n_ref = py_round(PARAM(ref_model_period) / P);
     s->n_ref = n_ref > 1.0 ? (int64_t)n_ref : 1;
     s->onboard_j2 = PARAM(onboard_j2) != 0.0;
     CHECK(attitude_method, is_01(x), "0 (TRIAD) or 1 (QUEST)");
@@ -571,9 +572,9 @@ int model_init(ModelData *d, double t0, Report *r)
     s->sun_first = PARAM(triad_primary) == 0.0;
     /* 1/sigma^2 neither overflows nor underflows */
     CHECK(quest_sigma_sun_deg, 1e-6 <= x && x <= 180.0, "1e-6 to 180 deg");
-    const double ws = 1.0 / pow(PARAM(quest_sigma_sun_deg) * FSW_DEG, 2.0);
+    const double ws = 1.0 / py_pow(PARAM(quest_sigma_sun_deg) * FSW_DEG, 2.0);
     CHECK(quest_sigma_mag_deg, 1e-6 <= x && x <= 180.0, "1e-6 to 180 deg");
-    const double wm = 1.0 / pow(PARAM(quest_sigma_mag_deg) * FSW_DEG, 2.0);
+    const double wm = 1.0 / py_pow(PARAM(quest_sigma_mag_deg) * FSW_DEG, 2.0);
     s->quest_w[0] = ws / (ws + wm);
     s->quest_w[1] = wm / (ws + wm);
     CHECK(css_min_current, x >= 0.0, ">= 0");
@@ -640,7 +641,7 @@ int model_init(ModelData *d, double t0, Report *r)
     s->point_kd = PARAM(acq_point_kd);
     s->mres_on = PARAM(acq_mres_estimate) != 0.0;
     if (s->mres_on) {
-        const double n_block = rint(MRES_BLOCK_S / P);
+        const double n_block = py_round(MRES_BLOCK_S / P);
         fsw_mres_init(&s->mres, J, P, n_block > 1.0 ? (int64_t)n_block : 1, MRES_MIN_BLOCKS, MRES_FORGET,
                       MRES_RATE_MAX);
     }
