@@ -1,65 +1,65 @@
-"""TRIAD and QUEST (fmus/adcs_fsw/attitude.py) against exact attitudes and against the
-analytic error covariances of Shuster & Oh (1981) for noisy vectors."""
+"""TRIAD and QUEST (fmus/adcs_fsw/attitude.c) against exact attitudes and against the analytic
+error covariances of Shuster & Oh (1981) for noisy vectors."""
 import math
 
 import numpy as np
 import pytest
 
-from fmus.adcs_fsw import attitude as att
-from fmus.common import rotation as rot
+from test_fsw_support import (dcm, qconj, qmul, qpositive, quat_from_axis_angle, quat_from_dcm, quest,
+                              rotation_angle, triad, triad_frame, unit)
 
 DEG = math.pi / 180.0
 
 
 def _rand_q(rng):
-    return rot.qpositive(rot.qnormalize(tuple(rng.normal(size=4))))
+    return qpositive(unit(rng.normal(size=4)))
 
 
 def _rand_unit(rng):
-    return rot.unit(tuple(rng.normal(size=3)))
+    return unit(rng.normal(size=3))
 
 
 def _vector_at(rng, v, angle):
     """A unit vector at `angle` from v, in a random direction."""
-    axis = rot.unit(rot.cross(v, _rand_unit(rng)))
-    return rot.rotate(rot.quat_from_axis_angle(axis, angle), v)
+    axis = unit(np.cross(v, _rand_unit(rng)))
+    return dcm(quat_from_axis_angle(axis, angle)) @ v
 
 
 def _err_angle(q_est, q_true):
-    return rot.rotation_angle(rot.qmul(q_est, rot.qconj(q_true)))
+    return rotation_angle(qmul(q_est, qconj(q_true)))
 
 
 def _err_vector(q_est, q_true):
     """Small-angle error dtheta with C_est = exp(-[dtheta x]) C_true (body axes)."""
-    dq = rot.qpositive(rot.qmul(q_est, rot.qconj(q_true)))
-    return 2.0 * np.array(dq[:3])
+    return 2.0 * qpositive(qmul(q_est, qconj(q_true)))[:3]
 
 
 def _attitudes(rng, n):
     """Random attitudes, plus ones at and within 1e-6 rad of 180 deg."""
     qs = [_rand_q(rng) for _ in range(n)]
     for axis in ((1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1), (1, -2, 0.5)):
-        qs.append(rot.quat_from_axis_angle(axis, math.pi))
+        qs.append(quat_from_axis_angle(axis, math.pi))
     for _ in range(20):
-        qs.append(rot.quat_from_axis_angle(_rand_unit(rng), math.pi - 1e-6 * rng.random()))
+        qs.append(quat_from_axis_angle(_rand_unit(rng), math.pi - 1e-6 * rng.random()))
     return qs
 
 
 @pytest.mark.parametrize("sep_deg", [90.0, 30.0, 5.0, 1.0])
 def test_noise_free_vectors_give_the_exact_attitude(sep_deg):
+    """Measured worst errors (rad): TRIAD 1e-14, QUEST 6e-12 with 2 vectors 1 deg apart
+    (its eigenvalue gap shrinks as sin^2 of the separation); 1e-9 leaves room for neither."""
     rng = np.random.default_rng(11)
     worst_triad = worst_quest2 = worst_quest3 = 0.0
     for q in _attitudes(rng, 300):
-        c = rot.dcm(q)
+        c = dcm(q)
         r1 = _rand_unit(rng)
         r2 = _vector_at(rng, r1, sep_deg * DEG)
         r3 = _rand_unit(rng)
-        b1, b2, b3 = (rot.mv(c, r) for r in (r1, r2, r3))
-        c_triad = att.triad(b1, b2, r1, r2)
-        worst_triad = max(worst_triad, _err_angle(rot.quat_from_dcm(c_triad), q))
+        b1, b2, b3 = (c @ r for r in (r1, r2, r3))
+        worst_triad = max(worst_triad, _err_angle(quat_from_dcm(triad(b1, b2, r1, r2)), q))
         w = (0.2 + rng.random(), 0.2 + rng.random(), 0.2 + rng.random())
-        worst_quest2 = max(worst_quest2, _err_angle(att.quest([b1, b2], [r1, r2], w[:2]), q))
-        worst_quest3 = max(worst_quest3, _err_angle(att.quest([b1, b2, b3], [r1, r2, r3], w), q))
+        worst_quest2 = max(worst_quest2, _err_angle(quest([b1, b2], [r1, r2], w[:2]), q))
+        worst_quest3 = max(worst_quest3, _err_angle(quest([b1, b2, b3], [r1, r2, r3], w), q))
     assert worst_triad < 1e-9
     assert worst_quest2 < 1e-9
     assert worst_quest3 < 1e-9
@@ -68,61 +68,63 @@ def test_noise_free_vectors_give_the_exact_attitude(sep_deg):
 def test_quest_returns_unit_positive_quaternion_and_triad_an_orthonormal_matrix():
     rng = np.random.default_rng(12)
     for q in _attitudes(rng, 50):
-        c = rot.dcm(q)
+        c = dcm(q)
         r = [_rand_unit(rng) for _ in range(3)]
-        b = [rot.mv(c, x) for x in r]
-        qe = att.quest(b, r, (1.0, 2.0, 0.5))
-        assert abs(rot.qnorm(qe) - 1.0) < 1e-14 and qe[3] >= 0.0
-        m = np.array(att.triad(b[0], b[1], r[0], r[1]))
+        b = [c @ x for x in r]
+        qe = quest(b, r, (1.0, 2.0, 0.5))
+        assert abs(np.linalg.norm(qe) - 1.0) < 1e-14 and qe[3] >= 0.0
+        m = triad(b[0], b[1], r[0], r[1])
         assert np.abs(m @ m.T - np.eye(3)).max() < 1e-14
         assert abs(np.linalg.det(m) - 1.0) < 1e-14
 
 
 def test_triad_reproduces_the_primary_pair_exactly():
-    """With noisy vectors, C_BR r1 = b1 still holds exactly (the trusted vector)."""
+    """With noisy vectors, C_BR r1 = b1 still holds (to round-off: the trusted vector)."""
     rng = np.random.default_rng(13)
     for _ in range(100):
         b1, b2, r1, r2 = (_rand_unit(rng) for _ in range(4))
-        c = att.triad(b1, b2, r1, r2)
-        assert np.abs(np.array(rot.mv(c, r1)) - b1).max() < 1e-15
+        c = triad(b1, b2, r1, r2)
+        assert np.abs(c @ r1 - b1).max() < 1e-15
         # the secondary is only reproduced within the plane of the pair
-        n_b = rot.unit(rot.cross(b1, b2))
-        assert abs(rot.dot(rot.mv(c, rot.unit(rot.cross(r1, r2))), n_b) - 1.0) < 1e-14
+        n_b = unit(np.cross(b1, b2))
+        assert abs(np.dot(c @ unit(np.cross(r1, r2)), n_b) - 1.0) < 1e-14
 
 
 def test_triad_matches_seed_eq26_composition():
     """C_bo = C_BSb^T C_BSi C_io (eq. 26) equals triad() in the orbit frame."""
     rng = np.random.default_rng(14)
     q_bi, q_oi = _rand_q(rng), _rand_q(rng)
-    c_bi, c_io = rot.dcm(q_bi), rot.transpose(rot.dcm(q_oi))
+    c_bi, c_io = dcm(q_bi), dcm(q_oi).T
     s_i, m_i = _rand_unit(rng), _rand_unit(rng)
-    s_b, m_b = rot.mv(c_bi, s_i), rot.mv(c_bi, m_i)
-    c_bo = rot.mm(rot.mm(rot.transpose(att.triad_frame(s_b, m_b)), att.triad_frame(s_i, m_i)), c_io)
-    s_o, m_o = rot.mtv(c_io, s_i), rot.mtv(c_io, m_i)
-    assert np.abs(np.array(c_bo) - np.array(att.triad(s_b, m_b, s_o, m_o))).max() < 1e-14
-    assert np.abs(np.array(c_bo) - np.array(rot.mm(c_bi, c_io))).max() < 1e-14
+    s_b, m_b = c_bi @ s_i, c_bi @ m_i
+    c_bo = triad_frame(s_b, m_b).T @ triad_frame(s_i, m_i) @ c_io
+    s_o, m_o = c_io.T @ s_i, c_io.T @ m_i
+    assert np.abs(c_bo - triad(s_b, m_b, s_o, m_o)).max() < 1e-14
+    assert np.abs(c_bo - c_bi @ c_io).max() < 1e-14
 
 
 def test_degenerate_geometry_is_rejected():
     x = (1.0, 0.0, 0.0)
     with pytest.raises(ValueError):
-        att.triad(x, (2.0, 0.0, 0.0), x, (0.0, 1.0, 0.0))
+        triad(x, (2.0, 0.0, 0.0), x, (0.0, 1.0, 0.0))
     with pytest.raises(ValueError):
-        att.quest([x], [(0.0, 1.0, 0.0)], [1.0])
+        quest([x], [(0.0, 1.0, 0.0)], [1.0])
     with pytest.raises(ValueError):
-        att.quest([x, (-1.0, 0.0, 0.0)], [x, (-1.0, 0.0, 0.0)], [1.0, 1.0])
+        quest([x, (-1.0, 0.0, 0.0)], [x, (-1.0, 0.0, 0.0)], [1.0, 1.0])
     with pytest.raises(ValueError):
-        att.quest([x, (0.0, 1.0, 0.0)], [x, (0.0, 1.0, 0.0)], [0.0, 0.0])
+        quest([x, (0.0, 1.0, 0.0)], [x, (0.0, 1.0, 0.0)], [0.0, 0.0])
     with pytest.raises(ValueError):
-        att.triad((0.0, 0.0, 0.0), x, x, (0.0, 1.0, 0.0))
+        triad((0.0, 0.0, 0.0), x, x, (0.0, 1.0, 0.0))
     with pytest.raises(ValueError):
-        att.quest([x, (0.0, 0.0, 0.0)], [x, (0.0, 1.0, 0.0)], [1.0, 1.0])
+        quest([x, (0.0, 0.0, 0.0)], [x, (0.0, 1.0, 0.0)], [1.0, 1.0])
+    with pytest.raises(ValueError):
+        quest([], [], [])
 
 
 # ---------------------------------------------------------------- noisy vectors
 def _perturb(rng, v, sigma):
     """v turned by a small random rotation: error perpendicular to v, sigma (rad) per axis."""
-    return rot.unit(tuple(np.array(v) + sigma * np.cross(rng.normal(size=3), v)))
+    return unit(v + sigma * np.cross(rng.normal(size=3), v))
 
 
 def _sample_cov(errors):
@@ -140,22 +142,23 @@ def _ratio_eigs(sample, analytic):
 @pytest.mark.parametrize("sigmas_deg", [(1.0, 2.0), (0.5, 1.0, 3.0)])
 def test_quest_error_covariance_matches_the_qmethod_bound(sigmas_deg):
     """Shuster's QUEST covariance P = (sum_i w_i (I - b_i b_i^T))^-1 with w_i = 1/sigma_i^2;
-    2000 trials, every eigenvalue of the normalised sample covariance within 20 %."""
+    2000 trials, every eigenvalue of the normalised sample covariance within 20 % (the
+    sampling scatter of a variance from 2000 draws is ~3 %; measured 0.88 to 1.05)."""
     rng = np.random.default_rng(21)
     q = _rand_q(rng)
-    c = rot.dcm(q)
+    c = dcm(q)
     r = [_rand_unit(rng)]
     r.append(_vector_at(rng, r[0], 60.0 * DEG))
     if len(sigmas_deg) == 3:
         r.append(_rand_unit(rng))
-    b_true = [rot.mv(c, x) for x in r]
+    b_true = [c @ x for x in r]
     sig = [s * DEG for s in sigmas_deg]
     w = [1.0 / s ** 2 for s in sig]
     analytic = np.linalg.inv(sum(wi * (np.eye(3) - np.outer(bi, bi)) for wi, bi in zip(w, b_true)))
     errors = []
     for _ in range(2000):
         b = [_perturb(rng, bi, si) for bi, si in zip(b_true, sig)]
-        errors.append(_err_vector(att.quest(b, r, w), q))
+        errors.append(_err_vector(quest(b, r, w), q))
     ratios = _ratio_eigs(_sample_cov(errors), analytic)
     assert ratios.min() > 0.8 and ratios.max() < 1.2, ratios
 
@@ -175,17 +178,17 @@ def test_triad_error_covariance_and_primary_dominance(sigma2_deg):
     perpendicular to the primary vector have the primary's variance whatever sigma2 is."""
     rng = np.random.default_rng(22)
     q = _rand_q(rng)
-    c = rot.dcm(q)
+    c = dcm(q)
     phi = 50.0 * DEG
     r1 = _rand_unit(rng)
     r2 = _vector_at(rng, r1, phi)
-    b1, b2 = rot.mv(c, r1), rot.mv(c, r2)
+    b1, b2 = c @ r1, c @ r2
     sig1, sig2 = 1.0 * DEG, sigma2_deg * DEG
-    frame = np.array(att.triad_frame(b1, b2))  # rows s1, s2, s3 in body axes
+    frame = triad_frame(b1, b2)  # rows s1, s2, s3 in body axes
     errors = []
     for _ in range(2000):
-        m = att.triad(_perturb(rng, b1, sig1), _perturb(rng, b2, sig2), r1, r2)
-        errors.append(frame @ _err_vector(rot.quat_from_dcm(m), q))
+        m = triad(_perturb(rng, b1, sig1), _perturb(rng, b2, sig2), r1, r2)
+        errors.append(frame @ _err_vector(quat_from_dcm(m), q))
     sample = _sample_cov(errors)
     ratios = _ratio_eigs(sample, _triad_cov_s_basis(sig1, sig2, phi))
     assert ratios.min() > 0.8 and ratios.max() < 1.2, ratios

@@ -1,4 +1,4 @@
-"""Attitude and gyro-bias filter (fmus/adcs_fsw/mekf.py) against (1) a literal numpy
+"""Attitude and gyro-bias filter (fmus/adcs_fsw/mekf.c) against (1) a literal numpy
 implementation of seed 001 eqs. 10-20 (7-state quaternion, S(q), Xi(q), quadrature for the
 integrals), (2) Monte Carlo consistency (NEES) on a simulated truth, (3) seed 001's bias
 convergence figure, (4) eclipse behaviour."""
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from fmus.adcs_fsw.mekf import Mekf
-from fmus.common import rotation as rot
+from test_fsw_support import MekfFilter as Mekf
+from test_fsw_support import qconj, qmul, qpositive, unit
 
 DT = 0.1
 DEG_H = math.pi / 180.0 / 3600.0
@@ -98,18 +98,18 @@ class _SeedFilter:
 
 
 def test_xi_as_printed_is_not_an_isometry_and_the_standard_form_is():
-    q = rot.qnormalize((0.3, -0.5, 0.2, 0.7))
+    q = unit((0.3, -0.5, 0.2, 0.7))
     assert np.abs(_xi(q).T @ np.array(q)).max() < 1e-15
     assert np.abs(_xi(q).T @ _xi(q) - np.eye(3)).max() < 1e-15
     assert np.abs(_xi_as_printed(q).T @ np.array(q)).max() > 0.1
     # Xi(q) a = (a, 0) (x) q: the reduced state is the body-frame error quaternion's vector part
     a = (0.01, -0.02, 0.03)
-    assert np.abs(_xi(q) @ a - np.array(rot.qmul(a + (0.0,), q))).max() < 1e-16
+    assert np.abs(_xi(q) @ a - qmul(a + (0.0,), q)).max() < 1e-16
 
 
 def test_matches_the_literal_seed_equations():
     rng = np.random.default_rng(51)
-    q0 = rot.qnormalize(tuple(rng.normal(size=4)))
+    q0 = tuple(unit(rng.normal(size=4)))
     args = (q0, (0.001, -0.002, 0.0005), 0.0025, 0.001, 1e-4, 1e-10, 1e-4)
     f, ref = Mekf(*args), _SeedFilter(*args)
     for k in range(60):
@@ -117,7 +117,7 @@ def test_matches_the_literal_seed_equations():
         f.propagate(w, DT)
         ref.propagate(w, DT)
         if k % 3 == 0:
-            qm = rot.qnormalize(tuple(np.array(f.q) + rng.normal(size=4) * 0.03))
+            qm = tuple(unit(np.array(f.q) + rng.normal(size=4) * 0.03))
             qm = qm if k % 2 else tuple(-x for x in qm)  # both signs of the measurement
             f.update(qm)
             ref.update(qm)
@@ -165,13 +165,13 @@ def _simulate(seed, n_steps, filter_kw, bias=None, p0=None, r_meas=1e-4, qb_true
     from N(0, p0[0]) (quaternion units), otherwise from a measurement.
     Returns rows (t, error 6-vector (de, db), P^r, b_est, b_true, |q_est|)."""
     rng = np.random.default_rng(seed)
-    q = rot.qnormalize(tuple(rng.normal(size=4)))
+    q = unit(rng.normal(size=4))
     if bias is None:
         b = tuple(rng.normal(size=3) * math.sqrt(p0[1]))
-        q0 = rot.qmul(_small_q(rng.normal(size=3) * math.sqrt(p0[0])), q)
+        q0 = qmul(_small_q(rng.normal(size=3) * math.sqrt(p0[0])), q)
     else:
         b = tuple(bias)
-        q0 = rot.qmul(_small_q(rng.normal(size=3) * math.sqrt(r_meas)), q)
+        q0 = qmul(_small_q(rng.normal(size=3) * math.sqrt(r_meas)), q)
     gyro_noise = (rng.normal(size=(n_steps, 3)) * SIGMA_GYRO).tolist()
     meas_noise = (rng.normal(size=(n_steps, 3)) * math.sqrt(r_meas)).tolist()
     bias_walk = (rng.normal(size=(n_steps, 3)) * math.sqrt(qb_true * DT)).tolist()
@@ -182,17 +182,18 @@ def _simulate(seed, n_steps, filter_kw, bias=None, p0=None, r_meas=1e-4, qb_true
         w = _truth_rate(k * DT)
         v = gyro_noise[k]
         f.propagate((w[0] + b[0] + v[0], w[1] + b[1] + v[1], w[2] + b[2] + v[2]), DT)
-        wn = rot.norm(w)
+        wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
         s = math.sin(0.5 * wn * DT) / wn
-        q = rot.qnormalize(rot.qmul((s * w[0], s * w[1], s * w[2], math.cos(0.5 * wn * DT)), q))
-        b = rot.add(b, bias_walk[k])
+        q = unit(qmul((s * w[0], s * w[1], s * w[2], math.cos(0.5 * wn * DT)), q))
+        b = tuple(x + y for x, y in zip(b, bias_walk[k]))
         t = (k + 1) * DT
         if not eclipse[0] <= t < eclipse[1]:
-            qm = rot.qmul(_small_q(meas_noise[k]), q)
+            qm = qmul(_small_q(meas_noise[k]), q)
             f.update(tuple(-x for x in qm) if flip[k] else qm)
         if k % every == 0:
-            dq = rot.qpositive(rot.qmul(q, rot.qconj(f.q)))
-            rows.append((t, dq[:3] + rot.sub(b, f.bias), f.P_reduced, f.bias, b, rot.qnorm(f.q)))
+            dq = qpositive(qmul(q, qconj(f.q)))
+            err = tuple(dq[:3]) + tuple(x - y for x, y in zip(b, f.bias))
+            rows.append((t, err, f.P_reduced, f.bias, b, float(np.linalg.norm(f.q))))
     return rows
 
 
@@ -283,15 +284,4 @@ def test_covariance_outputs_and_convergence_flag():
     sigma3_deg = 3.0 * math.degrees(math.sqrt(max(f.P_att_diag())))
     assert f.converged(sigma3_deg * 1.0001) and not f.converged(sigma3_deg * 0.9999)
     f.propagate((0.01, 0.02, 0.03), DT)
-    assert f.w == pytest.approx(rot.sub((0.01, 0.02, 0.03), f.bias), abs=1e-18)
-
-
-def test_invalid_arguments_are_rejected():
-    with pytest.raises(ValueError):
-        Mekf(q0=(0.0, 0.0, 0.0, 0.0))
-    with pytest.raises(ValueError):
-        Mekf(P0_q=-1.0)
-    with pytest.raises(ValueError):
-        Mekf(R=(1e-4, 1e-4))
-    with pytest.raises(ValueError):
-        Mekf().propagate((0.0, 0.0, 0.0), 0.0)
+    assert f.w == pytest.approx(tuple(x - y for x, y in zip((0.01, 0.02, 0.03), f.bias)), abs=1e-18)

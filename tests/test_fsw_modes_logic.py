@@ -1,4 +1,4 @@
-"""Operating-mode state machine, fmus/adcs_fsw/modes.py, driven cycle by cycle.
+"""Operating-mode state machine, fmus/adcs_fsw/modes.c, driven cycle by cycle.
 
 Timing convention under test: a condition first true at cycle k0 fires at cycle
 k0 + persistence / period exactly (not one cycle before); STANDBY leaves at t = separation_delay.
@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from fmus.adcs_fsw import modes as md
+import test_fsw_support as md
 
 P = 0.1
 
@@ -68,7 +68,7 @@ def test_nominal_fault_to_safe_exact_persistence(fault):
     names = {"pointing_fault": "pointing", "wheel_saturation": "wheel_saturation",
              "filter_fault": "filter", "sensor_fault": "sensors"}
     assert lg.last_faults == (names[fault],)
-    assert lg.last_reason.startswith("persistent fault")
+    assert lg.last_reason == "persistent fault: " + names[fault]
 
 
 def test_no_chattering_with_oscillating_inputs():

@@ -1,13 +1,13 @@
-"""Reference result of the AdcsFsw FMU: seed 001 §5's nominal-mode start in closed loop.
+"""Reference result of the AdcsFsw core: seed 001 sec. 5's nominal-mode start in closed loop.
 
     .venv/bin/python fmus/adcs_fsw/reference/make_reference.py
 
-The FMU (build/fmus/AdcsFsw.fmu, through fmpy) in NOMINAL from t = 0 against the ideal plant
-of tests/test_fsw_fmu_support.py (rigid body + three wheels, residual dipole
-(0.01, -0.01, 0.005) A.m2, ideal sensors from truth, IGRF-13 truth field against the FSW's
-degree 8). Start: 1-2-3 Euler (60, 30, 40) deg w.r.t. the orbit frame, w = (0.6, 0.3, 0.9) rpm;
-600 s, h = fsw_period = 0.1 s. Writes nominal_start.csv (every 1 s) and nominal_start.png.
-tests/test_fsw_fmu_closed_loop.py reruns it and compares with the CSV.
+The core (fmus.core.Core, the same binary as the FMUs) in NOMINAL from t = 0 against the ideal
+plant of tests/test_fsw_support.py (rigid body + three wheels, residual dipole
+(0.01, -0.01, 0.005) A.m2, ideal sensors from truth, IGRF-14 degree 13 truth field against the
+FSW's degree 8). Start: 1-2-3 Euler (60, 30, 40) deg w.r.t. the orbit frame,
+w = (0.6, 0.3, 0.9) rpm; 600 s, h = fsw_period = 0.1 s. Writes nominal_start.csv (every 1 s)
+and nominal_start.png. tests/test_fsw_closed_loop.py reruns it and compares with the CSV.
 """
 from __future__ import annotations
 
@@ -20,8 +20,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
-from fmus.common import rotation as rot  # noqa: E402
-from test_fsw_fmu_support import CLOSED_LOOP_COLUMNS, closed_loop  # noqa: E402
+from test_fsw_support import CLOSED_LOOP_COLUMNS, closed_loop, quat_from_euler123  # noqa: E402
 
 CSV = HERE / "nominal_start.csv"
 PNG = HERE / "nominal_start.png"
@@ -32,7 +31,7 @@ PARAMS = {"mode_initial": 2}
 
 
 def run():
-    q0 = rot.quat_from_euler(123, tuple(math.radians(a) for a in EULER0_DEG))
+    q0 = quat_from_euler123(tuple(math.radians(a) for a in EULER0_DEG))
     return closed_loop(T_END, q0, W0_RPM, PARAMS, m_res=M_RES)[::DECIMATE]
 
 

@@ -1,4 +1,4 @@
-"""Mode transitions of the AdcsFsw FMU (through fmpy) with prescribed, consistent ideal inputs
+"""Mode transitions of the AdcsFsw core (fmus.core.Core) with prescribed, consistent ideal inputs
 (body at a fixed attitude in the orbit frame; sensors computed from truth). Each transition
 fires on the cycle at its threshold time and not one cycle before; h = fsw_period = 0.1 s, so
 the mode output after the step from t is the mode of the cycle at t."""
@@ -6,29 +6,28 @@ from __future__ import annotations
 
 import math
 
-from fmus.common import rotation as rot
-from test_fsw_fmu_support import FswFmu, World
+import numpy as np
+
+from test_fsw_support import FswCore, World, dcm, qmul, quat_from_axis_angle
 
 H = 0.1
 DEG = math.pi / 180.0
 
 
-def _run(params, t_end, q_BO_of_t=lambda t: rot.IDENTITY_Q, extra=lambda t: {}):
+def _run(params, t_end, q_BO_of_t=lambda t: np.array([0.0, 0.0, 0.0, 1.0]), extra=lambda t: {}):
     """[(t, mode, outputs...)] for the prescribed attitude history (slowly varying)."""
     world = World()
-    r0, v0 = world.rv(0.0)
-    w_OI_O = (0.0, 0.0, rot.norm(rot.cross(r0, v0)) / rot.dot(r0, r0))
     rows = []
-    with FswFmu(params) as fsw:
-        for k in range(round(t_end / H)):
-            t = k * H
-            q_BO = q_BO_of_t(t)
-            ins = world.sensors(t, rot.qmul(q_BO, world.q_OI(t)), rot.rotate(q_BO, w_OI_O))
-            ins.update(extra(t))
-            fsw.put(ins)
-            fsw.step(H)
-            rows.append((t, fsw.get("mode"), fsw.get("filter_converged"), fsw.vec("tau_w_cmd"),
-                         fsw.vec("m_cmd_B")))
+    fsw = FswCore(params)
+    for k in range(round(t_end / H)):
+        t = k * H
+        q_BO = q_BO_of_t(t)
+        ins = world.sensors(t, qmul(q_BO, world.q_OI(t)), dcm(q_BO) @ world.w_OI_O())
+        ins.update(extra(t))
+        fsw.put(ins)
+        fsw.step(H)
+        rows.append((t, fsw.get("mode"), fsw.get("filter_converged"), fsw.vec("tau_w_cmd"),
+                     fsw.vec("m_cmd_B")))
     return rows
 
 
@@ -63,7 +62,7 @@ def test_standby_to_acquisition_to_nominal():
 
 
 def test_nominal_to_safe_on_persistent_pointing_error():
-    q40 = rot.quat_from_axis_angle((1.0, 0.0, 0.0), 40.0 * DEG)
+    q40 = quat_from_axis_angle((1.0, 0.0, 0.0), 40.0 * DEG)
     rows = _run({"mode_initial": 2, "safe_persistence": 20.0}, 30.0, lambda t: q40)
     assert _transitions(rows) == [(20.0, 1)]
 
@@ -86,7 +85,7 @@ def test_no_chattering_with_pointing_error_around_threshold():
     then held at 31 deg: exactly one transition, 20 s after the hold began."""
     def q(t):
         a = 31.0 if (t >= 60.0 or int(t // 10.0) % 2) else 29.0
-        return rot.quat_from_axis_angle((0.0, 1.0, 0.0), a * DEG)
+        return quat_from_axis_angle((0.0, 1.0, 0.0), a * DEG)
     rows = _run({"mode_initial": 2, "safe_persistence": 20.0, "acq_persistence": 1e4}, 100.0, q)
     # 31 deg from t = 50 (the 50-60 odd window) and then for good: SAFE 20 s later, plus the
     # filter's lag in following the 2 deg jump across the threshold (a few cycles)
@@ -110,7 +109,7 @@ def test_no_magnetorquers_fitted_means_no_dipole_ever():
     """mtq_dipole_max = 0 (Goliat): accepted; ACQUISITION commands no dipole (no B-dot, no
     magnetic PD), TWO_AXIS runs the slew planner on the x and y wheels without z help."""
     none = {"mtq_dipole_max": (0.0, 0.0, 0.0)}
-    q10 = rot.quat_from_axis_angle((0.0, 0.0, 1.0), 10.0 * DEG)
+    q10 = quat_from_axis_angle((0.0, 0.0, 1.0), 10.0 * DEG)
     rows = _run({"mode_initial": 1, "acq_persistence": 1e4, **none}, 20.0, lambda t: q10)
     assert {r[1] for r in rows} == {1} and all(r[4] == (0.0, 0.0, 0.0) for r in rows)
     rows = _run({"mode_initial": 3, "wheel_failed_tc[3]": True, **none}, 20.0, lambda t: q10)

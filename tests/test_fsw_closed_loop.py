@@ -1,5 +1,5 @@
-"""Closed-loop smoke tests of the AdcsFsw FMU (through fmpy) with the simple ideal plant of
-test_fsw_fmu_support (rigid body + three wheels, ideal sensors from truth).
+"""Closed-loop tests of the AdcsFsw core (fmus.core.Core) with the simple ideal plant of
+test_fsw_support (rigid body + three wheels, ideal sensors from truth).
 
 Co-simulation order as the orchestrator's: sensors sample truth at t_n, the FSW steps from t_n
 (its commands computed at t_n), the plant integrates t_n -> t_n + h with the commands held.
@@ -7,18 +7,17 @@ Truth attitude error = principal angle of q_BO = q_BI (x) q_OI^-1 (seed 001 orbi
 """
 from __future__ import annotations
 
-import math
-
 import csv
+import math
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from fmus.common import rotation as rot
-from fmu_harness import ROOT
-from test_fsw_fmu_support import CLOSED_LOOP_COLUMNS, RPM, closed_loop
+from test_fsw_support import CLOSED_LOOP_COLUMNS, RPM, closed_loop, quat_from_euler123
 
+ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "fmus" / "adcs_fsw" / "reference"))
 import make_reference as ref  # noqa: E402
 
@@ -36,7 +35,7 @@ def test_nominal_from_seed_initial_error_converges_below_2deg_within_600s():
     """Seed 001 §5: start (60, 30, 40) deg 1-2-3 w.r.t. the orbit frame (84 deg principal
     angle), w = (0.6, 0.3, 0.9) rpm, NOMINAL from t = 0 (MEKF from the first TRIAD),
     residual dipole on, sunlit. Also the reference result: the run matches the CSV."""
-    q0 = rot.quat_from_euler(123, tuple(math.radians(a) for a in ref.EULER0_DEG))
+    q0 = quat_from_euler123(tuple(math.radians(a) for a in ref.EULER0_DEG))
     hist, rows = _run(ref.T_END, q0, ref.W0_RPM, ref.PARAMS, m_res=ref.M_RES)
     assert {h[2] for h in hist} == {2}                       # stays NOMINAL
     assert max(max(h[4]) for h in hist) <= 0.625e-3 * (1 + 1e-12)
@@ -66,7 +65,7 @@ def test_dumping_unloads_wheels_while_pointing_holds():
     w0 = (0.0, 0.0, 0.0011 / RPM)  # about the orbit rate on z: the start is near steady
     drop = {}
     for dump in (True, False):
-        hist, _ = _run(600.0, rot.IDENTITY_Q, w0, {"mode_initial": 2, "dump_on": dump}, h0=h0)
+        hist, _ = _run(600.0, (0.0, 0.0, 0.0, 1.0), w0, {"mode_initial": 2, "dump_on": dump}, h0=h0)
         assert {h[2] for h in hist} == {2}
         assert max(h[1] for h in hist if h[0] > 60.0) < 0.5   # measured 0.09 deg
         drop[dump] = hist[0][3] - hist[-1][3]
@@ -80,7 +79,7 @@ def test_two_axis_after_z_wheel_failure_points_the_spacecraft():
     PD's pace, the 5 deg z part at the coils' (the z torque is u_z (1 - b_z^2)): below 0.5 deg
     from 200 s on; the failed z wheel never commanded. (The earlier slew planner reached
     0.5 deg at 40 s here, but without stored momentum only: see the next test.)"""
-    q0 = rot.quat_from_euler(123, tuple(math.radians(a) for a in (10.0, -15.0, 5.0)))
+    q0 = quat_from_euler123(tuple(math.radians(a) for a in (10.0, -15.0, 5.0)))
     hist, rows = _run(400.0, q0, (0.0, 0.0, 0.0011 / RPM), {"mode_initial": 2, "wheel_failed_tc[3]": True})
     assert {h[2] for h in hist} == {3}
     assert all(r[8] == 0.0 for r in rows)
@@ -95,12 +94,12 @@ def test_two_axis_holds_nadir_with_stored_momentum_and_residual_dipole():
     with steady pointing; the x-y wheels hold x and y, the coils z and the x-y dumping:
     within 1 deg for 1500 s. Without the z help (gains 0) the z axis drifts away (> 90 deg)."""
     common = dict(h0=(0.0, 0.0, 2.2e-3), m_res=M_RES)
-    hist, rows = _run(1500.0, rot.IDENTITY_Q, (0.0, 0.0, 0.0011 / RPM),
+    hist, rows = _run(1500.0, (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0011 / RPM),
                       {"mode_initial": 2, "wheel_failed_tc[3]": True}, **common)
     assert {h[2] for h in hist} == {3}
     assert all(r[8] == 0.0 for r in rows)
     assert max(h[1] for h in hist) < 1.0                       # measured 0.70 deg
-    hist, _ = _run(1500.0, rot.IDENTITY_Q, (0.0, 0.0, 0.0011 / RPM),
+    hist, _ = _run(1500.0, (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0011 / RPM),
                    {"mode_initial": 2, "wheel_failed_tc[3]": True, "two_axis_kp_z": 0.0, "two_axis_kd_z": 0.0},
                    **common)
     assert hist[-1][1] > 90.0                                  # measured 123 deg
