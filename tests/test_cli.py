@@ -151,15 +151,23 @@ def test_fmu_failure_mid_run(capsys, ssp, tmp_path):
 
 
 def test_build(monkeypatch, tmp_path, capsys):
+    """`adcs-cosim build` builds every model's FMUs (here: copies of build/fmus, the build itself is
+    fmus/build.py's, tested in test_fmi_wrapper.py) into the SSP package's FMU folder and packs the SSP."""
+    import shutil
+
     import fmus.build
     from orchestration import ssp_package
     monkeypatch.setattr(ssp_package, "FMU_DIR", tmp_path / "fmus")
     monkeypatch.setattr(ssp_package, "SSP_FILE", tmp_path / "ssp" / "CubeSatADCS.ssp")
-    present = [n for n, folder in fmus.build.FMUS.items() if (ROOT / "fmus" / folder / "model.py").exists()]
+    built = []
+
+    def fake_build(name, out_dir):
+        built.append(name)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        return [Path(shutil.copyfile(FMU_DIR / f"{name}.fmu", out_dir / f"{name}.fmu"))]
+    monkeypatch.setattr(fmus.build, "build", fake_build)
     rc, out, err = _run(capsys, "build")
-    if len(present) < 3:
-        _one_line_error(rc, err, "is missing: build the FMUs first")
-    else:
-        assert rc == 0, err
-        assert (tmp_path / "ssp" / "CubeSatADCS.ssp").exists()
-        assert sorted(p.name for p in (tmp_path / "fmus").iterdir()) == ["AdcsFsw.fmu", "Plant.fmu", "Sensors.fmu"]
+    assert rc == 0, err
+    assert built == ["Plant", "Sensors", "AdcsFsw"]
+    assert (tmp_path / "ssp" / "CubeSatADCS.ssp").exists()
+    assert sorted(p.name for p in (tmp_path / "fmus").iterdir()) == ["AdcsFsw.fmu", "Plant.fmu", "Sensors.fmu"]

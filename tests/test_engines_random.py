@@ -1,6 +1,6 @@
-"""Both engines on random scenarios: the in-process engine (the C loop over the models'
-compiled steps, handing back to their Python whatever is not its common case) and FMI must
-give the same bytes and the same failures, whatever mix of faults, outages, wheel failures,
+"""Both engines on random scenarios: the in-process engine (the model cores' adcs_* functions)
+and FMI (the FMUs' fmi2 functions through fmpy), both swept by the C loop, must give the same
+bytes and the same failures, whatever mix of faults, outages, wheel failures,
 telecommands and settings a run goes through. Drawn by hypothesis: a few fixed cases in the
 default run, many random ones behind `-m slow`."""
 from __future__ import annotations
@@ -74,7 +74,7 @@ def check(case, ssp, tmp_path):
     assert fmi[:2] == inproc[:2], case
     assert fmi_csv == inproc_csv, case
     if inproc[0] == "complete":
-        assert inproc[2] == "fused"
+        assert fmi[2] == inproc[2] == "c"     # both through the C loop
 
 
 def _cases(n, derandomize):

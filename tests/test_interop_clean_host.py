@@ -1,9 +1,10 @@
-"""A clean host (issue 7, item 2): the FMUs need only Python and numpy.
+"""A clean host: the native FMUs need nothing on it, the Python flavour only CPython.
 
-A fresh virtual environment (no system site-packages) gets numpy, fmpy and the two
-packages fmpy itself imports (lxml, attrs), nothing else: no pythonfmu, no scipy, not this
-project. There fmpy.simulate_fmu runs each FMU for a few steps; pythonfmu must come from
-the FMU's own resources, and the results must be bit-identical to the same runs here.
+A fresh virtual environment (no system site-packages) gets fmpy and what fmpy itself needs
+(numpy, lxml, attrs), nothing else: no pythonfmu, no scipy, not this project. There
+fmpy.simulate_fmu runs each FMU for a few steps; a native FMU imports no Python at all, a
+Python-flavour FMU brings pythonfmu in its own resources; the results must be bit-identical
+to the same runs here.
 Wheels come from build/wheelhouse, filled once from the package index.
 """
 import importlib.metadata as md
@@ -28,7 +29,7 @@ out = {}
 for path in sys.argv[1:]:
     res = simulate_fmu(path, stop_time=%r, output_interval=%r)
     out[path] = [[float(x) for x in row] for row in res]
-out["modules"] = {m: getattr(sys.modules[m], "__file__", None) for m in ("pythonfmu", "scipy", "fmus") if m in sys.modules}
+out["modules"] = {m: getattr(sys.modules[m], "__file__", None) for m in ("pythonfmu", "scipy", "fmus", "numpy") if m in sys.modules}
 json.dump(out, sys.stdout)
 """ % (STOP, STEP)
 
@@ -56,23 +57,38 @@ def clean_python(tmp_path_factory):
     return py
 
 
-def test_fmus_run_on_a_host_with_only_numpy_and_fmpy(clean_python):
+def _run_there(clean_python, paths):
+    proc = subprocess.run([str(clean_python), "-c", SCRIPT, *map(str, paths)], capture_output=True,
+                          text=True, cwd="/", timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    there = json.loads(proc.stdout)
+    return there.pop("modules"), there
+
+
+def _same_as_here(there, paths):
+    from fmpy import simulate_fmu
+    for p in map(str, paths):
+        here = [[float(x) for x in row] for row in simulate_fmu(p, stop_time=STOP, output_interval=STEP)]
+        assert len(there[p]) == round(STOP / STEP) + 1
+        assert there[p] == here, p                           # bit-identical across hosts
+
+
+def test_the_host_has_only_fmpy_and_what_fmpy_needs(clean_python):
     listed = subprocess.run([str(clean_python), "-m", "pip", "list", "--format=json"],
                             check=True, capture_output=True, text=True).stdout
     installed = {p["name"].lower() for p in json.loads(listed)}
     assert installed - {"pip", "setuptools", "wheel"} == {"numpy", "fmpy", "lxml", "attrs"}
 
-    paths = [str(fmu_path(n)) for n in FMUS]
-    proc = subprocess.run([str(clean_python), "-c", SCRIPT, *paths], capture_output=True,
-                          text=True, cwd="/", timeout=300)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    there = json.loads(proc.stdout)
-    mods = there.pop("modules")
-    assert set(mods) == {"pythonfmu"}                       # no scipy, not this project
-    assert "/resources/pythonfmu/" in mods["pythonfmu"]     # pythonfmu packed in the FMU
 
-    from fmpy import simulate_fmu
-    for p in paths:
-        here = [[float(x) for x in row] for row in simulate_fmu(p, stop_time=STOP, output_interval=STEP)]
-        assert len(there[p]) == round(STOP / STEP) + 1
-        assert there[p] == here, p                           # bit-identical across hosts
+def test_the_native_fmus_need_nothing_on_the_host(clean_python):
+    paths = [fmu_path(n) for n in FMUS]
+    mods, there = _run_there(clean_python, paths)
+    assert "pythonfmu" not in mods and "scipy" not in mods and "fmus" not in mods
+    _same_as_here(there, paths)
+
+
+def test_the_python_flavour_brings_pythonfmu_along(clean_python):
+    paths = [ROOT / "build" / "fmus" / "python" / f"{n}.fmu" for n in FMUS]
+    mods, there = _run_there(clean_python, paths)
+    assert "/resources/pythonfmu/" in mods["pythonfmu"] and "scipy" not in mods and "fmus" not in mods
+    _same_as_here(there, paths)

@@ -1,7 +1,7 @@
 """One model, two bindings: the master runs the same system through the FMUs (fmpy, FMI 2.0)
-or in-process (the FMUs' own Python slaves called directly). The loop, the buses and the
-sweep order are shared, and the values cross both bindings with the same conversions, so
-every recorded output must be bit-identical, and failures must read the same."""
+or in-process (each FMU's model core called directly through its adcs_* functions). The loop,
+the buses and the sweep order are shared, and the values cross both bindings with the same
+conversions, so every recorded output must be bit-identical, and failures must read the same."""
 from __future__ import annotations
 
 import dataclasses
@@ -131,63 +131,39 @@ def test_a_bad_parameter_reads_the_same(ssp, tmp_path):
 
 
 def test_values_cross_the_binding_as_through_fmi(ssp):
-    """Booleans come out as 0/1 and go in as bool, Integers as int, Reals as float."""
-    with load_system(ssp) as system:
-        info = system.components["sensors"]
-        slave = InProcessSlave(info)
-        log = []
-        slave.instantiate(lambda status, text: log.append((status, text)))
-        vr = {n: info.variables[n].valueReference for n in ("gnss_outage", "seed", "gyro_noise_deg_h")}
-        slave.setBoolean([vr["gnss_outage"]], [1])
-        slave.setInteger([vr["seed"]], [7])
-        slave.setReal([vr["gyro_noise_deg_h"]], [2])
-        values = slave.slave.values
-        assert values[vr["gnss_outage"]] is True
-        assert type(values[vr["seed"]]) is int and type(values[vr["gyro_noise_deg_h"]]) is float
-        assert slave.getBoolean([vr["gnss_outage"]]) == [1]
-        assert slave.getInteger([vr["seed"]]) == [7]
-
-
-def test_low_level_calls_read_the_handed_over_value_list_as_the_slave_would(ssp):
-    """After initialisation the adapter hands its value list to the binding (the protocol of
-    the native loader); the loop's calls on ctypes arrays then give what the slave's own
-    get/set methods give (the binding's path for a slave that hands nothing over)."""
+    """The list calls and the loop's low-level calls (the core's adcs_* functions, with the FMI
+    2.0 signatures, on ctypes arrays) read and write the same values: Booleans as 0/1,
+    Integers as int, Reals as float."""
     import ctypes
     with load_system(ssp) as system:
         info = system.components["sensors"]
         names = ("gnss_outage", "seed", "gyro_noise_deg_h", "mag_noise_nT")
         vr = [info.variables[n].valueReference for n in names]
-        results = []
-        for hand_over in (True, False):
-            slave = InProcessSlave(info)
-            slave.instantiate(lambda status, text: None)
-            slave.setupExperiment(0.0)
-            slave.enterInitializationMode()
-            slave.exitInitializationMode()
-            assert slave.values is slave.slave.values
-            if not hand_over:
-                slave.values = None
-            c = slave.component
-            arrays = {t: ((ctypes.c_uint * len(v))(*v), (ct * len(v))(*x))
-                      for t, v, ct, x in (("b", vr[:1], ctypes.c_int, [1]), ("i", vr[1:2], ctypes.c_int, [7]),
-                                          ("r", vr[2:], ctypes.c_double, [2.0, 3.5]))}
-            for t, set_, get in (("b", slave.fmi2SetBoolean, slave.fmi2GetBoolean),
-                                 ("i", slave.fmi2SetInteger, slave.fmi2GetInteger),
-                                 ("r", slave.fmi2SetReal, slave.fmi2GetReal)):
-                v, x = arrays[t]
-                assert set_(c, v, len(v), x) == 0
-                out = (x._type_ * len(v))()
-                assert get(c, v, len(v), out) == 0
-                results.append(list(out))
-            stored = [slave.slave.values[i] for i in vr]
-            assert stored == [True, 7, 2.0, 3.5] and [type(x) for x in stored] == [bool, int, float, float]
-    assert results[:3] == results[3:] == [[1], [7], [2.0, 3.5]]
+        slave = InProcessSlave(info)
+        slave.instantiate(lambda status, text: None)
+        slave.setBoolean(vr[:1], [1])
+        slave.setInteger(vr[1:2], [7])
+        slave.setReal(vr[2:], [2, 3.5])
+        assert (slave.getBoolean(vr[:1]), slave.getInteger(vr[1:2]), slave.getReal(vr[2:])) == ([1], [7], [2.0, 3.5])
+        assert [type(x) for x in slave.getInteger(vr[1:2]) + slave.getReal(vr[2:])] == [int, float, float]
+        c, dll = slave.component, slave.dll
+        for v, ct, x, set_, get in ((vr[:1], ctypes.c_int, [0], dll.fmi2SetBoolean, dll.fmi2GetBoolean),
+                                    (vr[1:2], ctypes.c_int, [9], dll.fmi2SetInteger, dll.fmi2GetInteger),
+                                    (vr[2:], ctypes.c_double, [4.0, 5.5], dll.fmi2SetReal, dll.fmi2GetReal)):
+            refs = (ctypes.c_uint * len(v))(*v)
+            assert set_(c, refs, len(v), (ct * len(v))(*x)) == 0
+            out = (ct * len(v))()
+            assert get(c, refs, len(v), out) == 0 and list(out) == x
+        assert slave.getBoolean(vr[:1]) == [0] and slave.getInteger(vr[1:2]) == [9]
 
 
-def test_a_non_python_fmu_cannot_run_in_process(tmp_path):
-    (tmp_path / "resources").mkdir()
-    info = ComponentInfo("sensors", "resources/IdealSensors.fmu", tmp_path / "x.fmu", tmp_path, None)
-    with pytest.raises(ScenarioError, match="not a Python .pythonfmu. FMU.*engine 'fmi'"):
+def test_an_fmu_without_a_model_core_cannot_run_in_process(tmp_path):
+    """The Python flavour's binary is pythonfmu's (behind our loader): no adcs_* functions."""
+    from fmpy import extract, read_model_description
+    path = FMU_DIR / "python" / "Sensors.fmu"
+    info = ComponentInfo("sensors", "resources/Sensors.fmu", path, extract(str(path), str(tmp_path)),
+                         read_model_description(str(path)))
+    with pytest.raises(ScenarioError, match="not one of this project's native FMUs.*engine 'fmi'"):
         InProcessSlave(info)
 
 

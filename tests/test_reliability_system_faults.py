@@ -33,7 +33,7 @@ FAULTS = {
         ['[parameters]', '"fsw.mode_initial" = 2', '"sensors.tach_noise" = 1e3',
          '"sensors.tach_fault_noise_factor" = 1e307',
          '[[events]]', 'time = 5.0', 'set = { "sensors.tach_fault" = 4 }', *RECORD], [], 5.0,
-        ["sensors failed at t = 5 s", "fmi2DoStep", "output tach_w_wheel = inf is not finite"]),
+        ["sensors failed at t = 5 s", "fmi2DoStep", "output tach_w_wheel = ", "inf is not finite"]),
     "flight software refuses a GNSS fix 1e12 m away": (
         ['[parameters]', '"fsw.mode_initial" = 2', '"sensors.gnss_fault_bias" = 1e12',
          '[[events]]', 'time = 5.0', 'set = { "sensors.gnss_fault" = 3 }', *RECORD], [], 5.0,
