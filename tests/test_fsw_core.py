@@ -412,3 +412,16 @@ def test_defaults_are_the_interface_tables():
         if name != "epoch_utc":
             got = fsw.get(name)
             assert np.array_equal(np.array(got, float), np.array(value, float)), name
+
+
+def test_two_axis_without_coils_needs_the_planner():
+    """TWO_AXIS forced by telecommand without magnetorquers and with a J_B that is not diagonal
+    has no slew planner: an error naming why, on its first cycle with an attitude."""
+    J = ((0.0547, 1e-4, 0.0), (1e-4, 0.0519, 0.0), (0.0, 0.0, 0.0574))
+    fsw = FswCore({"mode_initial": 3, "mtq_dipole_max": (0.0, 0.0, 0.0), "J_B": J}, {"mode_request": 3})
+    world = World()
+    fsw.put(world.sensors(0.0, world.q_OI(0.0), world.w_OI_O()))
+    with pytest.raises(CoreError) as err:
+        fsw.step(0.1)
+    assert err.value.message == ("core: TWO_AXIS at t = 0.0 s: without magnetorquers it needs the x-y slew "
+                                 "planner, which needs a diagonal J_B and n_wheels >= 2")

@@ -136,3 +136,13 @@ def test_two_axis_pointing_fault_has_its_own_persistence():
     # default: the same persistence as NOMINAL
     lg = md.ModeLogic(P, md.TWO_AXIS, 10.0, 300.0, 120.0)
     assert _run(lg, 1201, wheels=md.WHEELS_XY, pointing_fault=True).index(md.ACQUISITION) == 1200
+
+
+def test_simultaneous_faults_are_all_named():
+    lg = _logic(md.NOMINAL)
+    _run(lg, 1201, pointing_fault=True, sensor_fault=True)
+    assert lg.mode == md.ACQUISITION
+    assert lg.last_faults == ("pointing", "sensors")
+    assert lg.last_reason == "persistent fault: pointing, sensors"
+    _run(lg, 1, request=md.STANDBY)
+    assert lg.last_reason == "telecommand" and lg.last_faults == ()

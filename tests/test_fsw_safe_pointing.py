@@ -1,4 +1,4 @@
-"""Magnetic-only safe-mode pointing (ACQUISITION once the MEKF runs), fmus/adcs_fsw/control.py
+"""Magnetic-only safe-mode pointing (ACQUISITION once the MEKF runs), fmus/adcs_fsw/control.c
 with the flight software's default gains, against a rigid body written here: CONASAT's inertia
 on its 630 km, 25 deg circular orbit, a tilted-dipole field (11 deg, turning with the Earth),
 gravity gradient and the seed's residual dipole (0.01, -0.01, 0.005) A.m2. Knowledge is
@@ -11,14 +11,14 @@ import random
 
 import pytest
 
-from fmus.adcs_fsw import control
-from fmus.adcs_fsw.interface import ADCS_FSW
-from fmus.adcs_fsw.model import MRES_BLOCK_S, MRES_FORGET, MRES_MIN_BLOCKS, MRES_RATE_MAX
-from fmus.common import frames
-from fmus.common import rotation as rot
+from test_fsw_support import ResidualDipoleEstimator, attitude_error, defaults, mag_pd_dipole
+
+# fsw.c's estimator: 60 s blocks, 10 blocks before an estimate, forgetting 0.99 per block,
+# blocks with a rate above 0.01 rad/s dropped
+MRES_BLOCK_S, MRES_MIN_BLOCKS, MRES_FORGET, MRES_RATE_MAX = 60.0, 10, 0.99, 0.01
 
 J = ((0.0547, 0.0, 0.0), (0.0, 0.0519, 0.0), (0.0, 0.0, 0.0574))
-J_INV = rot.inv3(J)
+J_DIAG = (0.0547, 0.0519, 0.0574)
 M_MAX = (0.07, 0.07, 0.07)
 M_RES = (0.01, -0.01, 0.005)
 MU, R_E, W_E = 3.986004418e14, 6378137.0, 7.292115e-5
@@ -27,7 +27,98 @@ N = math.sqrt(MU / R ** 3)
 INC, TILT = math.radians(25.0), math.radians(11.0)
 DT = 1.0                                  # control cycle and integration step (s)
 GYRO_SIGMA = math.radians(5.0) / 3600.0
-DEFAULTS = {v.name: v.start for v in ADCS_FSW.of("parameter")}
+DEFAULTS = defaults("parameter")
+
+
+# ---------------------------------------------------------------- vectors and rotations, plain floats
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _norm(a):
+    return math.sqrt(_dot(a, a))
+
+
+def _scale(k, a):
+    return (k * a[0], k * a[1], k * a[2])
+
+
+def _add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _unit(a):
+    return _scale(1.0 / _norm(a), a)
+
+
+def _qmul(q, p):
+    q1, q2, q3, q4 = q
+    p1, p2, p3, p4 = p
+    return (q4 * p1 + p4 * q1 - (q2 * p3 - q3 * p2), q4 * p2 + p4 * q2 - (q3 * p1 - q1 * p3),
+            q4 * p3 + p4 * q3 - (q1 * p2 - q2 * p1), q4 * p4 - (q1 * p1 + q2 * p2 + q3 * p3))
+
+
+def _qconj(q):
+    return (-q[0], -q[1], -q[2], q[3])
+
+
+def _quat_axis(axis, angle):
+    a = _unit(axis)
+    return (*_scale(math.sin(0.5 * angle), a), math.cos(0.5 * angle))
+
+
+def _rotate(q, v):
+    """C(q) v (seed 001 eq. 3)."""
+    e1, e2, e3, n = q
+    x, y, z = v
+    return ((n * n + e1 * e1 - e2 * e2 - e3 * e3) * x + 2.0 * (e1 * e2 + n * e3) * y + 2.0 * (e1 * e3 - n * e2) * z,
+            2.0 * (e1 * e2 - n * e3) * x + (n * n - e1 * e1 + e2 * e2 - e3 * e3) * y + 2.0 * (e2 * e3 + n * e1) * z,
+            2.0 * (e1 * e3 + n * e2) * x + 2.0 * (e2 * e3 - n * e1) * y + (n * n - e1 * e1 - e2 * e2 + e3 * e3) * z)
+
+
+def _quat_from_rows(x, y, z):
+    """q (eta >= 0) of the rotation matrix with rows x, y, z (largest-component method)."""
+    c = (x, y, z)
+    tr = x[0] + y[1] + z[2]
+    k = max(range(4), key=lambda i: (x[0], y[1], z[2], tr)[i])
+    if k == 3:
+        q4 = 0.5 * math.sqrt(1.0 + tr)
+        q = ((c[1][2] - c[2][1]) / (4 * q4), (c[2][0] - c[0][2]) / (4 * q4), (c[0][1] - c[1][0]) / (4 * q4), q4)
+    else:
+        i, j, l = k, (k + 1) % 3, (k + 2) % 3
+        qq = [0.0] * 4
+        qq[i] = 0.5 * math.sqrt(1.0 + 2.0 * c[i][i] - tr)
+        qq[j], qq[l] = (c[i][j] + c[j][i]) / (4 * qq[i]), (c[i][l] + c[l][i]) / (4 * qq[i])
+        qq[3] = (c[j][l] - c[l][j]) / (4 * qq[i])
+        q = tuple(qq)
+    return q if q[3] >= 0.0 else tuple(-e for e in q)
+
+
+def _rotation_angle(q):
+    return 2.0 * math.atan2(math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2), abs(q[3]))
+
+
+def _euler123(q):
+    """The 1-2-3 angles of C(q) = R3(t3) R2(t2) R1(t1)."""
+    e1, e2, e3, n = q
+    c20, c21, c22 = 2.0 * (e1 * e3 + n * e2), 2.0 * (e2 * e3 - n * e1), n * n - e1 * e1 - e2 * e2 + e3 * e3
+    c10, c00 = 2.0 * (e1 * e2 - n * e3), n * n + e1 * e1 - e2 * e2 - e3 * e3
+    return (math.atan2(-c21, c22), math.atan2(c20, math.sqrt(c21 * c21 + c22 * c22)), math.atan2(-c10, c00))
+
+
+def _orbit_frame(r, v):
+    """Rows of C_OI: x zenith, z orbit normal, y = z x x (seed 001's orbit frame)."""
+    x = _unit(r)
+    z = _unit(_cross(r, v))
+    return (x, _cross(z, x), z)
 
 
 def _orbit(t):
@@ -40,81 +131,89 @@ def _field_I(r, t):
     """Tilted dipole, 30 uT at the equator on the surface."""
     ph = W_E * t
     m_hat = (-math.sin(TILT) * math.cos(ph), -math.sin(TILT) * math.sin(ph), -math.cos(TILT))
-    rn = rot.norm(r)
-    r_hat = rot.scale(1.0 / rn, r)
-    return rot.scale(3.0e-5 * (R_E / rn) ** 3, rot.sub(rot.scale(3.0 * rot.dot(m_hat, r_hat), r_hat), m_hat))
+    rn = _norm(r)
+    r_hat = _scale(1.0 / rn, r)
+    return _scale(3.0e-5 * (R_E / rn) ** 3, _sub(_scale(3.0 * _dot(m_hat, r_hat), r_hat), m_hat))
 
 
 def _fly(law, q0_BO, w0_BO, t_end, estimator=None, seed=1):
     """Closed loop; returns the principal angle of q_BO (deg) every cycle."""
     rng = random.Random(seed)
     r, v = _orbit(0.0)
-    q_OI = rot.quat_from_dcm(frames.orbit_frame(r, v))
-    q = rot.qmul(q0_BO, q_OI)
-    w = rot.add(w0_BO, rot.rotate(q, rot.scale(N, frames.orbit_frame(r, v)[2])))
+    q_OI = _quat_from_rows(*_orbit_frame(r, v))
+    q = _qmul(q0_BO, q_OI)
+    w = _add(w0_BO, _rotate(q, _scale(N, _orbit_frame(r, v)[2])))
     err = []
     for k in range(round(t_end / DT)):
         t = k * DT
         r, v = _orbit(t)
-        C_OI = frames.orbit_frame(r, v)
-        q_BO = rot.qmul(q, rot.qconj(rot.quat_from_dcm(C_OI)))
-        w_BO = rot.sub(w, rot.rotate(q, rot.scale(N, C_OI[2])))
+        C_OI = _orbit_frame(r, v)
+        q_BO = _qmul(q, _qconj(_quat_from_rows(*C_OI)))
+        w_BO = _sub(w, _rotate(q, _scale(N, C_OI[2])))
         B_I = _field_I(r, t)
-        B_B = rot.rotate(q, B_I)
+        B_B = _rotate(q, B_I)
         m_res_est = estimator.estimate if estimator is not None else (0.0, 0.0, 0.0)
-        m = law(q_BO, w_BO, B_B, rot.scale(-1.0, m_res_est))
+        m = law(q_BO, w_BO, B_B, _scale(-1.0, m_res_est))
         if estimator is not None:
             estimator.update(tuple(x + rng.gauss(0.0, GYRO_SIGMA) for x in w), m, B_B, (0.0, 0.0, 0.0))
-        err.append(math.degrees(rot.rotation_angle(q_BO)))
-        q, w = _rk4(q, w, rot.add(m, M_RES), B_I, rot.unit(r))
+        err.append(math.degrees(_rotation_angle(q_BO)))
+        q, w = _rk4(q, w, _add(m, M_RES), B_I, _unit(r))
     return err
 
 
 def _rk4(q, w, m, B_I, r_hat):
     def f(qq, ww):
-        rb = rot.rotate(qq, r_hat)
-        g = rot.add(rot.cross(m, rot.rotate(qq, B_I)), rot.scale(3.0 * N * N, rot.cross(rb, rot.mv(J, rb))))
-        return rot.qdot(qq, ww), rot.mv(J_INV, rot.sub(g, rot.cross(ww, rot.mv(J, ww))))
+        rb = _rotate(qq, r_hat)
+        jr = tuple(j * x for j, x in zip(J_DIAG, rb))
+        jw = tuple(j * x for j, x in zip(J_DIAG, ww))
+        g = _add(_cross(m, _rotate(qq, B_I)), _scale(3.0 * N * N, _cross(rb, jr)))
+        wd = tuple(x / j for x, j in zip(_sub(g, _cross(ww, jw)), J_DIAG))
+        e1, e2, e3, n = qq
+        wx, wy, wz = ww
+        qd = (0.5 * (wz * e2 - wy * e3 + wx * n), 0.5 * (-wz * e1 + wx * e3 + wy * n),
+              0.5 * (wy * e1 - wx * e2 + wz * n), -0.5 * (wx * e1 + wy * e2 + wz * e3))
+        return qd, wd
     h = DT
     k1q, k1w = f(q, w)
-    k2q, k2w = f(tuple(q[i] + 0.5 * h * k1q[i] for i in range(4)), rot.add(w, rot.scale(0.5 * h, k1w)))
-    k3q, k3w = f(tuple(q[i] + 0.5 * h * k2q[i] for i in range(4)), rot.add(w, rot.scale(0.5 * h, k2w)))
-    k4q, k4w = f(tuple(q[i] + h * k3q[i] for i in range(4)), rot.add(w, rot.scale(h, k3w)))
-    q = rot.qnormalize(tuple(q[i] + h / 6 * (k1q[i] + 2 * k2q[i] + 2 * k3q[i] + k4q[i]) for i in range(4)))
+    k2q, k2w = f(tuple(q[i] + 0.5 * h * k1q[i] for i in range(4)), _add(w, _scale(0.5 * h, k1w)))
+    k3q, k3w = f(tuple(q[i] + 0.5 * h * k2q[i] for i in range(4)), _add(w, _scale(0.5 * h, k2w)))
+    k4q, k4w = f(tuple(q[i] + h * k3q[i] for i in range(4)), _add(w, _scale(h, k3w)))
+    q = tuple(q[i] + h / 6 * (k1q[i] + 2 * k2q[i] + 2 * k3q[i] + k4q[i]) for i in range(4))
+    nq = math.sqrt(sum(x * x for x in q))
+    q = tuple(x / nq for x in q)
     return q, tuple(w[i] + h / 6 * (k1w[i] + 2 * k2w[i] + 2 * k3w[i] + k4w[i]) for i in range(3))
 
 
 def _pointing_law(q_BO, w_BO, B_B, bias):
     p = DEFAULTS
-    return control.mag_pd_dipole(control.attitude_error(q_BO), rot.rotation_angle(q_BO), w_BO, B_B,
+    return mag_pd_dipole(attitude_error(q_BO), _rotation_angle(q_BO), w_BO, B_B,
                                  p["acq_point_kp"], p["acq_point_kd"], math.radians(p["mag_deadzone_deg"]),
                                  p["mag_projection"], M_MAX, p["mag_clip"] == 1, bias)[0]
 
 
 def _seed_law(q_BO, w_BO, B_B, bias):
     """Eq. 30 with the seed's gains as printed, on the 1-2-3 Euler angles."""
-    return control.mag_pd_dipole(rot.euler_from_quat(123, q_BO), rot.rotation_angle(q_BO), w_BO, B_B,
+    return mag_pd_dipole(_euler123(q_BO), _rotation_angle(q_BO), w_BO, B_B,
                                  0.0008, 5.0, math.radians(5.0), 0, M_MAX, True, bias)[0]
 
 
 def _estimator():
-    return control.ResidualDipoleEstimator(J, DT, round(MRES_BLOCK_S / DT), MRES_MIN_BLOCKS, MRES_FORGET,
-                                           MRES_RATE_MAX)
+    return ResidualDipoleEstimator(J, DT, round(MRES_BLOCK_S / DT), MRES_MIN_BLOCKS, MRES_FORGET, MRES_RATE_MAX)
 
 
-Q0 = rot.quat_from_axis_angle(rot.unit((1.0, -2.0, 0.5)), math.radians(150.0))   # after detumbling
+Q0 = _quat_axis((1.0, -2.0, 0.5), math.radians(150.0))   # after detumbling
 W0 = (0.004, -0.002, 0.003)                                                         # rad/s, 0.3 deg/s
 
 
 def test_attitude_error_is_twice_the_vector_part_with_the_sign_of_eta():
-    a = rot.unit((1.0, -2.0, 0.5))
+    a = _unit((1.0, -2.0, 0.5))
     for deg in (1.0, 90.0, 179.0):
-        q = rot.quat_from_axis_angle(a, math.radians(deg))
-        th = control.attitude_error(q)
-        assert th == pytest.approx(rot.scale(2.0 * math.sin(math.radians(deg) / 2.0), a), rel=1e-12)
-        assert control.attitude_error(tuple(-x for x in q)) == pytest.approx(th, rel=1e-15)  # same rotation
-    small = rot.quat_from_axis_angle(a, math.radians(0.05))      # Euler 1-2-3 to first order
-    assert control.attitude_error(small) == pytest.approx(rot.euler_from_quat(123, small), rel=2e-3)
+        q = _quat_axis(a, math.radians(deg))
+        th = attitude_error(q)
+        assert th == pytest.approx(_scale(2.0 * math.sin(math.radians(deg) / 2.0), a), rel=1e-12)
+        assert attitude_error(tuple(-x for x in q)) == pytest.approx(th, rel=1e-15)  # same rotation
+    small = _quat_axis(a, math.radians(0.05))      # Euler 1-2-3 to first order
+    assert attitude_error(small) == pytest.approx(_euler123(small), rel=2e-3)
 
 
 def test_residual_dipole_estimator_needs_min_blocks_then_finds_the_dipole():
@@ -122,7 +221,7 @@ def test_residual_dipole_estimator_needs_min_blocks_then_finds_the_dipole():
     _fly(_pointing_law, Q0, W0, MRES_BLOCK_S * (MRES_MIN_BLOCKS - 1) + 1.0, est)
     assert est.estimate == (0.0, 0.0, 0.0)                    # not before MRES_MIN_BLOCKS blocks
     _fly(_pointing_law, Q0, W0, 3600.0, est := _estimator())
-    assert rot.norm(rot.sub(est.estimate, M_RES)) < 0.02 * rot.norm(M_RES)   # measured 0.7 %
+    assert _norm(_sub(est.estimate, M_RES)) < 0.02 * _norm(M_RES)   # measured 0.7 %
 
 
 def test_safe_mode_pointing_reaches_and_holds_10_deg():
@@ -142,7 +241,7 @@ def test_safe_mode_pointing_reaches_and_holds_10_deg():
 def test_residual_dipole_estimator_block_restarts_after_a_gap():
     """reset() (the model calls it on every cycle the safe-mode pointing does not run) drops the
     open block: a block never spans cycles the estimator did not see."""
-    est = control.ResidualDipoleEstimator(J, DT, 3, 1, 1.0, 1.0)
+    est = ResidualDipoleEstimator(J, DT, 3, 1, 1.0, 1.0)
     B, m, h = (2e-5, -1e-5, 3e-5), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     for w in ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)):
         est.update(w, m, B, h)

@@ -688,3 +688,29 @@ class ModeLogic:
         text = ctypes.create_string_buffer(128)
         fn("fsw_modes_reason", None, POINTER(Modes), c_char_p, c_int)(ctypes.byref(self.s), text, 128)
         return text.value.decode()
+
+
+class ResidualDipoleEstimator:
+    """fsw_mres_* on one FswMres, shaped as the reference's class."""
+
+    def __init__(self, J, period, block_cycles, min_blocks, forget, rate_max):
+        self.s = Mres()
+        fn("fsw_mres_init", None, POINTER(Mres), D, c_double, c_int64, c_int64, c_double, c_double)(
+            ctypes.byref(self.s), darr(J), period, block_cycles, min_blocks, forget, rate_max)
+        self._update = fn("fsw_mres_update", c_int, POINTER(Mres), D, D, D, D)
+
+    def reset(self):
+        fn("fsw_mres_reset", None, POINTER(Mres))(ctypes.byref(self.s))
+
+    def update(self, w, m, B, h):
+        if self._update(ctypes.byref(self.s), darr(w), darr(m), darr(B), darr(h)):
+            raise ZeroDivisionError("the residual-dipole normal equations are singular")
+        return self.estimate
+
+    @property
+    def estimate(self):
+        return tuple(self.s.estimate[:])
+
+    @property
+    def blocks(self) -> int:
+        return self.s.blocks
