@@ -2,7 +2,7 @@
 prototyped in Python (docs/examples/bdot_fsw.py).
 
 The flavour gives the native bits (tests/test_fmi_compliance.py); here: pythonfmu travels inside
-the FMU; a C host without Python runs it through the loader (fmus/native), which finds CPython
+the FMU; a C host without Python runs it through the loader (fmus/python/loader.c), which finds CPython
 from ADCS_FMU_PYTHON, resources/python_host.txt or python3 on PATH, and says why when it cannot;
 a rejected call is fmi2Error and the instance refuses calls until fmi2Reset or fmi2SetFMUstate;
 the prototype builds, validates and closes the acquisition loop with --replace.
@@ -25,8 +25,8 @@ from fmpy.validation import validate_fmu
 from fmi_builds import MODELS, project
 from fmu_harness import FmuRunner
 from fmus.compile import compiler
-from fmus.native import loader
-from fmus.native.deploy import deploy
+from fmus.python import loader
+from fmus.python.deploy import deploy
 from fmus.python.build import prototype_fmu
 from orchestration.api import run_scenario
 from orchestration.recorder import read_signals

@@ -5,7 +5,7 @@
 The archive is pythonfmu's layout, written directly (reproducibly): resources/ holds the slave
 script, the Python modules it needs and `slavemodule.txt` naming the script's module;
 binaries/win64/<id>.dll is pythonfmu's binary and binaries/linux64/<id>.so our loader in front
-of it (fmus/native: it reports a rejected call as fmi2Error, never crashes after one, and
+of it (loader.c: it reports a rejected call as fmi2Error, never crashes after one, and
 starts CPython when the host has none); pythonfmu's own Python package travels in resources/.
 Our models' flavour also carries the model's compiled core in resources/core/<platform>/, which
 fmus.python.slave.CoreSlave calls. A host needs CPython >= 3.11 (built as a shared library for a
@@ -23,7 +23,7 @@ from pathlib import Path
 from .. import compile as cc
 from .. import model_description as md
 from ..build import documentation, write_zip
-from ..native.loader import PYTHONFMU_BINARY, loader_binary, pythonfmu_binary, pythonfmu_package
+from .loader import PYTHONFMU_BINARY, loader_binary, pythonfmu_binary, pythonfmu_package
 
 HERE = Path(__file__).resolve().parent
 FMUS = HERE.parent

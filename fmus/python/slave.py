@@ -5,7 +5,7 @@ base of a component prototyped in Python.
 in the FMU's resources/core/<platform>/, so it gives the native FMUs' bits; the core's log
 messages go to pythonfmu's log with their status and category. A failed call raises after its
 cause is logged at fmi2Error (pythonfmu turns the exception into a status; the FMU's linux64
-binary, fmus/native, reports it as fmi2Error).
+binary, fmus/python/loader.c, reports it as fmi2Error).
 
 `Prototype`: a component written in Python. A subclass sets `interface` (the socket it fills,
 e.g. fmus.adcs_fsw.interface.ADCS_FSW) and implements `start(parameters, inputs)` and

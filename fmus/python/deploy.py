@@ -1,5 +1,5 @@
 """Point built Python-flavour FMUs at a Python interpreter for non-Python hosts on this machine:
-`python -m fmus.native.deploy build/fmus/python/*.fmu [--python PATH]`.
+`python -m fmus.python.deploy build/fmus/python/*.fmu [--python PATH]`.
 
 Writes resources/python_host.txt (the interpreter's absolute path, default: the one running
 this command) into each FMU in place. The loader tries it after ADCS_FMU_PYTHON. The build

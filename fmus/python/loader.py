@@ -14,7 +14,7 @@ from pathlib import Path
 from ..compile import compiler
 
 HERE = Path(__file__).resolve().parent
-SOURCE = "fmi2_loader.c"
+SOURCE = "loader.c"
 PYTHONFMU_BINARY = "pythonfmu-export.so"  # the name fmi2_loader.c loads
 CFLAGS = ("-std=c11", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra",
           "-Werror", "-Wno-format-truncation")  # messages are cut to their buffers on purpose
@@ -26,7 +26,7 @@ def loader_binary() -> bytes:
     """The compiled loader (once per build process)."""
     cc = compiler("linux64")
     if cc is None:
-        raise RuntimeError("building the FMUs needs a C compiler (cc, or $CC) for fmus/native/fmi2_loader.c")
+        raise RuntimeError("building the FMUs needs a C compiler (cc, or $CC) for fmus/python/loader.c")
     with tempfile.TemporaryDirectory(prefix="adcs_loader_") as tmp:
         out = Path(tmp) / "loader.so"
         subprocess.run([cc, *CFLAGS, "-I", "../fmi/headers", "-o", str(out), SOURCE, *LIBS], cwd=HERE, check=True)
