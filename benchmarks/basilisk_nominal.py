@@ -1,15 +1,20 @@
 """Basilisk (PyPI `bsk` 2.12.1) configuration equivalent to conasat-nominal, for the speed
-comparison of benchmarks/README.md: `python benchmarks/basilisk_nominal.py [--stop 18000]`.
+comparison of benchmarks/README.md: `python benchmarks/basilisk_nominal.py [--stop 18000]
+[--record signals.csv]`.
 
-Spacecraft hub (CONASAT inertia) integrated with RK4 at 0.1 s, point-mass Earth gravity,
-3 reaction wheels on the body axes, simple navigation, Hill-frame pointing with MRP
-feedback, an eclipse model with Earth and a fixed sun, IMU, centred-dipole field,
-magnetometer and six coarse sun sensors, all at 0.1 s. It prints the wall time of
-ExecuteSimulation only (set-up excluded), as the FMU benchmark does for its loop.
+Spacecraft hub (CONASAT inertia) integrated with RK4 at 0.1 s, point-mass Earth gravity (its
+spherical-harmonics J2 needs a coefficient file the offline wheel lacks), 3 reaction wheels on
+the body axes, simple navigation, Hill-frame pointing with MRP feedback, an eclipse model with
+Earth and a fixed sun, IMU, centred-dipole field (its WMM needs a download), magnetometer and six
+coarse sun sensors, all at 0.1 s. --record adds Basilisk's recorders of comparable signals at
+1 s (attitude and rate, wheel speeds and torques, the field and sun-sensor measurements, the
+attitude error, the eclipse) and writes them to a CSV, as our run records 64 signals a second.
+The last line printed is JSON: ExecuteSimulation's wall and CPU time (set-up excluded).
 """
 from __future__ import annotations
 
 import argparse
+import json
 import time
 
 import numpy as np
@@ -21,7 +26,7 @@ from Basilisk.utilities import (SimulationBaseClass, macros, orbitalMotion, simI
                                 simHelpers, simIncludeRW, simSetPlanetEnvironment)
 
 
-def build(stop: float, step: float = 0.1):
+def build(stop: float, step: float = 0.1, record: bool = False):
     sim = SimulationBaseClass.SimBaseClass()
     proc = sim.CreateNewProcess("proc")
     dt = macros.sec2nano(step)
@@ -121,20 +126,45 @@ def build(stop: float, step: float = 0.1):
     sc.hub.sigma_BNInit = [[0.3], [0.2], [0.1]]
     sc.hub.omega_BN_BInit = [[0.6 * macros.RPM], [0.3 * macros.RPM], [0.9 * macros.RPM]]
 
+    recorders = {}
+    if record:
+        every = macros.sec2nano(1.0)
+        for name, msg in (("sc", sc.scStateOutMsg), ("rw", rws.rwSpeedOutMsg), ("tam", tam.tamDataOutMsg),
+                          ("err", err.attGuidOutMsg), ("tau", alloc.rwMotorTorqueOutMsg),
+                          ("ecl", ecl.eclipseOutMsgs[0]), ("imu", imu.sensorOutMsg)):
+            recorders[name] = msg.recorder(every)
+            add(recorders[name])
     sim.InitializeSimulation()
     sim.ConfigureStopTime(macros.sec2nano(stop))
-    return sim, sc
+    return sim, recorders
+
+
+def write_csv(path, rec):
+    """The recorded signals as one CSV, a column per scalar, a row per second."""
+    t = rec["sc"].times() * macros.NANO2SEC
+    cols = {"sigma_BN": rec["sc"].sigma_BN, "omega_BN_B": rec["sc"].omega_BN_B, "r_BN_N": rec["sc"].r_BN_N,
+            "v_BN_N": rec["sc"].v_BN_N, "rw_speeds": rec["rw"].wheelSpeeds[:, :3], "tam": rec["tam"].tam_S,
+            "sigma_BR": rec["err"].sigma_BR, "omega_BR_B": rec["err"].omega_BR_B,
+            "tau_rw": rec["tau"].motorTorque[:, :3], "shadow": rec["ecl"].shadowFactor[:, None],
+            "imu_omega": rec["imu"].AngVelPlatform}
+    table = np.column_stack([t, *[np.asarray(v, float).reshape(len(t), -1) for v in cols.values()]])
+    header = ["time", *[f"{k}[{j + 1}]" for k, v in cols.items() for j in range(np.asarray(v).reshape(len(t), -1).shape[1])]]
+    np.savetxt(path, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stop", type=float, default=18000.0)
+    ap.add_argument("--record", help="write the recorded signals to this CSV")
     args = ap.parse_args()
-    sim, sc = build(args.stop)
-    t0 = time.perf_counter()
+    sim, recorders = build(args.stop, record=bool(args.record))
+    w0, c0 = time.perf_counter(), time.process_time()
     sim.ExecuteSimulation()
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    if args.record:
+        write_csv(args.record, recorders)
     print(f"basilisk: {args.stop:.0f} s simulated in {wall:.3f} s wall ({args.stop / wall:.0f}x real time)")
+    print(json.dumps({"wall_s": wall, "cpu_s": cpu}))
 
 
 if __name__ == "__main__":
