@@ -28,8 +28,7 @@
 #define FSW_RPM (2.0 * FSW_PI / 60.0)
 
 /* ------------------------------------------------------------------ sun_sensing.c */
-/* the cube arrangement (+x, -x, +y, -y, +z, -z) of the six sensor normals */
-extern const double FSW_CUBE_NORMALS[18];
+/* the normals are the cube arrangement (+x, -x, +y, -y, +z, -z) */
 int fsw_css_is_cube(const double normals[18]);
 int fsw_eclipse(const double css[6], double min_current);
 int fsw_sun_vector(const double css[6], const double normals[18], double min_current, double s[3]);

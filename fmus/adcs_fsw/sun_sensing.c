@@ -25,14 +25,14 @@
 
 #define MIN_GRAM_DET 1e-6
 
-const double FSW_CUBE_NORMALS[18] = {1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
-                                     0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0};
+static const double CUBE_NORMALS[18] = {1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+                                   0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0};
 
 /* the normals are the cube's (compared by value, so -0.0 counts as 0.0) */
 int fsw_css_is_cube(const double normals[18])
 {
     for (int i = 0; i < 18; i++)
-        if (normals[i] != FSW_CUBE_NORMALS[i]) return 0;
+        if (normals[i] != CUBE_NORMALS[i]) return 0;
     return 1;
 }
 
