@@ -71,7 +71,7 @@ ADCS_FSW = Interface(
         param("pid_int_torque_max", 6.25e-5, "N.m", "Anti-windup clamp of the integral term |ki sum(theta dt)| per axis (10 % of the wheel torque limit)"),
         param("dump_on", True, "", "Magnetic momentum dumping on", "Boolean"),
         param("dump_threshold", 0.3, "", "Fraction of wheel_h_max above which dumping acts"),
-        param("dump_gain", 0.05, "1/s", "Dumping gain k in m = k (B x h) / |B|^2"),
+        param("dump_gain", 0.05, "1/s", "Dumping gain k in m = k (h x B) / |B|^2 (its torque -k h_perp unloads the wheels)"),
         param("target_frame", 0, "", "Pointing target: 0 = orbit frame (seed 001), 2 = LVLH (seed 000)", "Integer"),
         param("wheel_sat_fraction", 0.95, "", "Fraction of wheel_h_max at which a wheel counts as saturated (NOMINAL fault)"),
         param("two_axis_kp_z", 3.5875e-5, "N.m/rad", "TWO_AXIS: magnetic PD on body z, proportional gain (J_z wn^2, wn = 0.025 rad/s; the coils deliver 20-60 % of it as B turns)"),
