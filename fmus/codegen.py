@@ -56,12 +56,32 @@ def vars_header(itf: Interface, model_identifier: str, guid: str) -> str:
               "    int16_t slot;          /* String slot, else -1 */",
               "    const char *description, *unit;",
               "} Group;", "",
+              "/* the Real scalars of each causality as runs of value references, for the checks each step */",
+              "typedef struct { uint16_t first, size; } Run;",
+              *[f"#define N_REAL_{c.upper()}_RUNS {len(_real_runs(itf, c))}" for c in ("parameter", "input", "output")],
+              *[f"extern const Run REAL_{c.upper()}_RUNS[N_REAL_{c.upper()}_RUNS > 0 ? N_REAL_{c.upper()}_RUNS : 1];"
+                for c in ("parameter", "input", "output")],
+              "",
               "extern const Group GROUPS[N_GROUPS];",
               "extern const uint16_t GROUP_OF[N_VARS];   /* the variable of each value reference */",
               "extern const double START[N_VARS];        /* start values (Strings: 0) */",
               "extern const char *const START_STRING[N_STRINGS > 0 ? N_STRINGS : 1];",
               "", "#endif", ""]
     return "\n".join(lines)
+
+
+def _real_runs(itf: Interface, causality: str) -> list[tuple[int, int]]:
+    """The value references of the Real variables of a causality, merged into consecutive runs."""
+    runs: list[list[int]] = []
+    for var in itf.of(causality):
+        if var.type != "Real":
+            continue
+        vr = itf.vr_of[var.name]
+        if runs and runs[-1][0] + runs[-1][1] == vr.start:
+            runs[-1][1] += len(vr)
+        else:
+            runs.append([vr.start, len(vr)])
+    return [tuple(r) for r in runs]
 
 
 def vars_source(itf: Interface, model_identifier: str) -> str:
@@ -82,6 +102,11 @@ def vars_source(itf: Interface, model_identifier: str) -> str:
     for var in itf.variables:
         starts = ["0.0" if var.type == "String" else _c_double(x) for x in var.flat_start()]
         lines.append(f"    {', '.join(starts)},  /* {var.name} */")
+    for c in ("parameter", "input", "output"):
+        runs = _real_runs(itf, c)
+        body = ", ".join(f"{{{a}, {n}}}" for a, n in runs) or "{0, 0}"
+        lines += ["};", "", f"const Run REAL_{c.upper()}_RUNS[N_REAL_{c.upper()}_RUNS > 0 ? N_REAL_{c.upper()}_RUNS : 1] = {{",
+                  f"    {body},"]
     lines += ["};", "", "const char *const START_STRING[N_STRINGS > 0 ? N_STRINGS : 1] = {"]
     lines += [f"    {_c_string(itf.by_name[name].start)}," for name in slots] or ["    0,"]
     lines += ["};", ""]

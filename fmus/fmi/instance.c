@@ -155,9 +155,21 @@ int adcs_enter_init(Instance *in)
     return ADCS_OK;
 }
 
-/* the checks that are the same for every model */
+/* the checks that are the same for every model. The fast test of each runs over the Real
+   scalars once, with no branch per value: x * 0 is 0 for a finite x and NaN for an infinite or
+   NaN one, so the sum is 0 exactly when every value is finite; only then is the first
+   non-finite value looked for, to name it. */
+static int all_finite(const double *v, const Run *runs, int n)
+{
+    double acc = 0.0;
+    for (int k = 0; k < n; k++)
+        for (int i = 0; i < runs[k].size; i++) acc += v[runs[k].first + i] * 0.0;
+    return acc == 0.0;
+}
+
 static int check_parameters(const ModelData *d, Report *r)
 {
+    if (all_finite(d->v, REAL_PARAMETER_RUNS, N_REAL_PARAMETER_RUNS)) return 0;
     for (int g = 0; g < N_GROUPS; g++) {
         const Group *G = &GROUPS[g];
         if (G->causality != C_PARAMETER || G->type != T_REAL) continue;
@@ -169,6 +181,7 @@ static int check_parameters(const ModelData *d, Report *r)
 
 static int check_inputs(const ModelData *d, Report *r)
 {
+    if (all_finite(d->v, REAL_INPUT_RUNS, N_REAL_INPUT_RUNS)) return 0;
     for (int g = 0; g < N_GROUPS; g++) {
         const Group *G = &GROUPS[g];
         if (G->causality != C_INPUT || G->type != T_REAL) continue;
@@ -183,6 +196,7 @@ static int check_inputs(const ModelData *d, Report *r)
 /* where: "at initialisation", or NULL for "after doStep at t = <t> s" (formatted only on an error) */
 static int check_outputs(const ModelData *d, Report *r, const char *where, double t)
 {
+    if (all_finite(d->v, REAL_OUTPUT_RUNS, N_REAL_OUTPUT_RUNS)) return 0;
     for (int g = 0; g < N_GROUPS; g++) {
         const Group *G = &GROUPS[g];
         if (G->causality != C_OUTPUT || G->type != T_REAL) continue;
