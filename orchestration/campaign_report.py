@@ -22,25 +22,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .kpi import flatten
+
 _FIXED = ["run", "status", "success", "failed_criteria", "wall_s", "cpu_s", "error"]
 _MAX_PLOTS = 12
 
 
 # ---------------------------------------------------------------------------- table
-def flatten(kpis: dict, prefix: str = "") -> dict:
-    out = {}
-    for key, value in kpis.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(flatten(value, name + "."))
-        elif isinstance(value, (list, tuple)):
-            if all(v is None or isinstance(v, (int, float, str)) for v in value):
-                out.update({f"{name}[{k}]": v for k, v in enumerate(value, 1)})
-        else:
-            out[name] = value
-    return out
-
-
 def failed_criteria(row: dict, criteria: dict) -> list[str]:
     if row["status"] != "ok":
         return ["run failed"]

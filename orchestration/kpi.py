@@ -54,6 +54,17 @@ def qconj(q: np.ndarray) -> np.ndarray:
     return q
 
 
+def dcm(q: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) direction cosine matrices C(q), v_B = C(q_BA) v_A (seed 001 eq. 3)."""
+    q = np.asarray(q, float)
+    e, eta = q[..., :3], q[..., 3]
+    ex = np.zeros(q.shape[:-1] + (3, 3))
+    ex[..., 0, 1], ex[..., 0, 2], ex[..., 1, 2] = -e[..., 2], e[..., 1], -e[..., 0]
+    ex -= np.swapaxes(ex, -1, -2)
+    scalar = (eta * eta - np.sum(e * e, axis=-1))[..., None, None]
+    return scalar * np.eye(3) + 2.0 * e[..., :, None] * e[..., None, :] - 2.0 * eta[..., None, None] * ex
+
+
 def quat_angle(q: np.ndarray) -> np.ndarray:
     """Rotation angle (rad, in [0, pi]) of each quaternion row."""
     q = np.asarray(q, float)
@@ -152,9 +163,12 @@ def pointing(sig, opts, ctx) -> dict:
     settled = settle_time(t, err, threshold)
     after = opts.get("after", settled)
     window = err[_window(t, after)] if after is not None else err[:0]
-    return {"signal": name, "threshold_deg": threshold, "settles_at_s": settled,
-            "after_s": after, **_scaled(stats(window), 1.0, "deg"), "final_deg": float(err[-1]),
-            "initial_deg": float(err[0])}
+    out = {"signal": name, "threshold_deg": threshold, "settles_at_s": settled,
+           "after_s": after, **_scaled(stats(window), 1.0, "deg"), "final_deg": float(err[-1]),
+           "initial_deg": float(err[0])}
+    if "plant.w_BO_B[1]" in sig.dtype.names:  # the orbit frame and LVLH turn alike: one rate for both
+        out["final_rate_deg_s"] = float(np.degrees(np.linalg.norm(vec(sig, "plant.w_BO_B")[-1])))
+    return out
 
 
 def estimation(sig, opts, ctx) -> dict:
@@ -177,11 +191,12 @@ def estimation(sig, opts, ctx) -> dict:
 def modes(sig, opts, ctx) -> dict:
     t = sig["time"]
     segs = mode_segments(t, sig["fsw.mode"], opts.get("end", ctx.get("t_end")))
-    time_in = {}
+    time_in, entered = {}, {}
     for s in segs:
         time_in[s["name"]] = time_in.get(s["name"], 0.0) + s["end_s"] - s["start_s"]
-    return {"segments": segs, "time_in_mode_s": time_in, "switches": max(len(segs) - 1, 0),
-            "final": segs[-1]["name"] if segs else None}
+        entered.setdefault(s["name"], s["start_s"])
+    return {"segments": segs, "time_in_mode_s": time_in, "entered_s": entered,
+            "switches": max(len(segs) - 1, 0), "final": segs[-1]["name"] if segs else None}
 
 
 def detumble(sig, opts, ctx) -> dict:
@@ -240,7 +255,7 @@ class Kpi:
 
 
 KPIS = {
-    "pointing": Kpi(pointing, ["plant.q_BO", "plant.q_BL"]),
+    "pointing": Kpi(pointing, ["plant.q_BO", "plant.q_BL", "plant.w_BO_B"]),
     "estimation": Kpi(estimation, ["plant.q_BI", "fsw.q_BI_est", "fsw.P_att_diag", "fsw.filter_converged"]),
     "modes": Kpi(modes, ["fsw.mode"]),
     "detumble": Kpi(detumble, ["plant.w_BI_B"]),
@@ -254,6 +269,23 @@ CONTEXT = ["fsw.target_frame", "fsw.acq_rate_threshold_rpm", "plant.n_wheels",
            *[f"sensors.gyro_bias_deg_h[{k}]" for k in (1, 2, 3)],
            *[f"plant.wheel_h_max[{k}]" for k in range(1, 5)],
            *[f"plant.mtq_dipole_max[{k}]" for k in (1, 2, 3)]]
+
+
+def flatten(kpis: dict, prefix: str = "") -> dict:
+    """{"pointing.final_deg": x, "actuators.peak_wheel_torque_Nm[2]": y, ...}: the names by which
+    requirements and campaign criteria refer to KPI values; lists of records (mode segments,
+    eclipse intervals) are left out."""
+    out = {}
+    for key, value in kpis.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten(value, name + "."))
+        elif isinstance(value, (list, tuple)):
+            if all(v is None or isinstance(v, (int, float, str)) for v in value):
+                out.update({f"{name}[{k}]": v for k, v in enumerate(value, 1)})
+        else:
+            out[name] = value
+    return out
 
 
 def evaluate(sig: np.ndarray, spec: dict, ctx: dict) -> dict:

@@ -33,6 +33,13 @@
 
     [kpis.pointing]                    # the KPIs to evaluate, each with its options (kpi.py)
     after = 1000.0
+
+    [[requirements]]                   # judged on the KPIs (requirements.py)
+    id = "pointing"
+    text = "Pointing error after the slew"
+    kpi = "pointing.max_deg"
+    max = 5.0
+    paper = "5 deg from nadir (seed 001)"
 """
 from __future__ import annotations
 
@@ -40,6 +47,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import requirements as req
 from .errors import ScenarioError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,7 +56,7 @@ DEFAULT_STEP = 0.1
 SWEEP_ORDER = ("sensors", "fsw", "plant")
 
 _TOP_KEYS = {"name", "description", "parameter_set", "stop_time", "start_time", "master",
-             "parameters", "inputs", "events", "record", "kpis", "replace",
+             "parameters", "inputs", "events", "record", "kpis", "requirements", "replace",
              "montecarlo"}  # read by orchestration.montecarlo
 
 
@@ -77,6 +85,7 @@ class Scenario:
     record_interval: float = 1.0
     record_signals: list[str] = field(default_factory=list)
     kpis: dict[str, dict] = field(default_factory=dict)
+    requirements: list[req.Requirement] = field(default_factory=list)
     path: Path | None = None
 
 
@@ -154,6 +163,7 @@ def _parse(data: dict, path: Path) -> Scenario:
     sc.record_interval = float(record.get("interval", 1.0))
     sc.record_signals = list(record.get("signals", []))
     sc.kpis = {k: dict(v) for k, v in data.get("kpis", {}).items()}
+    sc.requirements = req.parse(data.get("requirements", []), where, sc.kpis)
     if sc.stop_time <= sc.start_time:
         raise ScenarioError(f"{where}: stop_time {sc.stop_time} is not after start_time {sc.start_time}")
     if sc.step <= 0.0:
