@@ -5,8 +5,8 @@
     result.signals["plant.w_BI_B[1]"], result.kpis["pointing"], result.out_dir / "report.html"
 
 Every run writes to its output folder: signals.csv (streamed while running), summary.json
-(scenario, parameter set, overrides, KPIs, timing, complete or not), PNG plots and
-report.html. Each file is written under a temporary name and renamed when complete. An FMU
+(scenario, parameter set, overrides, KPIs, the requirement table, timing, complete or not),
+PNG plots and report.html (orchestration/report.py). Each file is written under a temporary name and renamed when complete. An FMU
 failure mid-run keeps what was recorded, marks summary.json incomplete and raises
 FmuCallError (after the files are written) unless `raise_on_error=False`.
 """
@@ -25,6 +25,7 @@ import numpy as np
 
 from . import kpi as kpis_mod
 from . import preflight, swap
+from . import requirements as reqs
 from .errors import CosimError, FmuCallError, ScenarioError
 from .events import schedule
 from .master import Master
@@ -47,6 +48,11 @@ class RunResult:
     summary: dict
     error: str | None = None
     _signals: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def requirements(self) -> list[dict]:
+        """The requirement table (orchestration/requirements.py): one row per requirement."""
+        return self.summary["requirements"]
 
     @property
     def signals(self) -> np.ndarray:
@@ -140,8 +146,8 @@ def _record_list(system, scenario: Scenario) -> list[tuple[str, str]]:
         if name not in kpis_mod.KPIS:
             raise ScenarioError(f"unknown KPI {name!r} (known: {', '.join(kpis_mod.KPIS)})")
         wanted += kpis_mod.KPIS[name].signals
-    from .plots import PLOT_SIGNALS
-    available = [s for s in PLOT_SIGNALS if _exists(system, s)]
+    from .report import REPORT_SIGNALS
+    available = [s for s in REPORT_SIGNALS if _exists(system, s)]
     seen, out = set(), []
     for s in wanted + available:
         for key in signal_names(system, s):
@@ -261,7 +267,7 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
         "events": [{"time": t_req, "applied_at": t_app, "label": label}
                    for t_req, t_app, label in master.applied],
         "timing": master.timing(), "columns": [{"name": "time", "type": "Real", "unit": "s"}, *columns_meta],
-        "kpis": {},
+        "kpis": {}, "requirements": [], "verdict": reqs.verdict([]),
     }
     result = RunResult(sc, out, complete, {}, summary, message)
     signals = result.signals
@@ -270,16 +276,18 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     if len(signals):
         result.kpis = _finite(kpis_mod.evaluate(signals, sc.kpis, context))
         summary["kpis"] = result.kpis
+    summary["requirements"] = reqs.evaluate(sc.requirements, result.kpis)
+    summary["verdict"] = reqs.verdict(summary["requirements"])
+    summary["context"] = context  # what the plots read besides the signals: a report can be rebuilt
     summary["files"] = ["signals.csv", "summary.json"]
-    pngs = []
     if plots:
         from .plots import make_plots
-        from .report import write_report
+        from .report import REPORT_FILES, write_report
         pngs = make_plots(signals, out, context) if len(signals) > 1 else []
-        summary["files"] += [p.name for p in pngs] + ["report.html"]
+        summary["files"] += [p.name for p in pngs] + REPORT_FILES
     _write_json(out / "summary.json", _finite(summary))
     if plots:
-        write_report(out, summary, pngs)
+        write_report(out, summary, signals)
     if interrupted is not None:
         raise interrupted
     if error is not None and raise_on_error:
@@ -289,7 +297,8 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
 
 def _context_names(system) -> list[str]:
     """Parameters the KPIs and plots read (e.g. the true gyro bias), those the system has."""
-    names = set(kpis_mod.CONTEXT)
+    from .report import CONTEXT
+    names = set(kpis_mod.CONTEXT) | set(CONTEXT)
     return sorted(n for n in names if _param_exists(system, n))
 
 
@@ -379,3 +388,11 @@ def _interruptible(flag: list, hook):
         if flag:
             raise KeyboardInterrupt
     return check
+
+
+def compare_runs(run_dirs, out_dir=None):
+    """One report comparing runs (orchestration/compare.py): the requirement tables side by
+    side and every common signal overlaid with its difference to the first run. Returns the
+    Comparison; its page is `out_dir / "compare.html"` (default: beside the first run)."""
+    from .compare import compare
+    return compare(run_dirs, out_dir)

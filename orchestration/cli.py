@@ -1,13 +1,15 @@
 """The `adcs-cosim` command line; it mirrors orchestration.api.
 
     adcs-cosim run SCENARIO [--stop T] [--set component.variable=value ...] [--out DIR]
-                            [--engine fmi|inprocess] [--replace component=FILE.fmu ...]
+                            [--engine fmi|inprocess] [--replace component=FILE.fmu ...] [--strict]
+    adcs-cosim compare RUN_DIR RUN_DIR [...] [--out DIR]
     adcs-cosim list
     adcs-cosim build
     adcs-cosim inspect FILE.fmu|FILE.ssp
     adcs-cosim montecarlo SCENARIO [--runs N] [--workers K | --scheduler ADDRESS] [--out DIR] [--engine inprocess|fmi]
 
-Errors are one line on stderr and exit status 1 (2 for a malformed command line).
+Errors are one line on stderr and exit status 1 (2 for a malformed command line); with
+--strict a run that fails one of its scenario's requirements exits with status 3.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from .errors import CosimError, ScenarioError
 from .ssp_package import SSP_FILE
 
 PROG = "adcs-cosim"
+EXIT_REQUIREMENT_FAILED = 3
 
 
 def _parse_sets(items: list[str]) -> dict[str, str]:
@@ -61,9 +64,27 @@ def cmd_run(args) -> int:
           f"{t['wall_s']:.1f} s ({t['real_time_factor']:.0f}x real time; "
           f"{t['per_step_us']:.0f} us/step" +
           (", fused C loop)" if t["loop"] == "fused" else f", master overhead {t['master_overhead_us']:.1f} us/step)"))
+    failed = [r for r in result.requirements if not r["passed"]]
+    if result.requirements:
+        print(f"requirements: {len(result.requirements) - len(failed)} of {len(result.requirements)} met"
+              + "".join(f"\n  FAILED {r['id']}: {r['text']} ({_judged(r)})" for r in failed))
     print(f"results: {result.out_dir}")
     if (result.out_dir / "report.html").exists():
         print(f"report: {result.out_dir / 'report.html'}")
+    return EXIT_REQUIREMENT_FAILED if args.strict and failed else 0
+
+
+def _judged(row) -> str:
+    limits = " and ".join(f"{k} {row[k]:g}" for k in ("max", "min") if row[k] is not None)
+    value = "no value" if row["value"] is None else f"{row['value']:.4g}"
+    return f"{row['kpi']}{row['element'] or ''} = {value} {row['unit']}, {limits}".replace("  ", " ")
+
+
+def cmd_compare(args) -> int:
+    from .api import compare_runs
+    result = compare_runs(args.run_dirs, out_dir=args.out)
+    print(f"compared {len(result.runs)} runs, {len(result.common)} common signals")
+    print(f"report: {result.page}")
     return 0
 
 
@@ -237,7 +258,15 @@ def parser() -> argparse.ArgumentParser:
                           "with a warning)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots and the report")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--strict", action="store_true",
+                     help=f"exit with status {EXIT_REQUIREMENT_FAILED} when a requirement of the scenario fails")
     run.set_defaults(func=cmd_run)
+    cmp = sub.add_parser("compare", help="one report comparing runs: requirements side by side, "
+                                         "every common signal overlaid with its difference")
+    cmp.add_argument("run_dirs", nargs="+", type=Path, metavar="RUN_DIR",
+                     help="output folders of `adcs-cosim run` (the first is the baseline)")
+    cmp.add_argument("--out", type=Path, help="output folder (default: <first RUN_DIR>/compare)")
+    cmp.set_defaults(func=cmd_compare)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)
     from .validation import add_arguments
     add_arguments(sub.add_parser("validate", help="run the paper validation and write "
