@@ -9,7 +9,15 @@ Success: a run succeeds when it completed and every criterion holds: {max = x} m
 value <= x, {min = x} value >= x, and a missing value (a KPI that never settled, a run that
 failed) fails. The success rate comes with its exact (Clopper-Pearson) 95 % interval.
 Statistics of each numeric column over the completed runs: mean, standard deviation, min,
-5/50/95th percentiles, max; the worst case of each criterion names its run.
+5/50/95th percentiles, max; the worst case of each criterion names its run. A scenario's
+requirements add one column each, `requirement.<id>`: the value the requirement judges (a
+vector KPI's worst element); they are the default criteria (orchestration.montecarlo).
+
+Report (report.html, in the style of a run's report): the criteria with their pass counts and
+worst runs, each criterion's distribution against its limit (interactive Plotly, PNGs beside
+it for documents; a click on a run's point opens its report), scatter plots of draws against
+KPIs, and the failed and worst runs, each linked to its own report, written on the spot from
+its folder's summary.json and signals.csv (orchestration.report.rebuild_report).
 """
 from __future__ import annotations
 
@@ -18,11 +26,15 @@ import html
 import io
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 
+from . import kpi_labels
+from . import requirements as reqs
 from .kpi import flatten
+from .webpage import fmt, page, plotly_js, table as html_table, write
 
 _FIXED = ["run", "status", "success", "failed_criteria", "wall_s", "cpu_s", "error"]
 _MAX_PLOTS = 12
@@ -44,7 +56,7 @@ def failed_criteria(row: dict, criteria: dict) -> list[str]:
     return bad
 
 
-def build_table(records: dict[int, dict], criteria: dict) -> dict[str, list]:
+def build_table(records: dict[int, dict], criteria: dict, requirements=()) -> dict[str, list]:
     rows = []
     for k in sorted(records):
         rec = records[k]
@@ -52,6 +64,7 @@ def build_table(records: dict[int, dict], criteria: dict) -> dict[str, list]:
                "error": rec.get("error")}
         row.update({f"draw.{n}": v for n, v in rec.get("draws", {}).items()})
         row.update(flatten(rec.get("kpis") or {}))
+        row.update({f"requirement.{r['id']}": r["value"] for r in reqs.evaluate(requirements, rec.get("kpis") or {})})
         bad = failed_criteria(row, criteria)
         row["success"], row["failed_criteria"] = not bad, "; ".join(bad)
         rows.append(row)
@@ -242,20 +255,6 @@ def _save(fig, path: Path) -> Path:
 
 
 # ---------------------------------------------------------------------------- HTML
-def _fmt(v) -> str:
-    if v is None:
-        return "&ndash;"
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return html.escape(str(v))
-
-
-def _html_table(header, rows) -> str:
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
-    return f"<table><tr>{head}</tr>{body}</table>"
-
-
 def reproduce_command(camp, k: int) -> str:
     from .scenario import scenario_paths
     name = camp.path.stem if scenario_paths().get(camp.path.stem) == camp.path else str(camp.path)
@@ -263,51 +262,176 @@ def reproduce_command(camp, k: int) -> str:
     return f"adcs-cosim run {name} --mc-run {k} --mc-seed {camp.seed}{stop}"
 
 
+def _label(camp, column: str) -> tuple[str, str]:
+    """(readable name, unit) of a table column: a requirement's text, a KPI's name, a draw."""
+    req = next((r for r in camp.requirements if f"requirement.{r.id}" == column), None)
+    if req is not None:
+        return req.text, kpi_labels.unit(req.kpi)
+    if column.startswith("draw."):
+        return column[len("draw."):], ""
+    return kpi_labels.name(column), kpi_labels.unit(column)
+
+
+def _rule(rule: dict, unit: str = "") -> str:
+    text = [f"&le; {fmt(rule['max'], unit)}" if "max" in rule else "",
+            f"&ge; {fmt(rule['min'], unit)}" if "min" in rule else ""]
+    return " and ".join(t for t in text if t) or "has a value"
+
+
+def run_reports(out: Path, runs) -> dict[int, str]:
+    """Write the report of each run in `runs` whose folder holds a finished summary and its
+    signals (a worker that died leaves none), unless it is already newer than the summary;
+    {run: link relative to the campaign's page}."""
+    from .montecarlo import run_dir
+    from .report import rebuild_report
+    links = {}
+    shared = out / plotly_js(out)
+    for k in sorted(set(runs)):
+        d = run_dir(out, k)
+        summary, page_path = d / "summary.json", d / "report.html"
+        if not (summary.exists() and (d / "signals.csv").exists()):
+            continue
+        if not page_path.exists() or page_path.stat().st_mtime < summary.stat().st_mtime:
+            if "columns" not in json.loads(summary.read_text()):
+                continue
+            rebuild_report(d, plotly_src=os.path.relpath(shared, d))
+        links[k] = os.path.relpath(page_path, out)
+    return links
+
+
+def _run_link(k, links: dict) -> str:
+    if k is None:
+        return "&ndash;"
+    return f"<a href='{html.escape(links[k])}'>run {k}</a>" if k in links else f"run {k}"
+
+
+def _distribution(camp, table: dict, column: str, rule: dict, links: dict) -> dict:
+    """A histogram of the completed runs' values with the limits and the failing side shaded,
+    and below it one point per run (click: its report)."""
+    name, unit = _label(camp, column)
+    ok = [st == "ok" for st in table["status"]]
+    runs = [k for k, o in zip(table["run"], ok) if o]
+    values = [v for v, o in zip(table.get(column, [None] * len(ok)), ok) if o]
+    good = [_is_number(v) and not failed_criteria({"status": "ok", column: v}, {column: rule}) for v in values]
+    x = [v if _is_number(v) else None for v in values]
+    finite = [v for v in x if v is not None]
+    lo, hi = (min(finite), max(finite)) if finite else (0.0, 1.0)
+    for key in ("max", "min"):
+        if key in rule:
+            lo, hi = min(lo, rule[key]), max(hi, rule[key])
+    pad = 0.05 * (hi - lo or abs(hi) or 1.0)
+    jitter = np.random.default_rng(0).uniform(-0.35, 0.35, len(x)).tolist()   # fixed: the page is reproducible
+    bins = max(5, min(40, int(math.sqrt(len(finite))) * 2))
+    data = [{"type": "histogram", "x": finite, "name": "runs", "marker": {"color": "#4477aa"}, "yaxis": "y",
+             "nbinsx": bins,
+             "hovertemplate": "%{x}: %{y} runs<extra></extra>"}]
+    for passed, color, label in ((True, "#228833", "meets"), (False, "#cc3311", "fails")):
+        sel = [i for i, g in enumerate(good) if g == passed and x[i] is not None]
+        data.append({"type": "scatter", "mode": "markers", "name": f"run {label}", "yaxis": "y2",
+                     "x": [x[i] for i in sel], "y": [jitter[i] for i in sel],
+                     "customdata": [links.get(runs[i], "") for i in sel],
+                     "text": [f"run {runs[i]}" + (" (report: click)" if runs[i] in links else "") for i in sel],
+                     "marker": {"color": color, "size": 7, "symbol": "circle" if passed else "x"},
+                     "hovertemplate": "%{text}: %{x:.4g}" + (f" {unit}" if unit else "") + "<extra></extra>"})
+    shapes = []
+    for key in ("max", "min"):
+        if key in rule:
+            edge = (rule[key], hi + pad) if key == "max" else (lo - pad, rule[key])
+            shapes += [{"type": "line", "xref": "x", "yref": "paper", "x0": rule[key], "x1": rule[key], "y0": 0,
+                        "y1": 1, "line": {"color": "#cc3311", "dash": "dash", "width": 1.5}},
+                       {"type": "rect", "xref": "x", "yref": "paper", "x0": edge[0], "x1": edge[1], "y0": 0,
+                        "y1": 1, "fillcolor": "rgba(204,51,17,0.08)", "line": {"width": 0}, "layer": "below"}]
+    missing = sum(v is None for v in x)
+    title = name + (f" ({missing} completed runs without a value)" if missing else "")
+    layout = {"height": 300, "margin": {"l": 60, "r": 20, "t": 40, "b": 45}, "bargap": 0.05, "shapes": shapes,
+              "title": {"text": html.escape(title), "font": {"size": 13}, "x": 0, "xanchor": "left"},
+              "xaxis": {"title": {"text": unit or column}, "range": [lo - pad, hi + pad], "anchor": "y2"},
+              "yaxis": {"title": {"text": "runs"}, "domain": [0.3, 1.0]},
+              "yaxis2": {"domain": [0.0, 0.2], "showticklabels": False, "zeroline": False, "range": [-0.5, 0.5]},
+              "legend": {"orientation": "h", "x": 1, "xanchor": "right", "y": 1.12}, "hovermode": "closest"}
+    return {"data": data, "layout": layout}
+
+
+def _scatter(camp, table: dict, xc: str, yc: str, links: dict) -> dict | None:
+    xv, yv = numeric(table[xc]), numeric(table[yc])
+    if xv is None or yv is None:
+        return None
+    ok = np.array([s == "ok" for s in table["status"]], bool)
+    success = np.array(table["success"], bool)
+    (xn, xu), (yn, yu) = _label(camp, xc), _label(camp, yc)
+    data = []
+    for sel, color, symbol, label in ((ok & success, "#4477aa", "circle", "success"),
+                                      (ok & ~success, "#cc3311", "x", "criterion failed")):
+        idx = np.nonzero(sel & np.isfinite(xv) & np.isfinite(yv))[0]
+        runs = [table["run"][i] for i in idx]
+        data.append({"type": "scatter", "mode": "markers", "name": label, "x": xv[idx].tolist(),
+                     "y": yv[idx].tolist(), "customdata": [links.get(k, "") for k in runs],
+                     "text": [f"run {k}" for k in runs], "marker": {"color": color, "symbol": symbol, "size": 7},
+                     "hovertemplate": "%{text}: (%{x:.4g}, %{y:.4g})<extra></extra>"})
+    return {"data": data, "layout": {
+        "height": 320, "margin": {"l": 70, "r": 20, "t": 30, "b": 50}, "hovermode": "closest",
+        "xaxis": {"title": {"text": f"{xn} ({xu})" if xu else xn}},
+        "yaxis": {"title": {"text": f"{yn} ({yu})" if yu else yn}},
+        "legend": {"orientation": "h", "x": 1, "xanchor": "right", "y": 1.1}}}
+
+
 def write_report(out: Path, camp, table: dict, stats: dict) -> Path:
     pngs = make_plots(table, camp, out)
+    hist, pairs = _plot_columns(table, camp)
     s = stats["success"]
+    failed_runs = [k for k, ok in zip(table["run"], table["success"]) if not ok]
+    worst = {c: r["worst_run"] for c, r in stats["criteria"].items() if r["worst_run"] is not None}
+    links = run_reports(out, failed_runs + list(worst.values()))
+    figures = {}
+    for k, column in enumerate(hist):
+        figures[f"dist{k}"] = _distribution(camp, table, column, camp.success.get(column, {}), links)
+    for k, (xc, yc) in enumerate(pairs):
+        fig = _scatter(camp, table, xc, yc, links)
+        if fig is not None:
+            figures[f"scatter{k}"] = fig
     rate = f"{100 * s['rate']:.1f} %" if s["rate"] is not None else "&ndash;"
-    parts = [
-        f"<h1>Monte Carlo campaign: {html.escape(camp.name)}</h1>",
-        f"<p>{stats['recorded']} of {stats['runs']} runs recorded ({stats['completed']} completed, "
-        f"{stats['failed']} failed, {stats['missing']} not run); campaign seed {camp.seed}; "
-        f"stop time {_fmt(camp.stop_time) if camp.stop_time else 'as the scenario'} s. "
-        f"Scenario file <code>{html.escape(str(camp.path))}</code>. Per-run table: "
-        "<a href='runs.csv'>runs.csv</a>, <a href='runs.parquet'>runs.parquet</a>; statistics: "
-        "<a href='statistics.json'>statistics.json</a>; ledger: <a href='runs.jsonl'>runs.jsonl</a>.</p>",
-        f"<h2>Success: {s['count']} / {stats['recorded']} = {rate}</h2>",
-        f"<p>95 % interval (Clopper-Pearson): {100 * s['ci95'][0]:.1f} % to {100 * s['ci95'][1]:.1f} %. "
-        "A run succeeds when it completes and every criterion holds (a missing value fails).</p>",
-        _html_table(["criterion", "rule", "passed", "worst run", "worst value", "reproduce the worst"],
-                    [(html.escape(c), html.escape(_rule(r)), f"{r['passed']} / {stats['completed']}",
-                      _fmt(r["worst_run"]), _fmt(r["worst_value"]),
-                      f"<code>{html.escape(reproduce_command(camp, r['worst_run']))}</code>"
-                      if r["worst_run"] is not None else "&ndash;")
-                     for c, r in stats["criteria"].items()]),
-    ]
-    failed = [(k, e) for k, st, e in zip(table["run"], table["status"], table["error"]) if st != "ok"]
-    if failed:
-        parts += [f"<h2>Failed runs ({len(failed)})</h2>",
-                  _html_table(["run", "error", "reproduce"],
-                              [(k, f"<pre>{html.escape(str(e))}</pre>",
-                                f"<code>{html.escape(reproduce_command(camp, k))}</code>") for k, e in failed])]
-    if pngs:
-        parts += ["<h2>Distributions</h2>"] + [f"<img src='{p.name}' alt='{p.stem}'>" for p in pngs]
+    criteria_rows, classes = [], []
+    for c, r in stats["criteria"].items():
+        name, unit = _label(camp, c)
+        rule = {k: r[k] for k in ("max", "min") if k in r}
+        criteria_rows.append([html.escape(name), f"<code>{html.escape(c)}</code>", _rule(rule, unit),
+                              f"{r['passed']} / {stats['completed']}", _run_link(r["worst_run"], links),
+                              fmt(r["worst_value"], unit),
+                              f"<code>{html.escape(reproduce_command(camp, r['worst_run']))}</code>"
+                              if r["worst_run"] is not None else "&ndash;"])
+        classes.append("ok" if r["passed"] == stats["completed"] and stats["completed"] else "bad")
+    listed = sorted(set(failed_runs) | set(worst.values()))
+    why = {k: [c for c, w in worst.items() if w == k] for k in listed}
+    by_run = {k: i for i, k in enumerate(table["run"])}
+    run_rows = [[_run_link(k, links), html.escape(table["status"][by_run[k]]),
+                 html.escape(table["failed_criteria"][by_run[k]]) or "&ndash;", ", ".join(f"worst in <code>{html.escape(c)}</code>" for c in why[k]) or "&ndash;",
+                 f"<pre>{html.escape(str(table['error'][by_run[k]]))}</pre>" if table["error"][by_run[k]] else "&ndash;",
+                 f"<code>{html.escape(reproduce_command(camp, k))}</code>"] for k in listed]
     keys = ("mean", "std", "min", "p5", "p50", "p95", "max")
-    parts += ["<h2>Statistics over the completed runs</h2>",
-              _html_table(["column", "n", *keys], [(html.escape(c), v["n"], *(_fmt(v[k]) for k in keys))
-                                                  for c, v in stats["columns"].items()])]
-    page = ("<!DOCTYPE html><html><head><meta charset='utf-8'>"
-            f"<title>{html.escape(camp.name)} Monte Carlo</title><style>"
-            "body{font-family:sans-serif;max-width:1100px;margin:2em auto}"
-            "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:2px 6px;"
-            "font-size:13px;text-align:left}pre{margin:0;white-space:pre-wrap}img{max-width:48%}"
-            "</style></head><body>" + "\n".join(parts) + "</body></html>\n")
-    path = out / "report.html"
-    _atomic_write(path, page.encode())
-    return path
-
-
-def _rule(rule: dict) -> str:
-    text = [f"<= {rule['max']:g}" if "max" in rule else "", f">= {rule['min']:g}" if "min" in rule else ""]
-    return " and ".join(t for t in text if t) or "has a value"
+    stat_rows = [[f"{html.escape(_label(camp, c)[0])} <code>{html.escape(c)}</code>", v["n"],
+                  *(fmt(v[k], _label(camp, c)[1]) for k in keys)] for c, v in stats["columns"].items()]
+    body = f"""<header><h1>Monte Carlo campaign: {html.escape(camp.name)}</h1>
+<p class='description'>{stats['recorded']} of {stats['runs']} runs recorded ({stats['completed']} completed,
+{stats['failed']} failed, {stats['missing']} not run); campaign seed {camp.seed}; stop time
+{fmt(camp.stop_time, 's') if camp.stop_time else 'as the scenario'}. Scenario file <code>{html.escape(str(camp.path))}</code>.</p>
+<p class='verdict {"pass" if s["count"] == stats["recorded"] and stats["recorded"] else "fail"}'>Success: {s['count']} of
+{stats['recorded']} runs = {rate} (95 % interval, Clopper-Pearson: {100 * s['ci95'][0]:.1f} % to {100 * s['ci95'][1]:.1f} %)</p>
+<p class='note'>A run succeeds when it completes and meets every criterion (a missing value fails).</p></header>
+<nav><a href='#criteria'>Criteria</a> <a href='#distributions'>Distributions</a> <a href='#runs'>Failed and worst runs</a>
+<a href='#statistics'>Statistics</a> <a href='runs.csv'>runs.csv</a> <a href='runs.parquet'>runs.parquet</a>
+<a href='statistics.json'>statistics.json</a> <a href='runs.jsonl'>runs.jsonl</a></nav>
+<h2 id='criteria'>Criteria</h2>
+{html_table(["criterion", "column", "limit", "met", "worst run", "worst value", "reproduce the worst"],
+            criteria_rows, cls="requirements", row_classes=classes) if criteria_rows else "<p class='note'>Completion only.</p>"}
+<h2 id='distributions'>Distributions</h2>
+<p class='note'>Each criterion over the completed runs: histogram above, one point per run below (red crosses fail;
+click a point that has a report to open it). Dashed red: the limit; shaded: the failing side.</p>
+{"".join(f"<div class='plot' data-figure='{f}'></div>" for f in figures)}
+{"<h3>PNG figures (for documents)</h3><div class='figures'>" + "".join(
+    f"<a href='{p.name}'><img src='{p.name}' alt='{p.stem}' loading='lazy'></a>" for p in pngs) + "</div>" if pngs else ""}
+<h2 id='runs'>Failed and worst runs ({len(listed)}; {len(failed_runs)} unsuccessful, {stats['failed']} of them did not complete)</h2>
+{html_table(["run", "status", "failed criteria", "worst of", "error", "reproduce"], run_rows) if run_rows else "<p class='note'>None.</p>"}
+<h2 id='statistics'>Statistics over the completed runs</h2>
+{html_table(["column", "n", *keys], stat_rows)}"""
+    return write(out / "report.html", page(f"{camp.name} Monte Carlo", body, {"arrays": {}, "figures": figures},
+                                           plotly_js(out)))

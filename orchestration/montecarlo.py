@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from . import dispersions as disp
+from . import requirements as reqs
 from .errors import CosimError, ScenarioError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -72,10 +73,12 @@ class Campaign:
     success: dict[str, dict]         # KPI column -> {"max": x} / {"min": x} / {} (must exist)
     report: dict
     table: dict = field(repr=False, default_factory=dict)   # the [montecarlo] table
+    requirements: list = field(default_factory=list)        # the scenario's [[requirements]]
 
     def identity(self) -> dict:
         """What every invocation writing into one output folder must share."""
-        scenario = {k: v for k, v in self.data.items() if k != "montecarlo"}
+        # requirements judge the runs and do not change them: a new limit keeps the folder
+        scenario = {k: v for k, v in self.data.items() if k not in ("montecarlo", "requirements")}
         mc = {k: v for k, v in self.table.items() if k not in _NOT_IDENTITY}
         digest = hashlib.sha256(json.dumps([scenario, mc], sort_keys=True).encode()).hexdigest()
         return {"scenario": self.name, "seed": self.seed, "stop_time": self.stop_time,
@@ -118,18 +121,25 @@ def load_campaign(scenario, table: dict | None = None) -> Campaign:
         raise CampaignError(f"{where}: montecarlo.stop_time must be a positive number, got {stop!r}")
     dispersions = disp.parse_dispersions(table.get("dispersions", {}), where,
                                          n_events=len(data.get("events", [])))
-    success = table["success"] if "success" in table else default_criteria(data.get("kpis", {}))
+    requirements = reqs.parse(data.get("requirements", []), where, data.get("kpis", {}))
+    success = (table["success"] if "success" in table else
+               {requirement_column(r): r.rule() for r in requirements} or default_criteria(data.get("kpis", {})))
     for column, rule in success.items():
         if not isinstance(rule, dict) or set(rule) - {"max", "min"}:
             raise CampaignError(f"{where}: montecarlo.success.{column} must be a table with "
                                 f"`max` and/or `min`, got {rule!r}")
     return Campaign(path, data.get("name", path.stem), data, runs, seed,
                     float(stop) if stop is not None else None, dispersions, dict(success),
-                    dict(table.get("report", {})), dict(table))
+                    dict(table.get("report", {})), dict(table), requirements)
+
+
+def requirement_column(req) -> str:
+    """The campaign table's column of a requirement's judged value (its worst element)."""
+    return f"requirement.{req.id}"
 
 
 def default_criteria(kpis: dict) -> dict[str, dict]:
-    """Success from the scenario's KPI thresholds: the pointing error settles below its
+    """Without requirements or [montecarlo.success]: the pointing error settles below its
     threshold (by `after` when the KPI has one), the body rate settles below the detumble
     threshold."""
     out = {}
@@ -404,7 +414,7 @@ def run_campaign(scenario, runs: int | None = None, *, out_dir=None, seed: int |
                                         progress, n_done=camp.runs - len(todo))
         records = {k: r for k, r in ledger.read().items() if k < camp.runs}
     from . import campaign_report
-    tab = campaign_report.build_table(records, camp.success)
+    tab = campaign_report.build_table(records, camp.success, camp.requirements)
     stats = campaign_report.statistics(tab, camp.success, camp.runs)
     campaign_report.write_tables(tab, stats, out)
     page = campaign_report.write_report(out, camp, tab, stats) if report else None

@@ -228,7 +228,7 @@ def test_tables_on_disk_round_trip(failing):
     assert header == list(result.table)
     assert json.loads((out / "statistics.json").read_text()) == result.statistics
     page = (out / "report.html").read_text()
-    assert "Failed runs (2)" in page
+    assert "2 of them did not complete" in page
     assert f"adcs-cosim run {path} --mc-run 5 --mc-seed 1234" in page
     assert (out / "mc_scatter_00.png").stat().st_size > 1000 and (out / "mc_hist_00.png").exists()
 

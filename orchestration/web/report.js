@@ -55,10 +55,22 @@
     return [xs, ys];
   }
 
+  // A trace's values; with `minus` (a comparison), the difference of two arrays on one grid.
+  function values(tr) {
+    if (!tr.minus) return arr(tr.y);
+    const key = tr.y + " - " + tr.minus;
+    if (!(key in cache)) {
+      const a = arr(tr.y), b = arr(tr.minus), d = new Float32Array(a.length);
+      for (let i = 0; i < a.length; i++) d[i] = a[i] - b[i];
+      cache[key] = d;
+    }
+    return cache[key];
+  }
+
   function traceXY(panel, range) {
     const xs = [], ys = [];
     for (const tr of panel.traces) {
-      const [x, y] = visible(arr(tr.x), arr(tr.y), range);
+      const [x, y] = visible(arr(tr.x), values(tr), range);
       xs.push(x); ys.push(y);
     }
     return {x: xs, y: ys};
