@@ -35,6 +35,15 @@ def unavailable() -> str | None:
     return None
 
 
+def cpu_ms(browser) -> float:
+    """CPU time so far of every Chromium process (DevTools' SystemInfo.getProcessInfo)."""
+    session = browser.new_browser_cdp_session()
+    try:
+        return 1000.0 * sum(p["cpuTime"] for p in session.send("SystemInfo.getProcessInfo")["processInfo"])
+    finally:
+        session.detach()
+
+
 @contextmanager
 def launched():
     from playwright.sync_api import sync_playwright
@@ -54,6 +63,8 @@ class Loaded:
     load_ms: float = 0.0          # navigation start to the load event (the page parsed, scripts run)
     first_plots_ms: float = 0.0   # navigation start to every plot on the first screen drawn
     all_plots_ms: float = 0.0     # ... to every plot drawn, the page scrolled through
+    first_plots_cpu_ms: float = 0.0   # CPU time of all Chromium processes until the first plots
+                                      # were drawn: what the load costs, however busy the machine
 
     def network(self) -> list[str]:
         """Requests that left the machine's files."""
@@ -82,13 +93,14 @@ def open_report(browser, path: Path, *, anchor: str = "", width: int = 1400, hei
     page.on("request", lambda r: loaded.requests.append(r.url))
     page.on("pageerror", lambda e: loaded.errors.append(str(e)))
     page.on("console", lambda m: loaded.errors.append(m.text) if m.type == "error" else None)
-    t0 = time.perf_counter()
+    c0, t0 = cpu_ms(browser), time.perf_counter()
     page.goto(Path(path).resolve().as_uri() + anchor, wait_until="load", timeout=timeout_s * 1000)
     loaded.load_ms = page.evaluate("performance.getEntriesByType('navigation')[0].loadEventEnd")
     in_view = f"""document.querySelectorAll('{PLOTS}')].filter(e => {{
         const r = e.getBoundingClientRect(); return r.bottom > 0 && r.top < innerHeight; }})"""
     _wait_drawn(page, "[..." + in_view, timeout_s)
     loaded.first_plots_ms = (time.perf_counter() - t0) * 1000.0
+    loaded.first_plots_cpu_ms = cpu_ms(browser) - c0
     for k in range(page.eval_on_selector_all(PLOTS, "els => els.length")):
         page.eval_on_selector_all(PLOTS, f"els => els[{k}].scrollIntoView()")
         page.wait_for_function(f"""() => {{ const e = document.querySelectorAll('{PLOTS}')[{k}];
