@@ -12,6 +12,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .kpi import MODE_NAMES, RPM, qconj, qmul, quat_angle, rotation_vector, vec  # noqa: E402
+from .time_panels import has as _has  # noqa: E402
+from .webpage import time_axis  # noqa: E402
 
 PLOT_SIGNALS = ["plant.q_BO", "plant.q_BL", "plant.euler123_BO", "plant.euler121_BL",
                 "plant.q_BI", "plant.w_BI_B", "plant.w_wheel", "plant.h_wheel", "plant.m_B",
@@ -20,12 +22,8 @@ PLOT_SIGNALS = ["plant.q_BO", "plant.q_BL", "plant.euler123_BO", "plant.euler121
 
 
 def _time_axis(t):
-    span = t[-1] - t[0] if len(t) > 1 else 0.0
-    if span > 3 * 3600:
-        return t / 3600.0, "time (h)"
-    if span > 1200:
-        return t / 60.0, "time (min)"
-    return t, "time (s)"
+    divisor, label = time_axis(t)
+    return t / divisor, label
 
 
 def _save(fig, path: Path) -> Path:
@@ -34,11 +32,6 @@ def _save(fig, path: Path) -> Path:
     plt.close(fig)
     tmp.replace(path)
     return path
-
-
-def _has(sig, *bases):
-    names = sig.dtype.names
-    return all(b in names or f"{b}[1]" in names for b in bases)
 
 
 def _shade_eclipses(ax, sig, x):
@@ -68,6 +61,11 @@ def attitude(sig, out, ctx):
         e = np.degrees(vec(sig, ename))
         for k in range(3):
             axes[1].plot(x, e[:, k], lw=1, label=f"angle {k + 1}")
+        tail = np.abs(e[len(e) // 10:])   # past the initial transient: the steady state sets the scale
+        lim = 1.2 * float(np.max(tail)) if tail.size else 0.0
+        if 0.0 < lim < 0.5 * float(np.max(np.abs(e))):
+            axes[1].set_ylim(-lim, lim)
+            axes[1].set_title("initial transient clipped: the interactive report shows all of it", fontsize=8)
         axes[1].set_ylabel(f"Euler angles {seq} (deg)")
         axes[1].legend(loc="upper right")
     axes[1].set_xlabel(xl)
