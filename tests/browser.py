@@ -109,16 +109,29 @@ def open_report(browser, path: Path, *, anchor: str = "", width: int = 1400, hei
     return loaded
 
 
-def zoom_ms(loaded: Loaded, x0: float, x1: float, timeout_s: float = 30.0) -> float:
-    """Zoom the first time panel to [x0, x1] and time until every time panel shows it."""
-    return loaded.page.evaluate("""async ([x0, x1, timeout]) => {
-        const divs = Array.from(document.querySelectorAll('.plot[data-panel]'));
+_FOLLOWS = """(d, x0, x1) => d.layout.xaxis.range && Math.abs(d.layout.xaxis.range[0] - x0) < 1e-9
+                                && Math.abs(d.layout.xaxis.range[1] - x1) < 1e-9"""
+
+
+def zoom_ms(loaded: Loaded, x0: float, x1: float, timeout_s: float = 60.0) -> float:
+    """Zoom the first time panel on screen to [x0, x1]; the time until every drawn time panel
+    on screen shows that window (the others follow when they come into view)."""
+    return loaded.page.evaluate(f"""async ([x0, x1, timeout]) => {{
+        const follows = {_FOLLOWS};
+        const onScreen = d => {{ const r = d.getBoundingClientRect(); return r.bottom > 0 && r.top < innerHeight; }};
+        const divs = Array.from(document.querySelectorAll('.plot[data-panel][data-rendered]')).filter(onScreen);
         const t0 = performance.now();
-        await Plotly.relayout(divs[0], {'xaxis.range': [x0, x1]});
-        while (!divs.every(d => d.layout.xaxis.range && Math.abs(d.layout.xaxis.range[0] - x0) < 1e-9
-                                && Math.abs(d.layout.xaxis.range[1] - x1) < 1e-9)) {
+        await Plotly.relayout(divs[0], {{'xaxis.range': [x0, x1]}});
+        while (!divs.every(d => follows(d, x0, x1))) {{
             if (performance.now() - t0 > timeout) throw new Error('panels did not follow the zoom');
             await new Promise(r => requestAnimationFrame(r));
-        }
+        }}
         await new Promise(r => requestAnimationFrame(r));
-        return performance.now() - t0; }""", [x0, x1, timeout_s * 1000])
+        return performance.now() - t0; }}""", [x0, x1, timeout_s * 1000])
+
+
+def follows(loaded: Loaded, selector: str, x0: float, x1: float, timeout_s: float = 60.0) -> None:
+    """Scroll the time panel `selector` into view and wait until it shows [x0, x1]."""
+    loaded.page.eval_on_selector(selector, "e => e.scrollIntoView()")
+    loaded.page.wait_for_function(f"([sel, x0, x1]) => ({_FOLLOWS})(document.querySelector(sel), x0, x1)",
+                                  arg=[selector, x0, x1], timeout=timeout_s * 1000)

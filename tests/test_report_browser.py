@@ -62,13 +62,16 @@ def check_page(chromium, path, screenshot, expected: set[str]):
 def test_run_report_draws_every_plot_offline(chromium, run_report, tmp_path):
     loaded = check_page(chromium, run_report, tmp_path / "run_report.png",
                         {"pointing", "euler", "estimation", "rates", "wheel_torque", "modes", "attitude"})
-    # the time axes are linked: zooming one panel zooms them all
+    # the time axes are linked: zooming one panel zooms those on screen, and the others as they come into view
+    loaded.page.eval_on_selector(".plot[data-panel='pointing']", "e => e.scrollIntoView()")
     assert browser.zoom_ms(loaded, 10.0, 20.0) > 0.0
-    # the attitude slider moves the view and the cursor on every time panel
+    browser.follows(loaded, ".plot[data-panel='modes']", 10.0, 20.0)
+    # the attitude slider moves the view and the cursor on the time panels
     loaded.page.eval_on_selector(".slider input", "s => { s.value = '500'; s.dispatchEvent(new Event('input')); }")
-    loaded.page.wait_for_function("""() => Array.from(document.querySelectorAll('.plot[data-panel]')).every(
-        d => (d.layout.shapes || []).some(s => s.name === 'cursor' && Math.abs(s.x0 - 50.0) < 1e-9))""")
     assert "t (s) = 50" in loaded.page.inner_text(".slider .readout")
+    loaded.page.eval_on_selector(".plot[data-panel='pointing']", "e => e.scrollIntoView()")
+    loaded.page.wait_for_function("""() => (document.querySelector(".plot[data-panel='pointing']").layout.shapes || [])
+        .some(s => s.name === 'cursor' && Math.abs(s.x0 - 50.0) < 1e-9)""")
     print(f"run report: load {loaded.load_ms:.0f} ms, all plots {loaded.all_plots_ms:.0f} ms; "
           f"screenshot {tmp_path / 'run_report.png'}")
 

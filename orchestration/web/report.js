@@ -133,6 +133,8 @@
         showarrow: false, xanchor: "left", yanchor: "top", font: {size: 10, color: "#aa3377"}})) : []};
     return Plotly.newPlot(div, traces, layout, CONFIG).then(() => {
       timeDivs.push({div, panel});
+      div._panel = panel;
+      follower.observe(div);
       div.on("plotly_relayout", ev => onRelayout(div, ev));
       div.on("plotly_click", ev => { if (ev.points && ev.points.length) moveTo(ev.points[0].x); });
     });
@@ -150,28 +152,45 @@
     setRange(range, div);
   }
 
-  // The same time window on every panel, each redrawn from the samples inside it; a panel's
-  // own y zoom is kept, the others fit their y axis to the window.
+  // The same time window and cursor on every panel, each redrawn from the samples inside the
+  // window; a panel's own y zoom is kept, the others fit their y axis to the window. Panels
+  // away from the screen are marked and follow when they come near it, so a zoom costs the
+  // panels in view, not the page's hundred.
+  function near(div) {
+    const r = div.getBoundingClientRect();
+    return r.bottom > -300 && r.top < innerHeight + 300;
+  }
+
+  function follow(div, keepY) {
+    div._stale = false;
+    const lay = {"xaxis.range": state.range ? state.range.slice() : null, "xaxis.autorange": !state.range,
+                 shapes: bandShapes(div._panel).concat(state.cursor !== null ? [cursorShape(state.cursor)] : [])};
+    if (!keepY) lay["yaxis.autorange"] = true;
+    state.syncing++;
+    return Plotly.update(div, traceXY(div._panel, state.range), lay).finally(() => { state.syncing--; });
+  }
+
   function setRange(range, source) {
     state.range = range;
-    state.syncing++;
-    const jobs = timeDivs.map(({div, panel}) => {
-      const lay = {"xaxis.range": range ? range.slice() : null, "xaxis.autorange": !range};
-      if (div !== source) lay["yaxis.autorange"] = true;
-      return Plotly.update(div, traceXY(panel, range), lay);
-    });
-    Promise.all(jobs).finally(() => { state.syncing--; });
+    for (const {div} of timeDivs) {
+      if (near(div)) follow(div, div === source);
+      else div._stale = true;
+    }
   }
+
+  const follower = new IntersectionObserver(entries => {
+    for (const e of entries) if (e.isIntersecting && e.target._stale) follow(e.target, false);
+  }, {rootMargin: "300px 0px"});
 
   function setCursor(x) {
     state.cursor = x;
-    state.syncing++;
-    const jobs = timeDivs.map(({div}) => {
+    for (const {div} of timeDivs) {
+      if (!near(div)) { div._stale = true; continue; }
       const shapes = (div.layout.shapes || []).filter(s => s.name !== "cursor");
       shapes.push(cursorShape(x));
-      return Plotly.relayout(div, {shapes});
-    });
-    Promise.all(jobs).finally(() => { state.syncing--; });
+      state.syncing++;
+      Plotly.relayout(div, {shapes}).finally(() => { state.syncing--; });
+    }
   }
 
   let moveTo = () => {};           // set by the attitude view
