@@ -5,6 +5,7 @@ Writes a 5-hour run at 1 s (conasat-nominal, 18000 s, 18001 samples of ~80 signa
 same with dumping off, their comparison and a small campaign, then opens each page --loads
 times in a fresh tab (tests/browser.py) and prints the medians of:
   load        navigation start to the load event: HTML, plotly.min.js and the data parsed
+              (the first row, a page with plotly.min.js alone, is Plotly's own share)
   first plots ... to every plot on the first screen drawn, the page opened at its plots
   cpu         CPU time of all Chromium processes until then (steady when the machine is busy)
   all plots   ... to every plot drawn, the page scrolled through from top to bottom
@@ -38,7 +39,11 @@ def pages(work: Path) -> dict[str, tuple[Path, str]]:
     with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, Client(cluster) as c:
         campaign = run_campaign("goliat-case1", out_dir=work / "campaign", client=c, table=table,
                                 progress=False).report
-    return {"run report, 5 h at 1 s": (nominal / "report.html", "#plots"),
+    blank = work / "blank.html"   # Plotly's own cost in this browser: its script and nothing else
+    blank.write_text("<!DOCTYPE html><html><head><script src='nominal/plotly.min.js'></script></head>"
+                     "<body><div id='plots'></div></body></html>")
+    return {"plotly.min.js alone": (blank, ""),
+            "run report, 5 h at 1 s": (nominal / "report.html", "#plots"),
             "comparison, 2 x 5 h at 1 s": (compare, "#signals"),
             "campaign report, 20 runs": (campaign, "#distributions")}
 
@@ -60,14 +65,14 @@ def main(argv=None) -> int:
                 loaded = browser.open_report(chromium, path, anchor=anchor, timeout_s=300)
                 zoom = browser.zoom_ms(loaded, 0.5, 0.8) if "report, 5 h" in name or "comparison" in name else float("nan")
                 rows.append((loaded.load_ms, loaded.first_plots_ms, loaded.first_plots_cpu_ms, loaded.all_plots_ms, zoom))
-                if k == 0 and args.screenshots:
+                if k == 0 and args.screenshots and anchor:
                     args.screenshots.mkdir(parents=True, exist_ok=True)
                     loaded.page.evaluate(f"document.querySelector('{anchor}').scrollIntoView()")
                     loaded.page.screenshot(path=str(args.screenshots / (name.split(",")[0].replace(" ", "_") + ".png")))
                 loaded.page.close()
             med = [statistics.median(col) for col in zip(*rows)]
-            size = (path.stat().st_size + (path.parent / "plotly.min.js").stat().st_size) / 1e6 \
-                if (path.parent / "plotly.min.js").exists() else path.stat().st_size / 1e6
+            js = next(p for p in (path.parent / "plotly.min.js", path.parent / "nominal" / "plotly.min.js") if p.exists())
+            size = (path.stat().st_size + js.stat().st_size) / 1e6
             print(f"{name:30} {size:5.1f} {med[0]:7.0f}ms {med[1]:10.0f}ms {med[2]:6.0f}ms {med[3]:8.0f}ms "
                   f"{med[4]:6.0f}ms")
     return 0

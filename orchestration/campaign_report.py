@@ -262,8 +262,13 @@ def reproduce_command(camp, k: int) -> str:
     return f"adcs-cosim run {name} --mc-run {k} --mc-seed {camp.seed}{stop}"
 
 
+_RUN_COLUMNS = {"wall_s": ("Wall time of the run", "s"), "cpu_s": ("CPU time of the run", "s")}
+
+
 def _label(camp, column: str) -> tuple[str, str]:
     """(readable name, unit) of a table column: a requirement's text, a KPI's name, a draw."""
+    if column in _RUN_COLUMNS:
+        return _RUN_COLUMNS[column]
     req = next((r for r in camp.requirements if f"requirement.{r.id}" == column), None)
     if req is not None:
         return req.text, kpi_labels.unit(req.kpi)
