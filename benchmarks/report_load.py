@@ -63,7 +63,10 @@ def main(argv=None) -> int:
             rows = []
             for k in range(args.loads):
                 loaded = browser.open_report(chromium, path, anchor=anchor, timeout_s=300)
-                zoom = browser.zoom_ms(loaded, 0.5, 0.8) if "report, 5 h" in name or "comparison" in name else float("nan")
+                timed = "report, 5 h" in name or "comparison" in name
+                if timed:   # back at the page's first plots, every one of them drawn by now
+                    loaded.page.eval_on_selector(".plot[data-panel]", "e => e.scrollIntoView()")
+                zoom = browser.zoom_ms(loaded, 0.5, 0.8) if timed else float("nan")
                 rows.append((loaded.load_ms, loaded.first_plots_ms, loaded.first_plots_cpu_ms, loaded.all_plots_ms, zoom))
                 if k == 0 and args.screenshots and anchor:
                     args.screenshots.mkdir(parents=True, exist_ok=True)
