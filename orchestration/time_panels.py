@@ -99,7 +99,7 @@ def run_plots(sig, ctx: dict, requirements: list[dict], events: list[dict], p: P
         p.panel("pointing", "Pointing error (truth)", "deg", traces, log_default=True, hlines=limits)
     if has(sig, ename):
         e = np.degrees(vec(sig, ename))
-        p.panel("euler", seq.capitalize(), "deg",
+        p.panel("euler", seq[0].upper() + seq[1:], "deg",
                 [p.trace(f"euler{k}", f"angle {k + 1}", x, e[:, k], color=COLORS[k]) for k in range(3)])
     if has(sig, "plant.q_BI", "fsw.q_BI_est"):
         dtheta = np.degrees(rotation_vector(qmul(vec(sig, "fsw.q_BI_est"), qconj(vec(sig, "plant.q_BI")))))

@@ -44,7 +44,7 @@ def campaign_report(tmp_path_factory):
     return result
 
 
-def check_page(chromium, path, screenshot, expected: set[str]):
+def check_page(chromium, path, screenshot, expected: set[str], at: str):
     loaded = browser.open_report(chromium, path)
     plots = loaded.plots()
     assert {p["id"] for p in plots} >= expected
@@ -54,6 +54,8 @@ def check_page(chromium, path, screenshot, expected: set[str]):
         assert p["traces"] > 0 or (p["id"] == "attitude" and p["gl"] > 0), p
     assert loaded.network() == [], "the page reached for the network"
     assert loaded.errors == [] or all("GL Driver" in e or "willReadFrequently" in e for e in loaded.errors), loaded.errors
+    loaded.page.eval_on_selector(at, "e => e.scrollIntoView()")
+    loaded.page.wait_for_timeout(500)
     loaded.page.screenshot(path=str(screenshot), full_page=False)
     assert screenshot.stat().st_size > 10_000
     return loaded
@@ -61,7 +63,7 @@ def check_page(chromium, path, screenshot, expected: set[str]):
 
 def test_run_report_draws_every_plot_offline(chromium, run_report, tmp_path):
     loaded = check_page(chromium, run_report, tmp_path / "run_report.png",
-                        {"pointing", "euler", "estimation", "rates", "wheel_torque", "modes", "attitude"})
+                        {"pointing", "euler", "estimation", "rates", "wheel_torque", "modes", "attitude"}, "#plots")
     # the time axes are linked: zooming one panel zooms those on screen, and the others as they come into view
     loaded.page.eval_on_selector(".plot[data-panel='pointing']", "e => e.scrollIntoView()")
     assert browser.zoom_ms(loaded, 10.0, 20.0) > 0.0
@@ -84,6 +86,7 @@ def test_campaign_report_draws_every_plot_and_links_the_failed_and_worst_runs(ch
     worst = {c["worst_run"] for c in campaign_report.statistics["criteria"].values()}
     assert unsuccessful, "the campaign was meant to hold failed runs"
     assert links == sorted(f"runs/run_{k:05d}/report.html" for k in set(unsuccessful) | worst)
-    check_page(chromium, out / "report.html", tmp_path / "campaign_report.png", {"dist0", "dist1", "dist2"})
+    check_page(chromium, out / "report.html", tmp_path / "campaign_report.png", {"dist0", "dist1", "dist2"},
+               "#distributions")
     # a linked run report loads Plotly from the campaign's copy and draws offline too
-    check_page(chromium, out / links[0], tmp_path / "campaign_run.png", {"pointing", "attitude"})
+    check_page(chromium, out / links[0], tmp_path / "campaign_run.png", {"pointing", "attitude"}, "#requirements")
