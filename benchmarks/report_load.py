@@ -1,5 +1,5 @@
 """Page load of the reports in headless Chromium: `python benchmarks/report_load.py [--loads 5]
-[--screenshots DIR]` (after `make build`, with chromium installed: .ci/install-browser).
+[--screenshots DIR]` (after `make build`, with chromium installed: tools/system-deps --test).
 
 Writes a 5-hour run at 1 s (conasat-nominal, 18000 s, 18001 samples of ~80 signals), the
 same with dumping off, their comparison and a small campaign, then opens each page --loads

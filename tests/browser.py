@@ -3,7 +3,7 @@ and read back from the DOM what was drawn, what the page asked the network for, 
 it took. Used by tests/test_report_browser.py and benchmarks/report_load.py.
 
 Chromium runs with the flags this machine needs (no sandbox as root, no GPU, no background
-networking: without them Chromium itself reaches for Google's hosts); `.ci/install-browser`
+networking: without them Chromium itself reaches for Google's hosts); `tools/system-deps --test`
 installs it.
 """
 from __future__ import annotations
@@ -27,7 +27,7 @@ def chromium() -> str | None:
 def unavailable() -> str | None:
     """Why the browser check cannot run here, or None."""
     if chromium() is None:
-        return "no chromium on PATH (Debian: apt-get install chromium, or .ci/install-browser)"
+        return "no chromium on PATH (Debian: apt-get install chromium, or tools/system-deps --test)"
     try:
         import playwright.sync_api  # noqa: F401
     except ImportError:

@@ -1,7 +1,7 @@
 """The reports in a real browser: headless Chromium (Debian's chromium, driven by Playwright;
 tests/browser.py) opens a run report and a campaign report from disk; the DOM shows that every
 plot was drawn, the page asked nothing of the network, and a screenshot is taken. Without
-Chromium (or Playwright) the module is skipped with the reason; `.ci/install-browser` installs it.
+Chromium (or Playwright) the module is skipped with the reason; `tools/system-deps --test` installs it.
 """
 from __future__ import annotations
 
