@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import kpi as kpis_mod
-from . import preflight, swap
+from . import preflight, socket_trace, swap
 from .errors import CosimError, FmuCallError, ScenarioError
 from .events import schedule
 from .master import Master
@@ -189,14 +189,16 @@ def _finite(obj):
 def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | None = None,
                  out_dir=None, parameter_set: str | None = None, ssp: Path = SSP_FILE,
                  progress: bool = False, plots: bool = True, raise_on_error: bool = True,
-                 stop_when=None, engine: str = "fmi", replace: dict | None = None) -> RunResult:
+                 stop_when=None, engine: str = "fmi", replace: dict | None = None,
+                 record_sockets=()) -> RunResult:
     """Run one scenario (see the module docstring). `stop_when(master) -> bool`, checked every
     100 steps, ends the run early as a complete run (summary `stopped_early_at`), e.g. once a
     campaign's success condition holds. `engine`: "fmi" (the FMUs through fmpy) or
     "inprocess" (the FMUs' own Python slaves called directly: bit-identical, no FMI layer).
     `replace`: component -> FMU file swapped in for ours after a contract check
     (orchestration.swap), over the scenario's [replace] table; skipped values are listed in
-    summary["warnings"]."""
+    summary["warnings"]. `record_sockets`: components whose every step is written to
+    trace_<component>.parquet (orchestration.socket_trace; engine "fmi" only)."""
     sc = dataclasses.replace(scenario) if isinstance(scenario, Scenario) else load_scenario(scenario)
     where = _where(sc)
     if stop_time is not None:
@@ -211,6 +213,7 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     # everything is checked before the output folder is touched: a bad input leaves no files
     with load_system(ssp) as system:
         swap.apply(system, {**sc.replace, **(replace or {})})
+        socket_trace.check_request(system, record_sockets, engine)
         warnings: list[str] = []
         values, named = start_values(system, sc, overrides, warnings)   # its errors name their table
         with _located(where):
@@ -221,12 +224,17 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
                             algorithm=sc.algorithm)
         _start_output(out, sc)
         recorder = master.recorder = CsvRecorder(out / "signals.csv", [f"{c}.{n}" for c, n in record])
+        sockets = [socket_trace.SocketRecorder(out / socket_trace.file_name(c), master, c,
+                                               _trace_meta(system, sc, c, named))
+                   for c in record_sockets]
         error = interrupted = stopped_at = None
         context = {}
         bar = ProgressBar(sc) if progress else None
         try:
             with _sigint_between_steps() as sigint:
                 master.initialize()
+                for s in sockets:
+                    s.attach()
                 context = {k: master.value(*k.split(".", 1)) for k in _context_names(system)}
                 master.run(progress=_interruptible(sigint, _stop_hook(master, bar, stop_when)))
         except EarlyStop as stop:
@@ -237,6 +245,7 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
             interrupted = err
         finally:
             recorder.close()
+            traces = [s.close() for s in sockets]
             if bar is not None:
                 bar.close()
             master.close()
@@ -270,7 +279,7 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     if len(signals):
         result.kpis = _finite(kpis_mod.evaluate(signals, sc.kpis, context))
         summary["kpis"] = result.kpis
-    summary["files"] = ["signals.csv", "summary.json"]
+    summary["files"] = ["signals.csv", "summary.json", *(p.name for p in traces if p is not None)]
     pngs = []
     if plots:
         from .plots import make_plots
@@ -285,6 +294,18 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     if error is not None and raise_on_error:
         raise error
     return result
+
+
+def _trace_meta(system, sc: Scenario, comp: str, named) -> dict:
+    """What a socket trace records about its run besides the rows and the parameters."""
+    info = system.components[comp]
+    return {"scenario": sc.name, "description": sc.description, "parameter_set": sc.parameter_set,
+            "start_time": sc.start_time, "stop_time": sc.stop_time, "step": sc.step,
+            "multiple": int(sc.multiples.get(comp, 1)), "algorithm": sc.algorithm,
+            "overrides": {f"{c}.{n}": v for c, n, v in named if c == comp},
+            "fmu": {"source": info.source, "model_name": info.model_description.modelName,
+                    "guid": info.model_description.guid},
+            "ssp": str(system.ssp_path), "ssp_sha256": socket_trace.sha256(system.ssp_path)}
 
 
 def _context_names(system) -> list[str]:

@@ -2,6 +2,7 @@
 
     adcs-cosim run SCENARIO [--stop T] [--set component.variable=value ...] [--out DIR]
                             [--engine fmi|inprocess] [--replace component=FILE.fmu ...]
+                            [--record-socket component ...]
     adcs-cosim list
     adcs-cosim build
     adcs-cosim inspect FILE.fmu|FILE.ssp
@@ -53,7 +54,7 @@ def cmd_run(args) -> int:
     result = run_scenario(scenario, stop_time=args.stop, overrides={**mc_overrides, **_parse_sets(args.set)},
                           out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
                           progress=not args.quiet, plots=not args.no_plots, engine=args.engine,
-                          replace=_parse_replace(args.replace))
+                          replace=_parse_replace(args.replace), record_sockets=args.record_socket)
     for line in result.summary["warnings"]:
         print(f"{PROG}: warning: {line}", file=sys.stderr)
     t = result.summary["timing"]
@@ -235,6 +236,9 @@ def parser() -> argparse.ArgumentParser:
                      help="run with another FMU in a component's socket (repeatable; checked "
                           "with check-contract first; values it has no variable for are skipped "
                           "with a warning)")
+    run.add_argument("--record-socket", action="append", default=[], metavar="COMPONENT",
+                     help="write every step's inputs and outputs of a component (plant, sensors, "
+                          "fsw) to trace_COMPONENT.parquet, for `test-fmu --trace` (repeatable)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots and the report")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
