@@ -22,14 +22,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
-import tempfile
 import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from .child import Crash, run_cases
+
 COMPONENTS = ("plant", "sensors", "adcs_fsw")
 _BASES = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 SMOKE_STEPS = 10
@@ -252,102 +251,55 @@ def check_contract(component: str, fmu_path, smoke: bool = True) -> ContractRepo
 
 def _smoke(fmu_path, usable) -> SmokeRun:
     """Run the FMU alone in a child process and report what it gave."""
-    inputs, outputs = [], []
+    inputs, outputs = {}, []
     for name, var, k, tv, conv in usable:
         if var.causality == "input":
             x = var.flat_start()[k]
             if conv is not None:  # our start value expressed in the FMU's unit
                 x = (x - conv.offset) / conv.factor
-            inputs.append((tv.valueReference, tv.type, x))
+            inputs[name] = x
         else:
-            outputs.append((name, tv.valueReference, tv.type))
+            outputs.append(name)
     job = {"fmu": str(fmu_path), "inputs": inputs, "outputs": outputs,
            "steps": SMOKE_STEPS, "h": SMOKE_STEP_SIZE}
-    with tempfile.TemporaryDirectory(prefix="adcs_contract_") as tmp:
-        result = Path(tmp) / "result.json"
-        job["result"] = str(result)
-        proc = subprocess.run(
-            [sys.executable, "-c", "import sys; sys.path.insert(0, sys.argv[1]); "
-             "from orchestration.contract import _smoke_child; _smoke_child(sys.argv[2])",
-             str(ROOT), json.dumps(job)],
-            capture_output=True, text=True, timeout=120)
-        if not result.exists():
-            how = (f"killed by signal {-proc.returncode}" if proc.returncode < 0
-                   else f"exit status {proc.returncode}")
-            tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
-            return SmokeRun(False, 0, SMOKE_STEP_SIZE, f"the FMU crashed its host process ({how})"
-                            + (": " + " | ".join(tail) if tail else ""))
-        return SmokeRun(**json.loads(result.read_text()))
+    [run] = run_cases("orchestration.contract:_smoke_child", [job])
+    if isinstance(run, Crash):
+        return SmokeRun(False, 0, SMOKE_STEP_SIZE, run.message)
+    return SmokeRun(**run)
 
 
-def _smoke_child(job_text: str):
+def _smoke_child(job: dict, workdir) -> dict:
     """In the child process: instantiate, initialise with the inputs, step, read outputs."""
-    import ctypes
+    from .fmu_driver import FmuDriver
 
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
-                           fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                           fmi2CallbackLoggerTYPE, free)
-    from fmpy.logging import addLoggerProxy
-
-    job = json.loads(job_text)
-    log: list[str] = []
     run = {"ok": False, "steps": 0, "step_size": job["h"], "message": "", "non_finite": [],
-           "outputs": {}, "log": log}
-
-    def logger(component, instance, status, category, message):
-        log.append(message.decode(errors="replace"))
-
-    cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(logger)
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(ctypes.byref(cb))
-
-    def save():
-        Path(job["result"]).write_text(json.dumps(run))
-
-    md = read_model_description(job["fmu"], validate=False)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(job["fmu"], str(Path(job["result"]).parent / "fmu")),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="contract")
-    setters = {"Real": (fmu.setReal, float), "Integer": (fmu.setInteger, int),
-               "Boolean": (fmu.setBoolean, bool), "String": (fmu.setString, str)}
-    getters = {"Real": fmu.getReal, "Integer": fmu.getInteger, "Boolean": fmu.getBoolean,
-               "String": fmu.getString}
-
-    def set_inputs():
-        for vr, typ, x in job["inputs"]:
-            setter, cast = setters[typ]
-            setter([vr], [cast(x)])
-
-    t, h, where = 0.0, job["h"], "fmi2Instantiate"
+           "outputs": {}, "log": []}
+    where, fmu = "fmi2Instantiate", None
     try:
-        fmu.instantiate(loggingOn=True, callbacks=cb)
+        fmu = FmuDriver(job["fmu"], initialise=False, instance_name="contract")
         where = "initialisation"
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        set_inputs()
-        fmu.exitInitializationMode()
+        fmu.initialise(job["inputs"])
         for n in range(job["steps"]):
-            where = f"step {n + 1} at t = {t:g} s"
-            set_inputs()
-            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            t += h
+            where = f"step {n + 1} at t = {fmu.time:g} s"
+            fmu.set(job["inputs"])
+            fmu.step(job["h"])
             run["steps"] = n + 1
-            for name, vr, typ in job["outputs"]:
-                x = getters[typ]([vr])[0]
-                if typ == "Real" and not math.isfinite(x):
-                    if name not in run["non_finite"]:
-                        run["non_finite"].append(name)
-                run["outputs"][name] = x.decode() if isinstance(x, bytes) else x
+            for name in job["outputs"]:
+                x = fmu.get(name)
+                if isinstance(x, float) and not math.isfinite(x) and name not in run["non_finite"]:
+                    run["non_finite"].append(name)
+                run["outputs"][name] = x
         run["ok"] = not run["non_finite"]
         if run["non_finite"]:
             run["message"] = f"{len(run['non_finite'])} outputs not finite"
-        fmu.terminate()
-        fmu.freeInstance()
     except Exception as err:  # noqa: BLE001 - any failure of the FMU is the finding
-        run["message"] = f"{where}: {err}" + (f" (log: {log[-1]})" if log else "")
-    save()
+        log = fmu.messages if fmu is not None else []
+        run["message"] = f"{where}: {err}" + (f" (log: {log[-1][1]})" if log else "")
+    finally:
+        if fmu is not None:
+            run["log"] = [text for _, text in fmu.messages]
+            fmu.close()
+    return run
 
 
 # ---------------------------------------------------------------------------- command line
