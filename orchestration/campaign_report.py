@@ -44,16 +44,21 @@ def flatten(kpis: dict, prefix: str = "") -> dict:
 def failed_criteria(row: dict, criteria: dict) -> list[str]:
     if row["status"] != "ok":
         return ["run failed"]
-    bad = []
-    for column, rule in criteria.items():
-        v = row.get(column)
-        if not _is_number(v):
-            bad.append(f"{column} missing")
-        elif "max" in rule and not v <= rule["max"]:
-            bad.append(f"{column} = {v:.6g} > {rule['max']:g}")
-        elif "min" in rule and not v >= rule["min"]:
-            bad.append(f"{column} = {v:.6g} < {rule['min']:g}")
-    return bad
+    return [why for column, rule in criteria.items()
+            if (why := violation(column, row.get(column), rule)) is not None]
+
+
+def violation(column: str, v, rule: dict) -> str | None:
+    """Why the value `v` of a KPI column breaks `rule` ({max = x}, {min = x}, {}: the value
+    must exist), or None if it holds: the one rule of the Monte Carlo success criteria and of
+    the closed-loop acceptance (orchestration/acceptance.py)."""
+    if not _is_number(v):
+        return f"{column} missing"
+    if "max" in rule and not v <= rule["max"]:
+        return f"{column} = {v:.6g} > {rule['max']:g}"
+    if "min" in rule and not v >= rule["min"]:
+        return f"{column} = {v:.6g} < {rule['min']:g}"
+    return None
 
 
 def build_table(records: dict[int, dict], criteria: dict) -> dict[str, list]:
