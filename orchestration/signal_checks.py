@@ -5,11 +5,12 @@ noise).
     comparisons = compare("sensors", trace, replay.outputs)
     failed = [c for cmp in comparisons for c in cmp.checks if c.verdict == "fail"]
 
-A `noise` check is statistical: the candidate's error mean and standard deviation over the
-sample rows, each within Z standard errors of its declared value (the mean's standard error
-sigma / sqrt(N), the standard deviation's sigma / sqrt(2 (N - 1))). With about 40 such
-statistics per socket, Z = 5 fails a right model about once in 40 000 runs, whatever its
-random numbers; a model without the declared noise or bias fails by orders of magnitude.
+A `noise` entry is statistical, two checks per signal: the candidate's error mean and its
+standard deviation over the sample rows, each within Z standard errors of its declared value
+(the mean's standard error sigma / sqrt(N), the standard deviation's sigma / sqrt(2 (N - 1))).
+With the sensors' 50 such statistics, Z = 5 fails a correct model about once in 35 000 runs,
+whatever its random numbers; a model without the declared noise or bias fails by orders of
+magnitude.
 """
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ from .socket_trace import Trace, group_by_base
 
 Z = 5.0            # standard errors a noise statistic may lie from its declared value
 MIN_SAMPLES = 30   # fewer sample rows than this: the noise check does not apply
-KINDS = ("close", "angle", "rotation", "exact", "noise")
+KINDS = ("close", "angle", "rotation", "exact", "noise")   # noise: checks "error mean", "error sigma"
 _BASE = re.compile(r"^([^\[]+)")
 _AXES = ("x", "y", "z")
 
@@ -185,9 +186,9 @@ def _noise(base, spec, names, unit, trace: Trace, rows, cand, ref) -> Comparison
     checks = []
     for j, name in enumerate(columns):
         sel = rows_used & np.isfinite(ref_err[:, j])   # the relative error needs a lit cell
-        checks.append(_statistics(name, err[sel, j], mean[j], sigma[j], unit, spec,
-                                  f"{when} is never true in the trace" if when and not rows_used.any()
-                                  else None))
+        checks += _statistics(name, err[sel, j], mean[j], sigma[j], unit, spec,
+                              f"{when} is never true in the trace" if when and not rows_used.any()
+                              else None, how)
     t = trace.time[:rows]
     return Comparison(base, "noise", unit, checks, names, t, cand, ref, t[rows_used], err[rows_used],
                       f"{'relative error' if how == 'relative' else 'error'} to the truth"
@@ -218,25 +219,32 @@ def _per_column(value, p, n) -> list[float]:
     return [float(x) for x in v] if isinstance(v, (list, tuple, np.ndarray)) else [float(v)] * n
 
 
-def _statistics(name, e, mu, sigma, unit, spec, not_applicable) -> SignalCheck:
+def _statistics(name, e, mu, sigma, unit, spec, not_applicable, how) -> list[SignalCheck]:
+    """Two checks: the error's mean against the declared mean (a bias), its standard
+    deviation against the declared sigma (the noise)."""
     n = len(e)
     u = f" {unit}" if unit else ""
-    declared = f" ({spec['declared']})" if spec.get("declared") else ""
-    if not_applicable or n < MIN_SAMPLES:
-        return SignalCheck(name, "noise", "n/a", f"{n} samples", f"mean {mu:.3g}, sigma {sigma:.3g}{u}",
-                           not_applicable or f"{n} sample rows, fewer than {MIN_SAMPLES}", n)
-    mean_tol, sigma_tol = Z * sigma / math.sqrt(n), Z * sigma / math.sqrt(2.0 * (n - 1))
-    tolerance = f"mean {mu:.3g} ± {mean_tol:.2g}, sigma {sigma:.3g} ± {sigma_tol:.2g}{u}"
+    source = {k: f" (from {v})" for k, v in spec.get("declared", {}).items()}
+    if n < MIN_SAMPLES and not not_applicable:
+        not_applicable = f"{n} sample rows" + (" with a positive truth" if how == "relative" else "") \
+            + f", fewer than {MIN_SAMPLES}"
+    if not_applicable:
+        return [SignalCheck(name, kind, "n/a", f"{n} samples", f"{value:.3g}{u}", not_applicable, n)
+                for kind, value in (("error mean", mu), ("error sigma", sigma))]
     if not np.all(np.isfinite(e)):
-        return SignalCheck(name, "noise", "fail", f"{int((~np.isfinite(e)).sum())} non-finite values",
-                           tolerance, "the output is not finite where the truth is", n)
+        bad = f"{int((~np.isfinite(e)).sum())} non-finite values"
+        return [SignalCheck(name, kind, "fail", bad, "", "the output is not finite where the truth is", n)
+                for kind in ("error mean", "error sigma")]
     m, s = float(np.mean(e)), float(np.std(e, ddof=1))
-    wrong = []
-    if not abs(m - mu) <= mean_tol:
-        wrong.append(f"error mean {m:.3g}{u}, declared {mu:.3g}{u}")
-    if not abs(s - sigma) <= sigma_tol:
-        wrong.append(f"error sigma {s:.3g}{u}, declared {sigma:.3g}{u}"
-                     + (": the output carries no noise" if s == 0.0 else ""))
-    return SignalCheck(name, "noise", "fail" if wrong else "pass",
-                       f"mean {m:.3g}, sigma {s:.3g}{u} ({n} samples)", tolerance,
-                       "; ".join(wrong) + declared if wrong else "", n)
+    mean_tol, sigma_tol = Z * sigma / math.sqrt(n), Z * sigma / math.sqrt(2.0 * (n - 1))
+    mean_ok, sigma_ok = abs(m - mu) <= mean_tol, abs(s - sigma) <= sigma_tol
+    return [
+        SignalCheck(name, "error mean", "pass" if mean_ok else "fail", f"{m:.3g}{u} ({n} samples)",
+                    f"{mu:.3g} ± {mean_tol:.2g}{u}",
+                    "" if mean_ok else f"error mean {m:.3g}{u}, declared {mu:.3g}{u}"
+                    + (": the output has no bias" if m == 0.0 else "") + source.get("mean", ""), n),
+        SignalCheck(name, "error sigma", "pass" if sigma_ok else "fail", f"{s:.3g}{u} ({n} samples)",
+                    f"{sigma:.3g} ± {sigma_tol:.2g}{u}",
+                    "" if sigma_ok else f"error sigma {s:.3g}{u}, declared {sigma:.3g}{u}"
+                    + (": the output carries no noise" if s == 0.0 else "") + source.get("sigma", ""), n),
+    ]

@@ -9,7 +9,8 @@ against the truth it was given, with the noise the trace's parameters declare:
            the truth is positive) or "rotation" (the rotation vector of q_out (x) q_truth^-1,
            body axes)
   mean     the declared error mean, sigma its standard deviation: a number or
-           f(parameters) -> a number or one per element; `declared` names their parameters
+           f(parameters) -> a number or one per element; `declared` names the parameters
+           each comes from
   period   the sample-period parameter: only the steps that take a sample count
   fault    the fault-code input: only the rows where it is 0 (nominal) count
   when     a Boolean output: only the rows where the trace's is true count
@@ -49,24 +50,24 @@ def st_sigma(p):
 TOLERANCES = {
     "gyro_w_B": {"kind": "noise", "truth": "w_BI_B", "period": "gyro_period", "fault": "gyro_fault",
                  "mean": lambda p: [b * DEG_H for b in p["gyro_bias_deg_h"]], "sigma": gyro_sigma,
-                 "declared": "gyro_bias_deg_h, gyro_noise_deg_h, gyro_arw"},
+                 "declared": {"mean": "gyro_bias_deg_h", "sigma": "gyro_noise_deg_h, gyro_arw, gyro_period"}},
     "mag_B_B": {"kind": "noise", "truth": "B_B", "period": "mag_period", "fault": "mag_fault",
                 "mean": lambda p: [b * NT for b in p["mag_bias_nT"]], "sigma": lambda p: p["mag_noise_nT"] * NT,
-                "declared": "mag_bias_nT, mag_noise_nT"},
+                "declared": {"mean": "mag_bias_nT", "sigma": "mag_noise_nT"}},
     "css_I": {"kind": "noise", "truth": css_currents, "error": "relative", "period": "css_period",
               "fault": "css_fault", "mean": 0.0, "sigma": lambda p: p["css_noise"],
-              "declared": "css_noise"},
+              "declared": {"sigma": "css_noise"}},
     "gnss_r_I": {"kind": "noise", "truth": "r_I", "period": "gnss_period", "fault": "gnss_fault",
                  "when": "gnss_valid", "mean": 0.0, "sigma": lambda p: p["gnss_pos_noise"],
-                 "declared": "gnss_pos_noise"},
+                 "declared": {"sigma": "gnss_pos_noise"}},
     "gnss_v_I": {"kind": "noise", "truth": "v_I", "period": "gnss_period", "fault": "gnss_fault",
                  "when": "gnss_valid", "mean": 0.0, "sigma": lambda p: p["gnss_vel_noise"],
-                 "declared": "gnss_vel_noise"},
+                 "declared": {"sigma": "gnss_vel_noise"}},
     "gnss_valid": {"kind": "exact"},
     "tach_w_wheel": {"kind": "noise", "truth": "w_wheel", "period": "tach_period", "fault": "tach_fault",
-                     "mean": 0.0, "sigma": lambda p: p["tach_noise"], "declared": "tach_noise"},
+                     "mean": 0.0, "sigma": lambda p: p["tach_noise"], "declared": {"sigma": "tach_noise"}},
     "st_q_BI": {"kind": "noise", "truth": "q_BI", "error": "rotation", "period": "st_period",
                 "fault": "st_fault", "when": "st_valid", "mean": 0.0, "sigma": st_sigma,
-                "declared": "st_noise_cross_arcsec, st_noise_about_arcsec, st_boresight_B"},
+                "declared": {"sigma": "st_noise_cross_arcsec, st_noise_about_arcsec, st_boresight_B"}},
     "st_valid": {"kind": "exact"},
 }
