@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test validate build fmus ssp bench clean
+.PHONY: demo test validate build fmus ssp traces bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +19,10 @@ ssp: fmus
 	$(PY) -m orchestration.ssp_package
 
 build: fmus ssp
+
+# our components' reference socket traces of every scenario (build/traces), for `adcs-cosim test-fmu`
+traces: ssp
+	$(PY) -m orchestration.cli traces
 
 test: build
 	$(PY) -m pytest -q

@@ -7,6 +7,9 @@
     adcs-cosim build
     adcs-cosim inspect FILE.fmu|FILE.ssp
     adcs-cosim montecarlo SCENARIO [--runs N] [--workers K | --scheduler ADDRESS] [--out DIR] [--engine inprocess|fmi]
+    adcs-cosim check-contract SOCKET FILE.fmu
+    adcs-cosim test-fmu COMPONENT FILE.fmu [--trace TRACE | --scenario NAME] [--closed-loop SCENARIO]
+    adcs-cosim traces [SCENARIO ...] [--stop T]
 
 Errors are one line on stderr and exit status 1 (2 for a malformed command line).
 """
@@ -21,6 +24,7 @@ from pathlib import Path
 from . import contract
 from .errors import CosimError, ScenarioError
 from .ssp_package import SSP_FILE
+from .text_table import table_lines
 
 PROG = "adcs-cosim"
 
@@ -176,14 +180,7 @@ def _compact_connections(rows):
 
 
 def _table(header, rows):
-    rows = [tuple(str(c) for c in r) for r in rows]
-    widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(header)]
-    widths[-1] = 0  # the last column is not padded
-    line = "  ".join(h.ljust(w) for h, w in zip(header, widths)).rstrip()
-    print(line)
-    print("  ".join("-" * max(w, len(h)) for h, w in zip(header, widths)))
-    for r in rows:
-        print("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
+    print("\n".join(table_lines(header, rows)))
 
 
 def add_montecarlo(sub) -> None:
@@ -254,6 +251,15 @@ def parser() -> argparse.ArgumentParser:
     cc = sub.add_parser("check-contract", help="check that an FMU fits a component's socket before a swap")
     contract.add_arguments(cc)
     cc.set_defaults(func=contract.run)
+    from . import reference_traces, testbench
+    tf = sub.add_parser("test-fmu", help="test an FMU for a socket: contract, open loop against a "
+                                         "trace, closed-loop KPIs")
+    testbench.add_arguments(tf)
+    tf.set_defaults(func=testbench.run)
+    tr = sub.add_parser("traces", help="record our components' reference traces of the scenarios "
+                                       "(build/traces)")
+    reference_traces.add_arguments(tr)
+    tr.set_defaults(func=reference_traces.run)
     return ap
 
 

@@ -156,6 +156,12 @@ def _unit(sv) -> str:
 
 
 # ---------------------------------------------------------------------------- reading
+def read_meta(path) -> dict:
+    """The file's metadata alone (the rows are not read)."""
+    import pyarrow.parquet as pq
+    return json.loads(pq.read_schema(path).metadata[META_KEY])
+
+
 @dataclass
 class Trace:
     """A socket trace read back: columns as numpy arrays, row 0 the initialisation."""
