@@ -1,6 +1,6 @@
-"""The pytest plugin (entry point `pytest11` adcs_cosim, loaded by every pytest run once the
-package is installed; elsewhere `pytest -p orchestration.pytest_plugin`): fixtures for a
-user's tests of their own FMU. The assertions are in orchestration/fmu_asserts.py.
+"""The pytest plugin (entry point `pytest11` orchestration.pytest_plugin, loaded by every
+pytest run once the package is installed; before that `pytest -p orchestration.pytest_plugin`):
+fixtures for a user's tests of their own FMU. The assertions are in orchestration/fmu_asserts.py.
 
     def test_gyro_reads_the_rate(adcs_fmu):
         fmu = adcs_fmu("MySensors.fmu", values={"w_BI_B": [0.01, 0.0, 0.0]})

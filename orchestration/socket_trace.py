@@ -72,7 +72,10 @@ class SocketRecorder:
         self._fmu = inst.fmu
         self._in = _by_type([v for v in variables if v.causality == "input"])
         self._out = _by_type([v for v in variables if v.causality == "output"])
-        columns = [sv for group in (self._in, self._out) for _t, svs in group for sv in svs]
+        read = [sv for group in (self._in, self._out) for _t, svs in group for sv in svs]
+        # in the file, the modelDescription's order (the inputs, then the outputs)
+        columns = [v for c in ("input", "output") for v in variables if v.causality == c]
+        self._order = [read.index(sv) for sv in columns]
         fields = [pa.field("time", pa.float64(), metadata={"unit": "s"}),
                   pa.field("step_size", pa.float64(), metadata={"unit": "s"})]
         fields += [pa.field(sv.name, getattr(pa, _ARROW[sv.type])(),
@@ -114,7 +117,8 @@ class SocketRecorder:
         return values
 
     def _row(self, t, h, inputs, outputs):
-        self._rows.append([t, h, *inputs, *outputs])
+        values = inputs + outputs
+        self._rows.append([t, h, *(values[k] for k in self._order)])
         if len(self._rows) >= self.batch_rows:
             self._flush()
 
