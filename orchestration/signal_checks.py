@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import ScenarioError
 from .kpi import qconj, qmul, quat_angle, rotation_vector
 from .socket_trace import Trace, group_by_base
 
@@ -86,6 +87,8 @@ def compare(socket: str, trace: Trace, outputs: dict, rows: int | None = None,
         if signals is not None and base not in signals:
             continue
         names = [n for n in trace.outputs if _BASE.match(n)[1] == base]
+        if not names:   # recorded from another FMU in the socket: no reference
+            raise ScenarioError(f"{trace.path} has no output {base}: not a trace of our {socket}")
         ref = np.column_stack([trace.outputs[n][:rows].astype(float) for n in names])
         cand = np.column_stack([np.asarray(outputs[n], float)[:rows] if n in outputs
                                 else np.full(rows, np.nan) for n in names])

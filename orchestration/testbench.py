@@ -19,11 +19,11 @@ import time as _time
 from pathlib import Path
 
 from .errors import ScenarioError
+from .reference_traces import COMPONENTS, reference_trace
 from .text_table import table_lines
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = "conasat-nominal"
-COMPONENTS = ("plant", "sensors", "fsw")
 _ALIASES = {"adcs_fsw": "fsw"}   # the socket's name, as check-contract spells it
 
 
@@ -74,7 +74,6 @@ def open_loop_level(component: str, fmu: Path, trace_path, scenario: str, contra
                     out: Path, echo, plots: bool = True) -> bool:
     from . import signal_report
     from .open_loop import replay_in_child
-    from .reference_traces import reference_trace
     from .signal_checks import compare
     from .socket_trace import Trace
     from .swap import SOCKETS
