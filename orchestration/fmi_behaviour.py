@@ -66,7 +66,7 @@ def _nan_case(case, workdir: Path):
         vr, logged = d.variables[name].valueReference, len(d.messages)
         set_status = d.status("setReal", [vr], [float("nan")])
         step_status = None if set_status >= ERROR else d.status(_STEP[0], **_STEP[1])
-        return set_status, step_status, _cause(d.messages[logged:])
+        return set_status, step_status, d.cause(logged)
 
 
 def _nan_verdict(name: str, r) -> BehaviourCheck:
@@ -103,17 +103,10 @@ def _order_case(case, workdir: Path):
         for call in prefix:
             logged = len(d.messages)
             if (status := d.status(call[0], **call[1])) >= ERROR:
-                return "setup", f"{call[0]} {STATUS[status]}: {_cause(d.messages[logged:])}"
+                return "setup", f"{call[0]} {STATUS[status]}: {d.cause(logged)}"
         logged = len(d.messages)
         status = d.status(wrong[0], **wrong[1])
-        return status, _cause(d.messages[logged:])
-
-
-def _cause(messages) -> str:
-    """The first error-level message a call logged (the cause; later lines tend to be the
-    wrapper's summary), else its last message."""
-    errors = [text for status, text in messages if status >= ERROR]
-    return errors[0] if errors else messages[-1][1] if messages else ""
+        return status, d.cause(logged)
 
 
 def _order_verdict(case: str, r) -> BehaviourCheck:

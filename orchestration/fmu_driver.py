@@ -138,8 +138,12 @@ class FmuDriver:
             self.failed = self.failed or err.status
             raise
 
-    def last_message(self) -> str:
-        return self.messages[-1][1] if self.messages else ""
+    def cause(self, since: int = 0) -> str:
+        """Of the messages logged from index `since` on, the first at error level (the cause:
+        later lines tend to be a wrapper's summary), else the last; "" if none."""
+        logged = self.messages[since:]
+        errors = [text for status, text in logged if status >= ERROR]
+        return errors[0] if errors else logged[-1][1] if logged else ""
 
     def close(self) -> None:
         """Terminate and free; after fmi2Fatal FMI 2.0 allows no call at all, not even

@@ -45,16 +45,18 @@ def replay(fmu, trace: Trace, conversions: dict | None = None) -> Replay:
         params = {n: v for n, v in trace.parameters.items()
                   if n in has and has[n].causality == "parameter" and has[n].initial != "calculated"}
         skipped = [n for n in trace.parameters if n not in params]
-        ins = _groups(driver, {n: _to_fmu(c, conv.get(n)) for n, c in trace.inputs.items() if n in has})
-        outs = _groups(driver, {n: None for n in trace.outputs if n in has})
+        ins = _groups(driver, {n: _to_fmu(c, conv.get(n)) for n, c in trace.inputs.items()
+                               if n in has and has[n].causality == "input"})
+        outs = _groups(driver, {n: None for n in trace.outputs if n in has and has[n].causality == "output"})
         n_rows = len(trace.time)
-        outputs = {n: np.full(n_rows, np.nan) for n in trace.outputs if n in has}
+        outputs = {n: np.full(n_rows, np.nan) for _t, _vrs, names, _c in outs for n in names}
         rep = Replay(str(fmu), outputs, 0, skipped)
-        k = 0
+        k, logged = 0, 0
         try:
             driver.initialise({**params, **{n: c[0] for n, c in _named(ins)}})
             _read(driver, outs, outputs, 0)
             for k in range(1, n_rows):
+                logged = len(driver.messages)
                 for t, vrs, names, cols in ins:
                     driver.setter(t)(vrs, [c[k] for c in cols])
                 driver.slave.doStep(currentCommunicationPoint=float(trace.time[k]),
@@ -64,7 +66,7 @@ def replay(fmu, trace: Trace, conversions: dict | None = None) -> Replay:
         except FMICallException as err:
             where = "initialisation" if k == 0 else f"row {k}, t = {trace.time[k]:g} s"
             rep.rows_done = k
-            rep.error = f"{err} ({where})" + (f": {driver.last_message()}" if driver.messages else "")
+            rep.error = f"{err} ({where})" + (f": {driver.cause(logged)}" if driver.cause(logged) else "")
         for name, (factor, offset) in ((n, conv[n]) for n in outputs if n in conv):
             outputs[name] = factor * outputs[name] + offset
         rep.messages = list(driver.messages)

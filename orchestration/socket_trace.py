@@ -72,7 +72,7 @@ class SocketRecorder:
         self._fmu = inst.fmu
         self._in = _by_type([v for v in variables if v.causality == "input"])
         self._out = _by_type([v for v in variables if v.causality == "output"])
-        read = [sv for group in (self._in, self._out) for _t, svs in group for sv in svs]
+        read = [sv for group in (self._in, self._out) for _t, svs, _vrs in group for sv in svs]
         # in the file, the modelDescription's order (the inputs, then the outputs)
         columns = [v for c in ("input", "output") for v in variables if v.causality == c]
         self._order = [read.index(sv) for sv in columns]
@@ -111,8 +111,8 @@ class SocketRecorder:
         getters = {"Real": self._fmu.getReal, "Integer": self._fmu.getInteger,
                    "Boolean": self._fmu.getBoolean}
         values = []
-        for t, svs in groups:
-            got = getters[t]([sv.valueReference for sv in svs])
+        for t, _svs, vrs in groups:
+            got = getters[t](vrs)
             values += map(bool, got) if t == "Boolean" else got   # fmi2Boolean is a C int
         return values
 
@@ -142,12 +142,13 @@ class SocketRecorder:
         return self.path
 
 
-def _by_type(svs) -> list[tuple[str, list]]:
+def _by_type(svs) -> list[tuple[str, list, list]]:
+    """[(FMI type, variables, value references)], one per type: one fmi2Get call each."""
     out = []
     for t in _ARROW:
         group = [sv for sv in svs if sv.type == t]
         if group:
-            out.append((t, group))
+            out.append((t, group, [sv.valueReference for sv in group]))
     others = [sv.name for sv in svs if sv.type not in _ARROW]
     if others:
         raise ScenarioError(f"--record-socket: {', '.join(others)}: only Real, Integer and Boolean "

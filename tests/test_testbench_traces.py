@@ -80,3 +80,12 @@ def test_reference_traces_are_made_when_missing_or_made_from_another_ssp(tmp_pat
     monkeypatch.setattr(reference_traces, "sha256", lambda ssp: "another SSP")
     reference_trace("goliat-case2", "fsw", root=tmp_path)
     assert calls == [["goliat-case2"]]
+
+
+def test_a_replay_the_fmu_stops_says_where_and_why(nominal_traces):
+    tr = Trace.read(nominal_traces["sensors"])
+    tr.inputs["illumination"] = tr.inputs["illumination"].copy()
+    tr.inputs["illumination"][500] = np.nan
+    rep = replay(fmu_path("Sensors"), tr)
+    assert rep.rows_done == 500 and np.isnan(rep.outputs["gyro_w_B[1]"][500:]).all()
+    assert "row 500, t = 49.9 s" in rep.error and "input illumination = nan is invalid" in rep.error
