@@ -101,9 +101,10 @@ def compare(socket: str, trace: Trace, outputs: dict, rows: int | None = None,
         else:
             out.append(_pointwise(base, spec, names, unit, t, cand, ref))
         missing = [n for n in names if n not in outputs]
-        for c in out[-1].checks if missing else ():
-            if c.signal in missing or c.signal not in names:   # a derived check needs them all
-                c.verdict, c.reason = "fail", f"the FMU has no output {', '.join(missing)}"
+        if missing:
+            for c in out[-1].checks:
+                if c.signal in missing or c.signal not in names:   # a derived check needs them all
+                    c.verdict, c.reason = "fail", f"the FMU has no output {', '.join(missing)}"
     return out
 
 
@@ -114,12 +115,11 @@ def failures(comparisons) -> list[SignalCheck]:
 # ---------------------------------------------------------------------------- deterministic
 def _pointwise(base, spec, names, unit, t, cand, ref) -> Comparison:
     kind = spec["kind"]
+    err = cand - ref
     if kind == "exact":
-        err = cand - ref
         tol = np.zeros_like(ref)
         text = "equal"
     else:
-        err = cand - ref
         if kind == "angle":
             err = (err + math.pi) % (2.0 * math.pi) - math.pi
         tol = spec.get("abs", 0.0) + spec.get("rel", 0.0) * np.abs(ref)
@@ -137,12 +137,12 @@ def _pointwise(base, spec, names, unit, t, cand, ref) -> Comparison:
                 f"first at t = {t[bad][0]:g} s: {_value(cand[bad, j][0])} where the trace has "
                 f"{_value(ref[bad, j][0])}")
         else:
-            worst = int(np.nanargmax(np.where(np.isfinite(e), e, np.inf))) if n else 0
+            worst = int(np.argmax(np.where(np.isfinite(e), e, np.inf))) if n else 0
             measured = f"max |diff| {e[worst]:.3g} {unit} at t = {t[worst]:g} s" if n else "no rows"
             reason = "" if not bad.any() else (
                 f"{int(bad.sum())} of {n} rows outside, first at t = {t[bad][0]:g} s "
                 f"(|diff| {e[bad][0]:.3g} {unit} > {tl[bad][0]:.3g})")
-        checks.append(SignalCheck(name, kind, "fail" if bad.any() else "pass", measured.strip(),
+        checks.append(SignalCheck(name, kind, "fail" if bad.any() else "pass", measured,
                                   text, reason, n))
     return Comparison(base, kind, unit, checks, names, t, cand, ref, t, err, f"candidate - trace ({unit or '1'})",
                       band=(-tol, tol) if kind != "exact" else None, columns=names)
@@ -153,7 +153,7 @@ def _rotation(base, spec, names, unit, t, cand, ref) -> Comparison:
     tol = float(spec["angle"])
     bad = ~(angle <= tol)
     n = len(angle)
-    worst = int(np.nanargmax(np.where(np.isfinite(angle), angle, np.inf))) if n else 0
+    worst = int(np.argmax(np.where(np.isfinite(angle), angle, np.inf))) if n else 0
     check = SignalCheck(base, "rotation", "fail" if bad.any() else "pass",
                         f"max angle {angle[worst]:.3g} rad at t = {t[worst]:g} s" if n else "no rows",
                         f"angle to the trace's <= {tol:.3g} rad",
