@@ -174,6 +174,24 @@ def _definition(unit: str, fmu_units: dict):
     return None
 
 
+def variable_unit(sv) -> str:
+    """A modelDescription variable's unit, its own or its declared type's ("" if none)."""
+    return sv.unit or (sv.declaredType.unit if sv.declaredType is not None else None) or ""
+
+
+def unit_conversions(md, units: dict[str, str]) -> dict[str, tuple[float, float]]:
+    """{name: (factor, offset)} for the Real variables of the modelDescription `md` whose unit
+    is not ours (`units`: name -> our unit) but converts to it: ours = factor * theirs + offset."""
+    fmu_units = {u.name: u.baseUnit for u in md.unitDefinitions if u.baseUnit is not None}
+    out = {}
+    for sv in md.modelVariables:
+        if sv.type == "Real" and sv.name in units:
+            found = _compare_units(sv.name, units[sv.name], variable_unit(sv), fmu_units)
+            if isinstance(found, UnitConversion):
+                out[sv.name] = (found.factor, found.offset)
+    return out
+
+
 def _compare_units(name, ours, theirs, fmu_units):
     """None if identical, a UnitConversion if convertible, a Mismatch otherwise."""
     if ours == theirs and (theirs not in fmu_units or _definition(theirs, fmu_units) == _definition(theirs, {})):
@@ -225,8 +243,7 @@ def check_contract(component: str, fmu_path, smoke: bool = True) -> ContractRepo
             bad = True
         conv = None
         if not bad and var.type == "Real":
-            unit = tv.unit or (tv.declaredType.unit if tv.declaredType is not None else None) or ""
-            found = _compare_units(name, var.unit, unit, fmu_units)
+            found = _compare_units(name, var.unit, variable_unit(tv), fmu_units)
             if isinstance(found, Mismatch):
                 report.mismatches.append(found)
                 bad = True

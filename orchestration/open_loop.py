@@ -6,8 +6,8 @@
 The FMU gets what the recorded component got: setupExperiment with the run's start and stop
 time; in initialisation mode every recorded parameter it declares, then the inputs of the
 initialisation row; then per row the row's inputs and fmi2DoStep(time, step_size). Inputs
-and outputs go by name; `conversions` (scalar -> (factor, offset), ours = factor * theirs +
-offset, the contract's unit conversions) turn our units into the FMU's and back.
+and outputs go by name; a unit the contract calls convertible (deg/s for rad/s) is converted
+into the FMU's unit and back.
 """
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
+from .contract import unit_conversions
 from .fmu_driver import FmuDriver
 from .socket_trace import Trace
 
@@ -35,12 +36,12 @@ class Replay:
     wall_s: float = 0.0
 
 
-def replay(fmu, trace: Trace, conversions: dict | None = None) -> Replay:
+def replay(fmu, trace: Trace) -> Replay:
     wall0 = _time.perf_counter()
-    conv = conversions or {}
     driver = FmuDriver(fmu, start_time=float(trace.time[0]), stop_time=trace.meta["stop_time"],
                        initialise=False)
     try:
+        conv = unit_conversions(driver.md, trace.units)   # name -> (factor, offset)
         has = driver.variables
         params = {n: v for n, v in trace.parameters.items()
                   if n in has and has[n].causality == "parameter" and has[n].initial != "calculated"}
@@ -106,16 +107,15 @@ def _read(driver, groups, outputs: dict, k: int) -> None:
             outputs[name][k] = x
 
 
-def replay_in_child(fmu, trace_path, conversions: dict | None = None) -> Replay:
+def replay_in_child(fmu, trace_path) -> Replay:
     """replay() in a child process: an FMU that crashes gives a Replay with the error."""
     from .child import Crash, run_cases
-    [rep] = run_cases("orchestration.open_loop:_replay_case", [(str(fmu), str(trace_path), conversions)],
-                      timeout=3600.0)
+    [rep] = run_cases("orchestration.open_loop:_replay_case", [(str(fmu), str(trace_path))], timeout=3600.0)
     if isinstance(rep, Crash):
         return Replay(str(fmu), {}, 0, error=rep.message)
     return rep
 
 
 def _replay_case(case, workdir: Path) -> Replay:
-    fmu, trace_path, conversions = case
-    return replay(fmu, Trace.read(trace_path), conversions)
+    fmu, trace_path = case
+    return replay(fmu, Trace.read(trace_path))

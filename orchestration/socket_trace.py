@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .contract import variable_unit
 from .errors import ScenarioError
 
 FORMAT = "adcs-cosim socket trace 1"
@@ -79,9 +80,9 @@ class SocketRecorder:
         fields = [pa.field("time", pa.float64(), metadata={"unit": "s"}),
                   pa.field("step_size", pa.float64(), metadata={"unit": "s"})]
         fields += [pa.field(sv.name, getattr(pa, _ARROW[sv.type])(),
-                            metadata={"causality": sv.causality, "type": sv.type, "unit": _unit(sv)})
+                            metadata={"causality": sv.causality, "type": sv.type, "unit": variable_unit(sv)})
                    for sv in columns]
-        params = [{"name": sv.name, "type": sv.type, "unit": _unit(sv), "value": value}
+        params = [{"name": sv.name, "type": sv.type, "unit": variable_unit(sv), "value": value}
                   for sv, value in zip(*self._read_parameters(variables))]
         meta = {"format": FORMAT, "component": self.component, **self.meta, "parameters": params}
         self.schema = pa.schema(fields, metadata={META_KEY: json.dumps(meta).encode()})
@@ -154,10 +155,6 @@ def _by_type(svs) -> list[tuple[str, list, list]]:
         raise ScenarioError(f"--record-socket: {', '.join(others)}: only Real, Integer and Boolean "
                             "inputs and outputs can be recorded")
     return out
-
-
-def _unit(sv) -> str:
-    return sv.unit or (sv.declaredType.unit if getattr(sv, "declaredType", None) is not None else None) or ""
 
 
 # ---------------------------------------------------------------------------- reading

@@ -53,7 +53,7 @@ def run(args, echo=print) -> int:
     ok = True
     if args.closed_loop is None or args.trace or args.scenario:
         ok &= open_loop_level(component, fmu, args.trace, args.scenario or DEFAULT_SCENARIO,
-                              report, out / "open-loop", echo, plots=not args.no_plots)
+                              out / "open-loop", echo, plots=not args.no_plots)
     if args.closed_loop is not None:
         ok &= closed_loop_level(component, fmu, args.closed_loop, args.stop,
                                 out / f"closed-loop-{Path(args.closed_loop).stem}", echo)
@@ -70,8 +70,8 @@ def contract_level(component: str, fmu: Path, echo):
     return report
 
 
-def open_loop_level(component: str, fmu: Path, trace_path, scenario: str, contract_report,
-                    out: Path, echo, plots: bool = True) -> bool:
+def open_loop_level(component: str, fmu: Path, trace_path, scenario: str, out: Path, echo,
+                    plots: bool = True) -> bool:
     from . import signal_report
     from .open_loop import replay_in_child
     from .signal_checks import compare
@@ -82,8 +82,7 @@ def open_loop_level(component: str, fmu: Path, trace_path, scenario: str, contra
     trace = Trace.read(path)
     if trace.component != component:
         raise ScenarioError(f"{path} is a trace of {trace.component}, not of {component}")
-    conversions = {c.name: (c.factor, c.offset) for c in contract_report.conversions}
-    rep = replay_in_child(fmu, path, conversions)
+    rep = replay_in_child(fmu, path)
     comparisons = compare(SOCKETS[component], trace, rep.outputs, rep.rows_done) if rep.rows_done else []
     checks = [c for cmp in comparisons for c in cmp.checks]
     counts = {v: sum(c.verdict == v for c in checks) for v in ("pass", "fail", "n/a")}

@@ -1,6 +1,8 @@
 """Socket traces (issue 19, item 1): `adcs-cosim run --record-socket COMPONENT` writes every
 communication step's inputs and outputs of the component, with time, units and parameters,
 to one Parquet file; replayed alone, our FMUs give their own traces back."""
+import math
+
 import numpy as np
 import pytest
 
@@ -89,3 +91,15 @@ def test_a_replay_the_fmu_stops_says_where_and_why(nominal_traces):
     rep = replay(fmu_path("Sensors"), tr)
     assert rep.rows_done == 500 and np.isnan(rep.outputs["gyro_w_B[1]"][500:]).all()
     assert "row 500, t = 49.9 s" in rep.error and "input illumination = nan is invalid" in rep.error
+
+
+def test_a_convertible_unit_is_converted(tmp_path):
+    """The replay converts a unit the contract calls convertible (IdealSensorsMismatched
+    declares gyro_w_B in deg/s): ours = factor * theirs + offset."""
+    from fmpy import read_model_description
+    from orchestration.contract import unit_conversions
+    from test_interop_vendor import load_vendor_tool
+    md = read_model_description(str(load_vendor_tool().build_vendor_fmu(tmp_path, "mismatched")))
+    ours = {n: v.unit for n, v, _ in SENSORS.scalars if v.causality != "parameter"}
+    assert unit_conversions(md, ours) == {f"gyro_w_B[{k}]": (pytest.approx(math.pi / 180, rel=1e-15), 0.0)
+                                          for k in (1, 2, 3)}
