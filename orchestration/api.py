@@ -364,10 +364,10 @@ def _stop_hook(master, bar, stop_when):
 # ---------------------------------------------------------------------------- crash safety
 def _start_output(out: Path, sc: Scenario) -> None:
     """Mark the folder as holding a run that has not finished, before anything else is
-    written: if the process is killed, summary.json says so, and no signals.csv or report of an
-    earlier run is left next to it. The final summary replaces this one."""
+    written: if the process is killed, summary.json says so, and no signals.csv, socket trace or
+    report of an earlier run is left next to it. The final summary replaces this one."""
     out.mkdir(parents=True, exist_ok=True)
-    for stale in ("signals.csv", "report.html"):
+    for stale in ("signals.csv", "report.html", *(p.name for p in out.glob(socket_trace.file_name("*")))):
         (out / stale).unlink(missing_ok=True)
     _write_json(out / "summary.json", {
         "scenario": sc.name, "complete": False, "reached_time": None,

@@ -103,3 +103,10 @@ def test_a_convertible_unit_is_converted(tmp_path):
     ours = {n: v.unit for n, v, _ in SENSORS.scalars if v.causality != "parameter"}
     assert unit_conversions(md, ours) == {f"gyro_w_B[{k}]": (pytest.approx(math.pi / 180, rel=1e-15), 0.0)
                                           for k in (1, 2, 3)}
+
+
+def test_a_new_run_leaves_no_trace_of_an_earlier_one(tmp_path):
+    run_scenario("goliat-case1", stop_time=0.5, out_dir=tmp_path, plots=False, record_sockets=["plant"])
+    assert (tmp_path / "trace_plant.parquet").exists()
+    run_scenario("goliat-case1", stop_time=0.5, out_dir=tmp_path, plots=False, record_sockets=["fsw"])
+    assert sorted(p.name for p in tmp_path.glob("trace_*")) == ["trace_fsw.parquet"]
