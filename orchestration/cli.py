@@ -2,11 +2,15 @@
 
     adcs-cosim run SCENARIO [--stop T] [--set component.variable=value ...] [--out DIR]
                             [--engine fmi|inprocess] [--replace component=FILE.fmu ...] [--strict]
+                            [--record-socket component ...]
     adcs-cosim compare RUN_DIR RUN_DIR [...] [--out DIR]
     adcs-cosim list
     adcs-cosim build
     adcs-cosim inspect FILE.fmu|FILE.ssp
     adcs-cosim montecarlo SCENARIO [--runs N] [--workers K | --scheduler ADDRESS] [--out DIR] [--engine inprocess|fmi]
+    adcs-cosim check-contract SOCKET FILE.fmu
+    adcs-cosim test-fmu COMPONENT FILE.fmu [--trace TRACE | --scenario NAME] [--closed-loop SCENARIO]
+    adcs-cosim traces [SCENARIO ...] [--stop T]
 
 Errors are one line on stderr and exit status 1 (2 for a malformed command line); with
 --strict a run that fails one of its scenario's requirements exits with status 3.
@@ -22,6 +26,7 @@ from pathlib import Path
 from . import contract
 from .errors import CosimError, ScenarioError
 from .ssp_package import SSP_FILE
+from .text_table import table_lines
 
 PROG = "adcs-cosim"
 EXIT_REQUIREMENT_FAILED = 3
@@ -56,7 +61,7 @@ def cmd_run(args) -> int:
     result = run_scenario(scenario, stop_time=args.stop, overrides={**mc_overrides, **_parse_sets(args.set)},
                           out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
                           progress=not args.quiet, plots=not args.no_plots, engine=args.engine,
-                          replace=_parse_replace(args.replace))
+                          replace=_parse_replace(args.replace), record_sockets=args.record_socket)
     for line in result.summary["warnings"]:
         print(f"{PROG}: warning: {line}", file=sys.stderr)
     t = result.summary["timing"]
@@ -195,14 +200,7 @@ def _compact_connections(rows):
 
 
 def _table(header, rows):
-    rows = [tuple(str(c) for c in r) for r in rows]
-    widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(header)]
-    widths[-1] = 0  # the last column is not padded
-    line = "  ".join(h.ljust(w) for h, w in zip(header, widths)).rstrip()
-    print(line)
-    print("  ".join("-" * max(w, len(h)) for h, w in zip(header, widths)))
-    for r in rows:
-        print("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
+    print("\n".join(table_lines(header, rows)))
 
 
 def add_montecarlo(sub) -> None:
@@ -255,6 +253,9 @@ def parser() -> argparse.ArgumentParser:
                      help="run with another FMU in a component's socket (repeatable; checked "
                           "with check-contract first; values it has no variable for are skipped "
                           "with a warning)")
+    run.add_argument("--record-socket", action="append", default=[], metavar="COMPONENT",
+                     help="write every step's inputs and outputs of a component (plant, sensors, "
+                          "fsw) to trace_COMPONENT.parquet, for `test-fmu --trace` (repeatable)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots and the report")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--strict", action="store_true",
@@ -278,6 +279,15 @@ def parser() -> argparse.ArgumentParser:
     cc = sub.add_parser("check-contract", help="check that an FMU fits a component's socket before a swap")
     contract.add_arguments(cc)
     cc.set_defaults(func=contract.run)
+    from . import reference_traces, testbench
+    tf = sub.add_parser("test-fmu", help="test an FMU for a socket: contract, open loop against a "
+                                         "trace, closed-loop KPIs")
+    testbench.add_arguments(tf)
+    tf.set_defaults(func=testbench.run)
+    tr = sub.add_parser("traces", help="record our components' reference traces of the scenarios "
+                                       "(build/traces)")
+    reference_traces.add_arguments(tr)
+    tr.set_defaults(func=reference_traces.run)
     return ap
 
 

@@ -1,2 +1,23 @@
 """Shared test configuration: the tests import their helpers (fmu_harness, clib, fmi_builds) as
-top-level modules from this folder."""
+top-level modules from this folder; the fixtures of the vendor FMU and the socket traces
+(tests/test_testbench_*.py)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+
+@pytest.fixture(scope="session")
+def ideal_sensors(tmp_path_factory) -> Path:
+    """The vendor-style IdealSensors FMU (tools/build_vendor_fmu.py), built once per session."""
+    from test_interop_vendor import load_vendor_tool
+    return load_vendor_tool().build_vendor_fmu(tmp_path_factory.mktemp("vendor"), "ideal")
+
+
+@pytest.fixture(scope="session")
+def nominal_traces(tmp_path_factory) -> dict[str, Path]:
+    """Our three components' socket traces of the first 100 s of conasat-nominal."""
+    from orchestration.reference_traces import make_traces
+    paths = make_traces(["conasat-nominal"], stop=100.0, root=tmp_path_factory.mktemp("traces"))
+    return {p.stem.removeprefix("trace_"): p for p in paths}
