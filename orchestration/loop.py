@@ -87,7 +87,14 @@ class CLoop:
 
     @classmethod
     def for_master(cls, master):
-        if len(master.order) > MAX_COMP or _library() is None:
+        """A CLoop, or None where the Python loop must run: no C compiler, too many components,
+        or a call that is not a C function (a Python wrapper around a doStep, such as the socket
+        recorder's, orchestration/socket_trace.py)."""
+        calls = [c for inst in master.instances.values()
+                 for c in (getattr(inst.fmu, "core_step", None) or inst.do_step,
+                           *(x[0] for x in inst.gets + inst.rec_gets + inst.sets))]
+        if len(master.order) > MAX_COMP or not all(isinstance(c, ctypes._CFuncPtr) for c in calls) \
+                or _library() is None:
             return None
         return cls(master)
 

@@ -29,10 +29,10 @@ def test_wrong_order_calls(ideal_sensors):
     assert {case for case, ok in refused.items() if ok} == {
         "fmi2DoStep right after fmi2Instantiate", "fmi2DoStep in initialisation mode",
         "fmi2DoStep after fmi2Terminate"}
-    # our FMUs refuse a step before initialisation (pythonfmu's build accepts the other calls)
+    # our FMUs refuse every one of them, each with a message naming the call and the state
     ours = {c.case: c for c in wrong_order(fmu_path("AdcsFsw"))}
-    assert ours["fmi2DoStep right after fmi2Instantiate"].ok
-    assert "before initialisation" in ours["fmi2DoStep in initialisation mode"].found
+    assert all(c.ok for c in ours.values()), [c for c in ours.values() if not c.ok]
+    assert "doStep is not allowed in initialisation mode" in ours["fmi2DoStep in initialisation mode"].found
 
 
 def test_a_crash_fails_its_case_and_the_next_cases_run(tmp_path, monkeypatch):

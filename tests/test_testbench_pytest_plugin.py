@@ -33,11 +33,10 @@ def test_the_sensors_example_on_a_vendor_fmu(pytester, ideal_sensors):
 
 
 def test_the_flight_software_example_on_ours(pytester):
-    """Every level passes; the wrong-order test is left out: the pythonfmu build accepts four
-    of the calls (test_testbench_fmi_behaviour.py has that check on a fixed FMU)."""
+    """Every level passes on our native flight software, the FMI error behaviour included."""
     _example(pytester, "test_flight_software.py", fmu_path("AdcsFsw"))
-    result = pytester.runpytest("-p", PLUGIN, "-k", "not wrong_order")
-    result.assert_outcomes(passed=6, deselected=1)
+    result = pytester.runpytest("-p", PLUGIN)
+    result.assert_outcomes(passed=7)
 
 
 def test_the_entry_point_loads_the_plugin(pytester, monkeypatch):
