@@ -5,15 +5,20 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .kpi import MODE_NAMES, RPM, qconj, qmul, quat_angle, rotation_vector, vec
+from .time_panels import has as _has
+from .webpage import time_axis
 
-from .kpi import MODE_NAMES, RPM, qconj, qmul, quat_angle, rotation_vector, vec  # noqa: E402
-from .time_panels import has as _has  # noqa: E402
-from .webpage import time_axis  # noqa: E402
+
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, imported when a figure is drawn: a run without
+    plots (and the command line's start) does not pay its 0.5 s import."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
 
 PLOT_SIGNALS = ["plant.q_BO", "plant.q_BL", "plant.euler123_BO", "plant.euler121_BL",
                 "plant.q_BI", "plant.w_BI_B", "plant.w_wheel", "plant.h_wheel", "plant.m_B",
@@ -29,7 +34,7 @@ def _time_axis(t):
 def _save(fig, path: Path) -> Path:
     tmp = path.with_name(path.stem + ".tmp.png")
     fig.savefig(tmp, dpi=110)
-    plt.close(fig)
+    pyplot().close(fig)
     tmp.replace(path)
     return path
 
@@ -49,7 +54,7 @@ def attitude(sig, out, ctx):
     if not _has(sig, qname):
         return None
     x, xl = _time_axis(sig["time"])
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = pyplot().subplots(2, 1, figsize=(9, 6), sharex=True)
     err = np.degrees(quat_angle(vec(sig, qname)))
     axes[0].semilogy(x, np.maximum(err, 1e-4), "k", lw=1)
     thr = float(ctx.get("pointing_threshold_deg", 5.0))
@@ -78,7 +83,7 @@ def rates(sig, out, ctx):
     if not _has(sig, "plant.w_BI_B"):
         return None
     x, xl = _time_axis(sig["time"])
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig, ax = pyplot().subplots(figsize=(9, 4))
     w = np.degrees(vec(sig, "plant.w_BI_B"))
     for k in range(3):
         ax.plot(x, w[:, k], lw=1, label=f"w{k + 1} truth")
@@ -98,7 +103,7 @@ def wheels(sig, out, ctx):
         return None
     n = int(ctx.get("plant.n_wheels", 4))
     x, xl = _time_axis(sig["time"])
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = pyplot().subplots(2, 1, figsize=(9, 6), sharex=True)
     w = vec(sig, "plant.w_wheel") / RPM
     h = vec(sig, "plant.h_wheel") * 1e3
     for k in range(n):
@@ -120,7 +125,7 @@ def dipoles(sig, out, ctx):
     if not _has(sig, "plant.m_B"):
         return None
     x, xl = _time_axis(sig["time"])
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig, ax = pyplot().subplots(figsize=(9, 4))
     m = vec(sig, "plant.m_B")
     for k in range(3):
         ax.plot(x, m[:, k], lw=1, label=f"m{k + 1} applied")
@@ -139,7 +144,7 @@ def modes(sig, out, ctx):
     if not _has(sig, "fsw.mode"):
         return None
     x, xl = _time_axis(sig["time"])
-    fig, ax = plt.subplots(figsize=(9, 3))
+    fig, ax = pyplot().subplots(figsize=(9, 3))
     _shade_eclipses(ax, sig, x)
     mode = np.asarray(sig["fsw.mode"], int)
     ax.step(x, mode, where="post", color="k", lw=1.2)
@@ -160,7 +165,7 @@ def estimation(sig, out, ctx):
         return None
     x, xl = _time_axis(sig["time"])
     dtheta = np.degrees(rotation_vector(qmul(vec(sig, "fsw.q_BI_est"), qconj(vec(sig, "plant.q_BI")))))
-    fig, axes = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
+    fig, axes = pyplot().subplots(4, 1, figsize=(9, 9), sharex=True)
     sigma3 = (3.0 * np.degrees(np.sqrt(np.maximum(vec(sig, "fsw.P_att_diag"), 0.0)))
               if _has(sig, "fsw.P_att_diag") else None)
     for k in range(3):

@@ -29,6 +29,7 @@ import numpy as np
 
 
 from . import kpi
+from .plots import pyplot
 from .parameter_sets import PARAMETER_SETS
 from .recorder import read_signals
 
@@ -125,21 +126,12 @@ def _fmt(x, unit="", nd=2):
     return f"{x:.{nd}f}{unit}"
 
 
-def _plt():
-    """matplotlib.pyplot on the Agg backend, imported when a figure is drawn (the command line
-    builds this module's parser on every call)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def _save(fig, name: str) -> str:
     FIG.mkdir(parents=True, exist_ok=True)
     path = FIG / name
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    _plt().close(fig)
+    pyplot().close(fig)
     return f"validation/{name}"
 
 
@@ -210,7 +202,7 @@ def validate_nominal(reuse=False):
                     bool(h_on.max() < WHEEL_H_MAX and h0 < WHEEL_H_MAX), off.command))
     # figures
     x = t / 3600.0
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     _shade(ax[0], s, x)
     ax[0].semilogy(x, np.maximum(est, 1e-3), lw=0.6, color="C1", label="estimation error")
@@ -395,7 +387,7 @@ def _margin_h(limit_h, t_s):
 
 
 def _acq_figure(auto, held):
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
     for r, style, label in ((held, "-", "mode held in ACQUISITION"), (auto, "--", "automatic modes")):
         s = r.sig
@@ -419,7 +411,7 @@ def _acq_figure(auto, held):
 
 def _campaign_figure(camp):
     ok = [r["kpis"]["acq"] for _, r in camp if r["status"] == "ok"]
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 1, figsize=(7, 3.6))
     for key, label in (("t_nominal_s", "NOMINAL entered"), ("t_within_5deg_s", "within 5 deg")):
         v = sorted(x[key] / 3600.0 for x in ok if x[key] is not None)
@@ -488,7 +480,7 @@ def validate_goliat(reuse=False, n_random=20):
 
 def _goliat_figure(case, sig):
     t = sig["time"]
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
     e = np.degrees(kpi.vec(sig, "plant.euler121_BL"))
     for k, name in enumerate(("alpha", "beta", "gamma")):
@@ -524,7 +516,7 @@ def validate_wheel_failure(reuse=False):
             f"{10 - m['max_nadir_deg']:+.2f} deg", m["max_nadir_deg"] < 10.0, r.command),
     ]
     s, t = r.sig, r.sig["time"]
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     x = t / 3600.0
     _shade(ax[0], s, x)
