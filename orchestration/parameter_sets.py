@@ -9,7 +9,7 @@ overrides `fsw.J_B[1,1]`, say. Values are base names -> scalar / tuple / tuple o
 """
 from __future__ import annotations
 
-R_EARTH = 6378137.0        # m, WGS-84 equatorial radius (fmus.common.orbit.R_EARTH)
+R_EARTH = 6378137.0        # m, WGS-84 equatorial radius (fmus/common/orbit.h R_EARTH)
 _AXES4 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.57735026918962573,) * 3)
 
 # Epoch and RAAN of the CONASAT orbit, fitted by orchestration/eclipse_fit.py so that the

@@ -70,5 +70,5 @@ def zeros(n: int):
 
 def arr(*values):
     """A C double array of the values (numbers, or sequences of them, flattened)."""
-    flat = [float(x) for v in values for x in (v if isinstance(v, (tuple, list)) else [v])]
+    flat = [float(x) for v in values for x in (v if hasattr(v, "__len__") else [v])]
     return (c_double * len(flat))(*flat)

@@ -11,7 +11,6 @@ holds every log line the FMU sent, for checking that an error names its cause.
 from __future__ import annotations
 
 import ctypes
-import importlib.util
 import shutil
 import tempfile
 from pathlib import Path
@@ -56,19 +55,6 @@ def _unzipdir(path: Path) -> str:
     if key not in _extracted:
         _extracted[key] = extract(str(path), tempfile.mkdtemp(prefix="fmu_test_"))
     return _extracted[key]
-
-
-def fmu_finds_kernel(name: str, kernel: str) -> bool:
-    """Whether the built FMU `name` carries the compiled kernel `kernel` for linux64 and its own
-    Python (resources/<package>/common/kernels.py, run from the unzipped FMU) finds it."""
-    unzipped = Path(_unzipdir(fmu_path(name)))
-    if not (unzipped / "binaries" / "linux64" / f"{kernel}.so").is_file():
-        return False
-    [kernels_py] = (unzipped / "resources").glob(f"adcs_{name.lower()}_*/common/kernels.py")
-    spec = importlib.util.spec_from_file_location(f"fmu_kernels_{name}", kernels_py)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.load(kernel) is not None
 
 
 class FmuRunner:

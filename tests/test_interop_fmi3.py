@@ -1,9 +1,8 @@
-"""FMI 3.0 builds (issue 7, item 8): the same model cores and interface tables packed with
-pythonfmu3 (fmus/build_fmi3.py, fmus/common/fmi3.py) give, through fmpy's FMI 3.0 interface,
-the same bits as the FMI 2.0 FMUs for the same parameters and prescribed inputs.
+"""The native FMI 3.0 FMUs (build/fmus/fmi3): vectors and matrices as arrays, the same binary as
+the FMI 2.0 FMUs, so through fmpy's FMI 3.0 interface they give the FMI 2.0 bits for the same
+parameters and prescribed inputs, also from a start time other than zero; the FMI 3.0 state
+round trip carries the whole state.
 """
-import subprocess
-import sys
 import zipfile
 
 import pytest
@@ -11,13 +10,12 @@ from fmpy import extract, read_model_description
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from fmu_harness import ROOT, FmuRunner
+from fmi_builds import project
+from fmu_harness import FmuRunner
+from fmus.adcs_fsw.interface import ADCS_FSW
+from fmus.plant.interface import PLANT
+from fmus.sensors.interface import SENSORS
 from test_interop_state import CASES, Stepper
-
-pytest.importorskip("pythonfmu3")
-from fmus.plant.interface import PLANT  # noqa: E402
-from fmus.sensors.interface import SENSORS  # noqa: E402
-from fmus.adcs_fsw.interface import ADCS_FSW  # noqa: E402
 
 TABLES = {"Plant": PLANT, "Sensors": SENSORS, "AdcsFsw": ADCS_FSW}
 H, N = 0.1, 300
@@ -26,29 +24,10 @@ PARAMS = {"Plant": {"J_B[1,2]": 0.002, "J_B[2,1]": 0.002, "wheel_J[3]": 2.5e-5, 
           "AdcsFsw": {"mode_initial": 1, "acq_persistence": 10.0, "epoch_utc": "2026-03-20T00:00:00Z"}}
 
 
-def _build(module, out):
-    """Build in a child process: an in-process build would import the FMUs' packages into
-    this interpreter, where the FMUs then run (the trap test_interop_isolation.py covers)."""
-    subprocess.run([sys.executable, "-m", module, "--out", str(out), *TABLES], cwd=ROOT,
-                   check=True, capture_output=True)
-    return {n: out / f"{n}.fmu" for n in TABLES}
-
-
-@pytest.fixture(scope="module")
-def fmus3(tmp_path_factory):
-    return _build("fmus.build_fmi3", tmp_path_factory.mktemp("fmus3"))
-
-
-@pytest.fixture(scope="module")
-def fmus2(tmp_path_factory):
-    """FMI 2.0 builds of the same sources, now (build/fmus may lag behind the sources)."""
-    return _build("fmus.build", tmp_path_factory.mktemp("fmus2"))
-
-
 class Fmi3Runner:
     """One FMI 3.0 instance set by FMI 2.0 scalar names (w_BI_B[2]) mapped onto arrays."""
 
-    def __init__(self, path, table, params):
+    def __init__(self, path, table, params, start_time=0.0):
         self.table, self.log = table, []
         md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -56,9 +35,9 @@ class Fmi3Runner:
         self.fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path)),
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName="fmi3")
         self.fmu.instantiate(loggingOn=True, logMessage=lambda *a: self.log.append(a[-1]))
-        self.fmu.enterInitializationMode(startTime=0.0)
+        self.fmu.enterInitializationMode(startTime=start_time)
         self.set(params)
-        self.time = 0.0
+        self.time = start_time
 
     def set(self, scalars: dict):
         touched = set()
@@ -91,29 +70,34 @@ class Fmi3Runner:
 
 
 @pytest.mark.parametrize("name", list(TABLES))
-def test_fmi3_build_validates(fmus3, name):
-    assert validate_fmu(str(fmus3[name])) == []      # includes the FMI 3.0 XML schema
-    md = read_model_description(str(fmus3[name]))
+def test_fmi3_fmu_validates_and_carries_arrays(name):
+    path = project(name, "fmi3")
+    assert validate_fmu(str(path)) == []      # includes the FMI 3.0 XML schema
+    md = read_model_description(str(path))
     assert md.fmiVersion == "3.0"
     cs = md.coSimulation
     assert (cs.canGetAndSetFMUstate, cs.canSerializeFMUstate) == (True, True)  # fmpy spells both FMI versions so
     w = {v.name: v for v in md.modelVariables}
     arr = next(v for v in TABLES[name].variables if len(v.shape) == 1)
     assert [d.start for d in w[arr.name].dimensions] == [arr.shape[0]]
-    with zipfile.ZipFile(fmus3[name]) as z:
-        assert f"binaries/x86_64-linux/{name}.so" in z.namelist()
-        assert "documentation/index.html" in z.namelist()
+    with zipfile.ZipFile(path) as z:
+        names = set(z.namelist())
+        assert {f"binaries/x86_64-linux/{name}.so", f"binaries/x86_64-windows/{name}.dll",
+                "sources/buildDescription.xml", "documentation/index.html"} <= names
+        with zipfile.ZipFile(project(name, "fmi2")) as z2:   # one binary serves both versions
+            assert z.read(f"binaries/x86_64-linux/{name}.so") == z2.read(f"binaries/linux64/{name}.so")
 
 
+@pytest.mark.parametrize("start", [0.0, 1000.0])
 @pytest.mark.parametrize("name", list(TABLES))
-def test_fmi3_gives_the_fmi2_bits(fmus3, fmus2, name):
+def test_fmi3_gives_the_fmi2_bits(name, start):
     inputs = CASES[name][0]
-    with FmuRunner(fmus2[name], PARAMS[name], inputs=inputs(0.0)) as f2:
+    with FmuRunner(project(name, "fmi2"), PARAMS[name], inputs=inputs(start), start_time=start) as f2:
         st = Stepper(f2, inputs)
         ref = [st.outputs()] + st.run(N)
-    f3 = Fmi3Runner(fmus3[name], TABLES[name], PARAMS[name])
+    f3 = Fmi3Runner(project(name, "fmi3"), TABLES[name], PARAMS[name], start)
     try:
-        f3.set(inputs(0.0))
+        f3.set(inputs(start))
         f3.fmu.exitInitializationMode()
         rows = [f3.outputs()]
         for _ in range(N):
@@ -137,23 +121,3 @@ def test_fmi3_gives_the_fmi2_bits(fmus3, fmus2, name):
     assert len(rows) == len(ref)
     for k, (a, b) in enumerate(zip(rows, ref)):
         assert a == b, f"{name}: first difference at step {k}"
-
-
-def test_fmi3_start_time_other_than_zero_is_refused_with_a_message(fmus3):
-    """pythonfmu3 0.3.4 drops fmi3EnterInitializationMode's startTime; the adapter refuses
-    the first step rather than run with a wrong clock. In a child process: after fmi3Fatal
-    the instance must not be used again, not even freed."""
-    code = (
-        "import sys\n"
-        "from fmpy import extract, read_model_description\n"
-        "from fmpy.fmi3 import FMU3Slave\n"
-        "p = sys.argv[1]; md = read_model_description(p); log = []\n"
-        "f = FMU3Slave(guid=md.guid, unzipDirectory=extract(p), modelIdentifier='Sensors', instanceName='x')\n"
-        "f.instantiate(loggingOn=True, logMessage=lambda *a: log.append(a[-1].decode()))\n"
-        "f.enterInitializationMode(startTime=5.0); f.exitInitializationMode()\n"
-        "try:\n    f.doStep(5.0, 0.1)\nexcept Exception as e:\n    print('status', e.status)\n"
-        "print('\\n'.join(log))\n")
-    out = subprocess.run([sys.executable, "-c", code, str(fmus3["Sensors"])], capture_output=True,
-                         text=True, timeout=120).stdout
-    assert "status 4" in out or "status 3" in out
-    assert "doStep at t = 5.0 s, but the FMU is at t = 0.0 s (FMI 3.0 builds start at t = 0)" in out

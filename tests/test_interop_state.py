@@ -1,4 +1,4 @@
-"""FMU state (issue 7, item 5): fmi2GetFMUstate / SetFMUstate / Serialize / DeSerialize
+"""FMU state: fmi2GetFMUstate / SetFMUstate / Serialize / DeSerialize
 carry the whole internal state (integrator state, filter covariance, controller
 integrators, mode timers, noise generators).
 
@@ -13,8 +13,7 @@ import math
 import pytest
 
 from fmu_harness import FmuRunner
-from fmus.common import rotation as rot
-from test_fsw_fmu_support import World, flat
+from test_fsw_support import World, dcm, flat, qmul, quat_from_axis_angle, quat_from_euler123, unit
 
 H = 0.1
 N_HALF = 3000  # 300 s
@@ -28,8 +27,8 @@ def plant_inputs(t):
 
 
 def sensors_inputs(t):
-    s = rot.unit((math.cos(0.002 * t), math.sin(0.002 * t), 0.2))
-    q = rot.quat_from_axis_angle(rot.unit((1.0, 2.0, 3.0)), 0.003 * t)
+    s = tuple(unit((math.cos(0.002 * t), math.sin(0.002 * t), 0.2)))
+    q = tuple(quat_from_axis_angle(unit((1.0, 2.0, 3.0)), 0.003 * t))
     n = 1.0e-3
     u = flat({"w_BI_B": (0.01 * math.sin(0.01 * t), 0.01 * math.cos(0.013 * t), 0.005),
               "B_B": (3e-5 * math.cos(1e-3 * t), 3e-5 * math.sin(1e-3 * t), 1e-5),
@@ -44,13 +43,13 @@ def sensors_inputs(t):
 
 
 _WORLD = World()
-_Q_BO = rot.quat_from_euler(123, (0.3, -0.2, 0.1))
+_Q_BO = quat_from_euler123((0.3, -0.2, 0.1))
 
 
 def fsw_inputs(t):
     """Ideal measurements of a body held at _Q_BO in the orbit frame (MEKF runs in NOMINAL)."""
-    q_BI = rot.qmul(_Q_BO, _WORLD.q_OI(t))
-    return flat(_WORLD.sensors(t, q_BI, rot.rotate(_Q_BO, (0.0, 0.0, 1.08e-3))))
+    q_BI = qmul(_Q_BO, _WORLD.q_OI(t))
+    return flat(_WORLD.sensors(t, q_BI, dcm(_Q_BO) @ (0.0, 0.0, 1.08e-3)))
 
 
 CASES = {

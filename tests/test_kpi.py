@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from fmus.common import rotation as rot
+import clib
 from orchestration import kpi
 
 
@@ -50,12 +50,18 @@ def test_quat_angle_and_rotation_vector_against_scipy():
 
 
 def test_qmul_is_the_projects_product():
+    """kpi's numpy product and conjugate against the models' own (fmus/common/rotation.c)."""
+    lib = clib.common()
+    qmul = clib.fn(lib, "rot_qmul", None, clib.D4, clib.D4, clib.D4)
+    qconj = clib.fn(lib, "rot_qconj", None, clib.D4, clib.D4)
     rng = np.random.default_rng(3)
     for _ in range(20):
-        q = rot.qnormalize(tuple(rng.normal(size=4)))
-        p = rot.qnormalize(tuple(rng.normal(size=4)))
-        assert np.allclose(kpi.qmul(np.array(q), np.array(p)), rot.qmul(q, p), atol=1e-15)
-        assert np.allclose(kpi.qconj(np.array(q)), rot.qconj(q))
+        q, p = (x / np.linalg.norm(x) for x in rng.normal(size=(2, 4)))
+        out = clib.zeros(4)
+        qmul(clib.arr(q), clib.arr(p), out)
+        assert np.allclose(kpi.qmul(q, p), list(out), atol=1e-15)
+        qconj(clib.arr(q), out)
+        assert np.array_equal(kpi.qconj(q), list(out))
 
 
 def test_settle_time():

@@ -20,7 +20,7 @@ J_GOLIAT = ((1.651e-3, 0.0, 0.0), (0.0, 1.651e-3, 0.0), (0.0, 0.0, 1.680e-3))
 
 
 def dcm(q):
-    """C(q), seed 001 eq. 3, written out independently of fmus.common.rotation."""
+    """C(q), seed 001 eq. 3, written out independently of fmus/common/rotation.c."""
     e = np.asarray(q[:3])
     n = q[3]
     ex = np.array([[0, -e[2], e[1]], [e[2], 0, -e[0]], [-e[1], e[0], 0]])

@@ -1,4 +1,4 @@
-"""Seed 000 Table 1 manoeuvres with the two-axis controller (fmus/adcs_fsw/two_axis.py),
+"""Seed 000 Table 1 manoeuvres with the two-axis controller (fmus/adcs_fsw/two_axis.c),
 as the paper's Figs. 3-4: x-y-x Euler angles of the body w.r.t. LVLH and the wheel torques
 on the body vs time, plus the principal error angle. The closed loop is the test suite's
 rigid-body simulation (tests/test_fsw_two_axis.py: full Euler equation with wheel momenta,
@@ -8,6 +8,7 @@ RK4, 10 Hz zero-order hold, LVLH turning at the orbit rate).
 """
 from __future__ import annotations
 
+import ctypes
 import importlib.util
 import math
 import sys
@@ -21,11 +22,22 @@ import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
-from fmus.common import rotation as rot  # noqa: E402
+sys.path.insert(0, str(ROOT / "tests"))
+import clib  # noqa: E402
 
 _spec = importlib.util.spec_from_file_location("sim", ROOT / "tests" / "test_fsw_two_axis.py")
 sim = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(sim)
+
+
+_EULER = clib.fn(clib.common(), "rot_euler_from_quat", None, ctypes.c_int, clib.D4, clib.D3)
+
+
+def euler121(q) -> list[float]:
+    """The x-y-x angles of q (the models' own rot_euler_from_quat, fmus/common/rotation.c)."""
+    t = clib.zeros(3)
+    _EULER(121, clib.arr(q), t)
+    return list(t)
 
 
 def main(t_end: float = 100.0) -> list[Path]:
@@ -34,7 +46,7 @@ def main(t_end: float = 100.0) -> list[Path]:
     out = []
     for i, name in enumerate(names):
         t = res["t"]
-        eul = np.degrees([rot.euler_from_quat(121, tuple(q)) for q in res["q_BT"][:, i]])
+        eul = np.degrees([euler121(q) for q in res["q_BT"][:, i]])
         # near beta = 0 only alpha + gamma is defined (seed 000 sec. 3): draw alpha and
         # gamma while beta > 1 deg, and alpha + gamma (wrapped) throughout
         both = (eul[:, 0] + eul[:, 2] + 180.0) % 360.0 - 180.0
@@ -45,12 +57,13 @@ def main(t_end: float = 100.0) -> list[Path]:
         for k, lab in enumerate(("alpha", "beta", "gamma")):
             ax[0].plot(t, eul[:, k], label=f"$\\{lab}$")
         ax[0].plot(t, both, "k--", lw=0.9, label="$\\alpha + \\gamma$")
-        for axis, angle, t0, n_acc, n_coast, *_ in ctrl.plan:
+        plan = ctrl.plan[:ctrl.n_plan]
+        for slew in plan:
             for a in ax:
-                a.axvline(t0, color="0.8", lw=0.8, zorder=0)
+                a.axvline(slew.t_start, color="0.8", lw=0.8, zorder=0)
         ax[0].set_ylabel("x-y-x Euler angle w.r.t. LVLH (deg)")
         ax[0].legend(loc="upper right")
-        slews = ", ".join(f"{'xy'[a]} {math.degrees(an):+.1f}" for a, an, *_ in ctrl.plan)
+        slews = ", ".join(f"{'xy'[slew.axis]} {math.degrees(slew.angle):+.1f}" for slew in plan)
         a0, b0, g0 = sim.TABLE1[name]
         ax[0].set_title(f"Seed 000 Table 1 {name.replace('case', 'case ')}: "
                         f"($\\alpha, \\beta, \\gamma$) = ({a0}, {b0}, {g0}) deg\nslews (deg): {slews}")
