@@ -58,7 +58,10 @@ def model(m) -> ctypes.CDLL:
 
 
 def fn(lib: ctypes.CDLL, name: str, restype, *argtypes):
-    f = getattr(lib, name)
+    """The C function `name` with these types: a function object of its own (lib[name] is a new
+    one each time), so that two tests declaring one function with their own ctypes structs do
+    not change each other's (getattr would hand both the library's one cached object)."""
+    f = lib[name]
     f.restype, f.argtypes = restype, list(argtypes)
     return f
 
