@@ -28,8 +28,8 @@ from . import preflight, swap
 from .errors import CosimError, FmuCallError, ScenarioError
 from .events import schedule
 from .master import Master
-from .recorder import CsvRecorder, read_signals
-from .scenario import SWEEP_ORDER, Scenario, load_scenario
+from .recorder import CsvRecorder, estimate_bytes, read_signals
+from .scenario import SWEEP_ORDER, Scenario, check_times, load_scenario
 from .ssp_package import SSP_FILE
 from .system import load_system
 from .values import parse_text, resolve, signal_names
@@ -189,21 +189,23 @@ def _finite(obj):
 def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | None = None,
                  out_dir=None, parameter_set: str | None = None, ssp: Path = SSP_FILE,
                  progress: bool = False, plots: bool = True, raise_on_error: bool = True,
-                 stop_when=None, engine: str = "fmi", replace: dict | None = None) -> RunResult:
+                 stop_when=None, engine: str = "fmi", replace: dict | None = None,
+                 disk_check: bool = True) -> RunResult:
     """Run one scenario (see the module docstring). `stop_when(master) -> bool`, checked every
     100 steps, ends the run early as a complete run (summary `stopped_early_at`), e.g. once a
     campaign's success condition holds. `engine`: "fmi" (the FMUs through fmpy) or
     "inprocess" (the FMUs' own Python slaves called directly: bit-identical, no FMI layer).
     `replace`: component -> FMU file swapped in for ours after a contract check
     (orchestration.swap), over the scenario's [replace] table; skipped values are listed in
-    summary["warnings"]."""
+    summary["warnings"]. `disk_check`: refuse a run whose signals.csv would not fit in the
+    output folder's free space (estimated from the recorded columns and the record interval)."""
     sc = dataclasses.replace(scenario) if isinstance(scenario, Scenario) else load_scenario(scenario)
     where = _where(sc)
+    stop_label = f"{where}: stop_time = {sc.stop_time!r}"
     if stop_time is not None:
         sc.stop_time = float(stop_time)
-        if not sc.stop_time > sc.start_time:
-            raise ScenarioError(f"--stop {sc.stop_time:g}: the stop time is not after the start "
-                                f"time {sc.start_time:g} s of {where}")
+        stop_label = f"{where}: --stop {sc.stop_time:g}"
+    check_times(sc.start_time, sc.stop_time, sc.step, stop_label)
     if parameter_set is not None:
         sc.parameter_set = parameter_set
     overrides = dict(overrides or {})
@@ -219,6 +221,11 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
                             multiples=sc.multiples, order=SWEEP_ORDER, start_values=values,
                             actions=actions, record=record, record_every=every, engine=engine,
                             algorithm=sc.algorithm)
+        if disk_check:
+            rows = -(-master.n_steps // every)   # a row at every record-th step from the first
+            types = ["Real", *(system.components[c].variables[n].type for c, n in record)]
+            preflight.check_disk(out, estimate_bytes(types, rows),
+                                 f"{stop_label}: signals.csv ({rows} rows of {len(types)} columns)")
         _start_output(out, sc)
         recorder = master.recorder = CsvRecorder(out / "signals.csv", [f"{c}.{n}" for c, n in record])
         error = interrupted = stopped_at = None

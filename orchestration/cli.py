@@ -2,6 +2,7 @@
 
     adcs-cosim run SCENARIO [--stop T] [--set component.variable=value ...] [--out DIR]
                             [--engine fmi|inprocess] [--replace component=FILE.fmu ...]
+                            [--no-disk-check]
     adcs-cosim list
     adcs-cosim build
     adcs-cosim inspect FILE.fmu|FILE.ssp
@@ -53,7 +54,7 @@ def cmd_run(args) -> int:
     result = run_scenario(scenario, stop_time=args.stop, overrides={**mc_overrides, **_parse_sets(args.set)},
                           out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
                           progress=not args.quiet, plots=not args.no_plots, engine=args.engine,
-                          replace=_parse_replace(args.replace))
+                          replace=_parse_replace(args.replace), disk_check=not args.no_disk_check)
     for line in result.summary["warnings"]:
         print(f"{PROG}: warning: {line}", file=sys.stderr)
     t = result.summary["timing"]
@@ -236,6 +237,9 @@ def parser() -> argparse.ArgumentParser:
                           "with check-contract first; values it has no variable for are skipped "
                           "with a warning)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots and the report")
+    run.add_argument("--no-disk-check", action="store_true",
+                     help="run even if signals.csv, as estimated, would not fit in the output "
+                          "folder's free space (a compressing file system, say)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)

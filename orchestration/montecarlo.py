@@ -114,8 +114,10 @@ def load_campaign(scenario, table: dict | None = None) -> Campaign:
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:
             raise CampaignError(f"{where}: montecarlo.{key} must be a non-negative integer, got {value!r}")
     stop = table.get("stop_time")
-    if stop is not None and (isinstance(stop, bool) or not isinstance(stop, (int, float)) or stop <= 0):
-        raise CampaignError(f"{where}: montecarlo.stop_time must be a positive number, got {stop!r}")
+    if stop is not None:
+        if isinstance(stop, bool) or not isinstance(stop, (int, float)):
+            raise CampaignError(f"{where}: montecarlo.stop_time must be a number, got {stop!r}")
+        check_stop(path, float(stop), f"{where}: montecarlo.stop_time = {stop!r}")
     dispersions = disp.parse_dispersions(table.get("dispersions", {}), where,
                                          n_events=len(data.get("events", [])))
     success = table["success"] if "success" in table else default_criteria(data.get("kpis", {}))
@@ -126,6 +128,17 @@ def load_campaign(scenario, table: dict | None = None) -> Campaign:
     return Campaign(path, data.get("name", path.stem), data, runs, seed,
                     float(stop) if stop is not None else None, dispersions, dict(success),
                     dict(table.get("report", {})), dict(table))
+
+
+def check_stop(path: Path, stop: float, label: str) -> None:
+    """Every run of the campaign can stop at `stop` (scenario.check_times, with the scenario's
+    start time and step)."""
+    from .scenario import check_times, load_scenario
+    sc = load_scenario(path)
+    try:
+        check_times(sc.start_time, stop, sc.step, label)
+    except ScenarioError as err:
+        raise CampaignError(str(err)) from None
 
 
 def default_criteria(kpis: dict) -> dict[str, dict]:
@@ -382,6 +395,7 @@ def run_campaign(scenario, runs: int | None = None, *, out_dir=None, seed: int |
         camp.seed = seed
     if stop_time is not None:
         camp.stop_time = float(stop_time)
+        check_stop(camp.path, camp.stop_time, f"{camp.path}: --stop {camp.stop_time:g}")
     out = Path(out_dir) if out_dir is not None else OUT_DIR / f"{camp.name}-montecarlo"
     out.mkdir(parents=True, exist_ok=True)
     _check_header(out, camp)

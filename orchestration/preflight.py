@@ -14,9 +14,14 @@ naming the file, the element and the cause instead of failing (or silently alias
         stepping by H = m h holds its inputs over the step, so T must be a whole multiple of H,
         else samples fall between communication points and see inputs held from an earlier one;
       - integration sub-steps dt: H must be a whole multiple of dt (the plant refuses other
-        steps at its first doStep; checked here before anything runs).
+        steps at its first doStep; checked here before anything runs);
+  * the recording against the free space of the output folder's file system (`check_disk`):
+    a run that would fill the disk is refused before it starts, not hours into it.
 """
 from __future__ import annotations
+
+import shutil
+from pathlib import Path
 
 from lxml import etree
 
@@ -112,3 +117,23 @@ def _whole(a: float, b: float) -> bool:
     """a = k b for an integer k >= 1, to a relative 1e-9."""
     k = round(a / b)
     return k >= 1 and abs(a - k * b) <= _REL * abs(a)
+
+
+def check_disk(out: Path, need: int, what: str) -> None:
+    """Refuse to write about `need` bytes (`what`: what they are) into the folder `out`, which
+    may not exist yet, when its file system has less free space."""
+    probe = Path(out).absolute()
+    while not probe.exists():
+        probe = probe.parent
+    free = shutil.disk_usage(probe).free
+    if need > free:
+        raise ScenarioError(f"{what} would take about {_bytes(need)}, more than the {_bytes(free)} "
+                            f"free in {probe}: shorten the run or record less often "
+                            "(--no-disk-check, disk_check=False in the API, runs it anyway)")
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000.0 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1000.0

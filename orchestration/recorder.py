@@ -14,6 +14,10 @@ from pathlib import Path
 import numpy as np
 
 _DTYPES = {"Real": np.float64, "Integer": np.int32, "Enumeration": np.int32, "Boolean": np.bool_}
+# Mean bytes of one value in signals.csv, its separator included, measured on full runs of
+# conasat-nominal, goliat-case1 and conasat-acquisition (Reals 15.1 to 17.8 bytes, the repr of
+# the doubles the models give; Integers and Booleans one digit): for estimate_bytes
+BYTES_PER_VALUE = {"Real": 18, "Integer": 2, "Enumeration": 2, "Boolean": 2}
 
 
 class CsvRecorder:
@@ -37,6 +41,11 @@ class CsvRecorder:
             self._f.close()
             self.part.replace(self.path)
         return self.path
+
+
+def estimate_bytes(types: list[str], rows: int) -> int:
+    """About how many bytes `rows` rows of columns of the FMI `types` (time included) take."""
+    return rows * sum(BYTES_PER_VALUE[t] for t in types)
 
 
 def read_signals(path: Path, types: dict[str, str] | None = None) -> np.ndarray:

@@ -36,6 +36,7 @@
 """
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,6 +47,9 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIO_DIR = ROOT / "scenarios"
 DEFAULT_STEP = 0.1
 SWEEP_ORDER = ("sensors", "fsw", "plant")
+# beyond 2^53 steps t0 + n h no longer gives distinct doubles: consecutive communication
+# times would coincide
+MAX_STEPS = 2**53
 
 _TOP_KEYS = {"name", "description", "parameter_set", "stop_time", "start_time", "master",
              "parameters", "inputs", "events", "record", "kpis", "replace",
@@ -154,8 +158,25 @@ def _parse(data: dict, path: Path) -> Scenario:
     sc.record_interval = float(record.get("interval", 1.0))
     sc.record_signals = list(record.get("signals", []))
     sc.kpis = {k: dict(v) for k, v in data.get("kpis", {}).items()}
-    if sc.stop_time <= sc.start_time:
-        raise ScenarioError(f"{where}: stop_time {sc.stop_time} is not after start_time {sc.start_time}")
-    if sc.step <= 0.0:
-        raise ScenarioError(f"{where}: master.step = {sc.step!r} s: the step must be positive")
+    if not (math.isfinite(sc.step) and sc.step > 0.0):
+        raise ScenarioError(f"{where}: master.step = {sc.step!r} s: the step must be positive and finite")
+    if not (math.isfinite(sc.record_interval) and sc.record_interval > 0.0):
+        raise ScenarioError(f"{where}: record.interval = {sc.record_interval!r} s: the interval must be "
+                            "positive and finite")
+    check_times(sc.start_time, sc.stop_time, sc.step, f"{where}: stop_time = {sc.stop_time!r}")
     return sc
+
+
+def check_times(start: float, stop: float, step: float, label: str) -> None:
+    """A run from `start` to `stop` by `step` (s) that the master can make; `label` says where
+    the stop time was written (the file, --stop)."""
+    if not math.isfinite(start):
+        raise ScenarioError(f"{label}: the start time {start!r} s is not a finite number")
+    if not math.isfinite(stop):
+        raise ScenarioError(f"{label}: the stop time must be a finite number of seconds")
+    if not stop > start:
+        raise ScenarioError(f"{label}: the stop time is not after the start time {start:g} s")
+    steps = (stop - start) / step
+    if steps >= MAX_STEPS:
+        raise ScenarioError(f"{label}: {steps:.3g} steps of {step:g} s, more than 2^53: the "
+                            "communication times would no longer be distinct numbers")

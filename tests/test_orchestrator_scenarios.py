@@ -57,7 +57,7 @@ def _write(tmp_path, text):
 @pytest.mark.parametrize("text, words", [
     ("colour = 3\n", "unknown keys ['colour']"),
     ("[master]\nmultiples = { fsw = 0 }\n", "multiple of fsw must be a positive integer"),
-    ("start_time = 20.0\n", "stop_time 10.0 is not after start_time 20.0"),
+    ("start_time = 20.0\n", "stop_time = 10.0: the stop time is not after the start time 20 s"),
     ("[[events]]\ntime = 1.0\n", "events[0]: missing 'set'"),
     ("[master]\nstep = -0.1\n", "step must be positive"),
     ("stop_time = 5\n", "Cannot overwrite a value"),

@@ -1,9 +1,10 @@
-"""The recorder's CSV round trip: doubles back bit for bit, typed columns, no rows."""
+"""The recorder's CSV round trip: doubles back bit for bit, typed columns, no rows; its size
+estimate against a real run's file."""
 from __future__ import annotations
 
 import numpy as np
 
-from orchestration.recorder import CsvRecorder, read_signals
+from orchestration.recorder import CsvRecorder, estimate_bytes, read_signals
 
 
 def _write(path, rows, columns):
@@ -33,3 +34,16 @@ def test_a_single_row_and_no_rows(tmp_path):
     assert one.shape == (1,) and one["time"][0] == 2.5 and one["x"][0] == 1.25
     none = read_signals(_write(tmp_path / "none.csv", [], ["x", "y"]))
     assert none.shape == (0,) and none.dtype.names == ("time", "x", "y")
+
+
+def test_the_size_estimate_is_within_15_percent_of_real_runs(tmp_path):
+    """The bytes-per-value figures against signals.csv of a CONASAT and a Goliat run (in-process,
+    a few seconds): the disk check before a run (preflight.check_disk) uses this estimate."""
+    import json
+
+    from orchestration.api import run_scenario
+    for name, stop in (("conasat-nominal", 3000.0), ("goliat-case1", 100.0)):
+        r = run_scenario(name, stop_time=stop, out_dir=tmp_path / name, plots=False, engine="inprocess")
+        types = [c["type"] for c in json.loads((r.out_dir / "summary.json").read_text())["columns"]]
+        real = (r.out_dir / "signals.csv").stat().st_size
+        assert abs(estimate_bytes(types, len(r.signals)) / real - 1.0) < 0.15, (name, real)

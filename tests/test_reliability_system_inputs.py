@@ -9,6 +9,7 @@ initialisation is the one case that gets an output folder: its summary.json says
 from __future__ import annotations
 
 import zipfile
+from types import SimpleNamespace
 
 import pytest
 
@@ -157,9 +158,16 @@ SCENARIO_CASES = {
                                    ["{file}: [[events]]", "plant.tau_w_cmd[1]", "which a connection feeds"]),
     "zero step": (["[master]", "step = 0.0"], [], ["{file}", "master.step = 0.0 s: the step must be positive"]),
     "negative step": (["[master]", "step = -0.1"], [], ["{file}", "master.step = -0.1 s: the step must be positive"]),
+    "NaN step": (["[master]", "step = nan"], [], ["{file}", "master.step = nan s: the step must be positive and finite"]),
+    "NaN start time": (["start_time = nan"], [], ["{file}: stop_time = 2.0", "the start time nan s is not a finite number"]),
     "step as text": (["[master]", 'step = "fast"'], [], ["{file}", "could not convert string to float: 'fast'"]),
-    "stop before start": (["start_time = 10.0"], [], ["{file}", "stop_time 2.0 is not after start_time 10.0"]),
-    "--stop before start": ([], ["--stop", "-5"], ["--stop -5", "not after the start time 0 s", "{file}"]),
+    "stop before start": (["start_time = 10.0"], [], ["{file}: stop_time = 2.0", "the stop time is not after the start time 10 s"]),
+    "--stop before start": ([], ["--stop", "-5"], ["{file}: --stop -5", "the stop time is not after the start time 0 s"]),
+    "--stop 0": ([], ["--stop", "0"], ["{file}: --stop 0", "the stop time is not after the start time 0 s"]),
+    "--stop inf": ([], ["--stop", "inf"], ["{file}: --stop inf", "the stop time must be a finite number of seconds"]),
+    "--stop=-inf": ([], ["--stop=-inf"], ["{file}: --stop -inf", "must be a finite number"]),
+    "--stop nan": ([], ["--stop", "nan"], ["{file}: --stop nan", "must be a finite number"]),
+    "--stop beyond 2^53 steps": ([], ["--stop", "1e300"], ["{file}: --stop 1e+300", "1e+301 steps of 0.1 s, more than 2^53"]),
     "stop not on the step grid": ([], ["--stop", "1.05"], ["{file}", "is not a whole number of 0.1 s steps"]),
     "gyro period between steps": (["[master]", "step = 0.3"], ["--stop", "3"],
                                   ["{file}", "sensors.gyro_period = 0.1 s (the FMU's default)",
@@ -172,6 +180,7 @@ SCENARIO_CASES = {
     "step shorter than the plant's sub-step": (
         ["[master]", "step = 0.025"], [],
         ["{file}", "the plant communication step 0.025 s", "whole multiple of plant.integrator_step = 0.05 s"]),
+    "infinite record interval": (["[record]", "interval = inf"], [], ["{file}", "record.interval = inf s", "positive and finite"]),
     "record interval off the step": (["[record]", "interval = 0.25"], [],
                                      ["{file}", "record interval 0.25 s is not a multiple of the step 0.1 s"]),
     "unknown record signal": (["[record]", 'signals = ["plant.no_signal"]'], [],
@@ -194,6 +203,46 @@ def test_bad_scenario(case, capsys, tmp_path):
     rc, _, err = cli(capsys, "run", scenario, "--ssp", SSP, "--out", out, "--quiet", "--no-plots", *args)
     one_error_line(rc, err, *(w.format(file=scenario) for w in words))
     assert not out.exists()
+
+
+@pytest.mark.parametrize("stop", ["inf", "nan", "-inf"])
+def test_non_finite_stop_time_in_the_file(stop, capsys, tmp_path):
+    scenario = tmp_path / "scenario.toml"
+    scenario.write_text(scenario_text().replace("stop_time = 2.0", f"stop_time = {stop}") + "\n")
+    rc, _, err = cli(capsys, "run", scenario, "--ssp", SSP, "--out", tmp_path / "out", "--quiet")
+    one_error_line(rc, err, f"{scenario}: stop_time = {stop}", "must be a finite number of seconds")
+    assert not (tmp_path / "out").exists()
+
+
+def _free_space(monkeypatch, free: int):
+    from orchestration import preflight
+    monkeypatch.setattr(preflight.shutil, "disk_usage",
+                        lambda path: SimpleNamespace(total=10**12, used=10**12 - free, free=free))
+
+
+def test_a_recording_that_would_not_fit_on_the_disk_is_refused_before_the_run(monkeypatch, capsys, tmp_path):
+    """18000 rows of 68 columns at ~1.16 kB a row: about 21 MB, more than 10 MB free. The message
+    gives the estimate; the folder is not touched (an earlier run's files stay)."""
+    _free_space(monkeypatch, 10_000_000)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "signals.csv").write_text("an earlier run\n")
+    rc, _, err = cli(capsys, "run", "conasat-nominal", "--stop", "18000", "--ssp", SSP, "--out", out, "--quiet")
+    line = one_error_line(rc, err, "conasat-nominal.toml: --stop 18000", "signals.csv (18000 rows of 68 columns)",
+                          "would take about 2", " MB, more than the 10 MB free in", str(out), "--no-disk-check")
+    estimate = float(line.split("would take about ")[1].split(" MB")[0])
+    assert 19.0 < estimate < 23.0, line
+    assert (out / "signals.csv").read_text() == "an earlier run\n" and not (out / "summary.json").exists()
+
+
+def test_no_disk_check_runs_anyway(monkeypatch, capsys, tmp_path):
+    _free_space(monkeypatch, 100)
+    args = ("run", "conasat-nominal", "--stop", "2", "--ssp", SSP, "--quiet", "--no-plots")
+    rc, _, err = cli(capsys, *args, "--out", tmp_path / "refused")
+    one_error_line(rc, err, "signals.csv (2 rows of 68 columns)", "more than the 100 B free")
+    rc, _, err = cli(capsys, *args, "--out", tmp_path / "out", "--no-disk-check")
+    assert rc == 0, err
+    assert summary(tmp_path / "out")["complete"] is True
 
 
 def test_output_folder_that_is_a_file(capsys, tmp_path):
