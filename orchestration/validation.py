@@ -335,17 +335,10 @@ def acquisition_run(scenario, overrides, out_dir, *, stop_time=None, ssp=None) -
     return {**r.kpis, "acq": acquisition_metrics(r.signals)}
 
 
-CAMPAIGN = {"seed": 6, "stop_time": 36000.0,
-            "dispersions": {"attitude": {"kind": "uniform_so3"},
-                            "rate": {"kind": "rate", "magnitude": {"uniform": [5.0, 5.0]}},
-                            "noise": {"kind": "seed"}},
-            "success": {"acq.t_nominal_s": {"max": 36000.0}, "acq.t_within_5deg_s": {"max": 36000.0}}}
-
-
 def acquisition_campaign(runs: int, workers: int):
+    """The campaign scenarios/conasat-acquisition.toml declares, its runs stopped early."""
     from .montecarlo import run_campaign
-    table = {**CAMPAIGN, "runs": runs}
-    res = run_campaign("conasat-acquisition", out_dir=OUT / "acquisition-campaign", table=table,
+    res = run_campaign("conasat-acquisition", runs, out_dir=OUT / "acquisition-campaign",
                        workers=workers, run_fn=acquisition_run, progress=True)
     return [(k, res.records[k]) for k in sorted(res.records)]
 
@@ -384,7 +377,8 @@ def validate_acquisition(reuse=False, runs=50, workers=2):
         reached = [x for x in tn if x is not None]
         dist = (f"median {np.median(reached) / 3600:.2f} h, min {min(reached) / 3600:.2f} h, "
                 f"max {max(reached) / 3600:.2f} h" if reached else "none reached NOMINAL")
-        rows.append(Row(f"Monte Carlo: {runs} runs, random attitude and 5 rpm axis", "every run NOMINAL within 10 h",
+        rows.append(Row(f"Monte Carlo: {runs} runs, random attitude, 5 rpm axis, inertia, residual dipole, "
+                        "magnetometer bias", "every run NOMINAL within 10 h",
                         f"{len(reached)}/{runs} reached NOMINAL ({len(camp) - len(ok)} failed runs); {dist}",
                         _margin_h(10.0, max(reached) if reached else None),
                         len(reached) == runs, f"python -m orchestration.validation --only acquisition --runs {runs}"))
@@ -601,8 +595,10 @@ NOTES = {
                    "mode held in ACQUISITION by telecommand for the paper's comparison, and the "
                    "automatic mode logic (NOMINAL once every rate is below 1 rpm for 300 s and the "
                    "MEKF has converged), stopped 600 s after the error has stayed below 5 deg in "
-                   "NOMINAL. The campaign draws the attitude uniformly on SO(3), the 5 rpm rate "
-                   "axis uniformly on the sphere and the sensor noise seed.",
+                   "NOMINAL. The campaign is the one scenarios/conasat-acquisition.toml declares: "
+                   "the attitude uniform on SO(3), the 5 rpm rate axis uniform on the sphere, the "
+                   "truth inertia (3 % per axis), the residual dipole (5 mA.m2 per axis), the "
+                   "magnetometer bias (100 nT per axis) and the sensor noise seed.",
     "goliat": "Goliat 1U (seed 000): two wheels on body x and y (|T| <= 0.12 mN.m), x-y-x Euler "
               "angles relative to LVLH. **'From rest' is taken relative to LVLH**: the body starts "
               "with w_BI = C_BL w_LI (the paper's rates are relative to LVLH and its dynamics treat "

@@ -1,0 +1,47 @@
+"""The campaigns the scenario files declare (scenarios/*.toml [montecarlo], docs/montecarlo.md):
+every scenario has one, run 0 of each is accepted by the FMUs, Goliat's leave the initial
+attitude and rate alone, and the validation report runs conasat-acquisition's own table."""
+from __future__ import annotations
+
+import pytest
+
+from orchestration import montecarlo as mc
+from orchestration import validation
+from orchestration.api import run_scenario
+from orchestration.scenario import scenario_paths
+
+SCENARIOS = sorted(scenario_paths())
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_every_scenario_declares_a_campaign_whose_first_run_starts(name, tmp_path):
+    camp = mc.load_campaign(name)
+    assert camp.runs >= 50 and camp.dispersions and camp.success
+    sc, overrides = mc.prepare_run(name, 0)
+    r = run_scenario(sc, stop_time=sc.start_time + 1.0, overrides=overrides, out_dir=tmp_path,
+                     plots=False, engine="inprocess")
+    applied = {k.split("[")[0] for k in r.summary["overrides"]}
+    assert r.complete and set(overrides) <= applied
+
+
+@pytest.mark.parametrize("name", ["goliat-case1", "goliat-case2"])
+def test_goliat_campaigns_keep_the_paper_attitude_at_rest_relative_to_lvlh(name):
+    """The rate that makes "at rest relative to LVLH" depends on the attitude: dispersing either
+    alone would start the manoeuvre tumbling. Both wait for the plant's
+    w0_relative_to_att0_frame (the attitude dispersion that keeps the coupling)."""
+    camp = mc.load_campaign(name)
+    initial = {"plant.q0", "plant.att0_euler_deg", "plant.att0_euler_seq", "plant.w0_BI_B_rpm"}
+    assert not {d.target for d in camp.dispersions} & initial
+    assert {d.kind for d in camp.dispersions}.isdisjoint({"uniform_so3", "rate"})
+
+
+def test_the_validation_campaign_is_the_scenario_table(monkeypatch):
+    seen = {}
+
+    def fake(scenario, runs=None, **kw):
+        seen.update(scenario=scenario, runs=runs, **kw)
+        return mc.CampaignResult(mc.load_campaign(scenario), kw["out_dir"], {}, {}, {}, None, [])
+    monkeypatch.setattr(mc, "run_campaign", fake)
+    assert validation.acquisition_campaign(3, 1) == []
+    assert seen["scenario"] == "conasat-acquisition" and seen["runs"] == 3
+    assert "table" not in seen and seen["run_fn"] is validation.acquisition_run
