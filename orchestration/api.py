@@ -190,7 +190,7 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
                  out_dir=None, parameter_set: str | None = None, ssp: Path = SSP_FILE,
                  progress: bool = False, plots: bool = True, raise_on_error: bool = True,
                  stop_when=None, engine: str = "fmi", replace: dict | None = None,
-                 disk_check: bool = True) -> RunResult:
+                 disk_check: bool = True, allow_outside_sources: bool = False) -> RunResult:
     """Run one scenario (see the module docstring). `stop_when(master) -> bool`, checked every
     100 steps, ends the run early as a complete run (summary `stopped_early_at`), e.g. once a
     campaign's success condition holds. `engine`: "fmi" (the FMUs through fmpy) or
@@ -198,7 +198,9 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     `replace`: component -> FMU file swapped in for ours after a contract check
     (orchestration.swap), over the scenario's [replace] table; skipped values are listed in
     summary["warnings"]. `disk_check`: refuse a run whose signals.csv would not fit in the
-    output folder's free space (estimated from the recorded columns and the record interval)."""
+    output folder's free space (estimated from the recorded columns and the record interval).
+    `allow_outside_sources`: load files the SSD refers to outside the SSP archive (refused
+    otherwise); summary["outside_sources"] lists them."""
     sc = dataclasses.replace(scenario) if isinstance(scenario, Scenario) else load_scenario(scenario)
     where = _where(sc)
     stop_label = f"{where}: stop_time = {sc.stop_time!r}"
@@ -211,9 +213,11 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     overrides = dict(overrides or {})
     out = Path(out_dir) if out_dir is not None else OUT_DIR / sc.name
     # everything is checked before the output folder is touched: a bad input leaves no files
-    with load_system(ssp) as system:
+    with load_system(ssp, allow_outside_sources=allow_outside_sources) as system:
         swap.apply(system, {**sc.replace, **(replace or {})})
-        warnings: list[str] = []
+        outside = [{"element": owner, "source": ref.uri, "path": str(ref.path)} for owner, ref in system.outside]
+        warnings: list[str] = [f"{o['element']}: {o['source']!r} loaded from {o['path']}, outside the SSP "
+                               "(allow_outside_sources)" for o in outside]
         values, named = start_values(system, sc, overrides, warnings)   # its errors name their table
         with _located(where):
             record, every, actions = _plan(system, sc, values, named)
@@ -259,6 +263,7 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
                          "guid": system.components[c].model_description.guid}
                      for c, r in system.replaced.items()},
         "warnings": warnings,
+        "allow_outside_sources": allow_outside_sources, "outside_sources": outside,
         "complete": complete, "error": message,
         "error_log": error.messages if error else [],
         "start_time": sc.start_time, "stop_time": sc.stop_time, "reached_time": master.time,

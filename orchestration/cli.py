@@ -2,10 +2,10 @@
 
     adcs-cosim run SCENARIO [--stop T] [--set component.variable=value ...] [--out DIR]
                             [--engine fmi|inprocess] [--replace component=FILE.fmu ...]
-                            [--no-disk-check]
+                            [--no-disk-check] [--allow-outside-sources]
     adcs-cosim list
     adcs-cosim build
-    adcs-cosim inspect FILE.fmu|FILE.ssp
+    adcs-cosim inspect FILE.fmu|FILE.ssp [--allow-outside-sources]
     adcs-cosim montecarlo SCENARIO [--runs N] [--workers K | --scheduler ADDRESS] [--out DIR] [--engine inprocess|fmi]
 
 Errors are one line on stderr and exit status 1 (2 for a malformed command line).
@@ -54,7 +54,8 @@ def cmd_run(args) -> int:
     result = run_scenario(scenario, stop_time=args.stop, overrides={**mc_overrides, **_parse_sets(args.set)},
                           out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
                           progress=not args.quiet, plots=not args.no_plots, engine=args.engine,
-                          replace=_parse_replace(args.replace), disk_check=not args.no_disk_check)
+                          replace=_parse_replace(args.replace), disk_check=not args.no_disk_check,
+                          allow_outside_sources=args.allow_outside_sources)
     for line in result.summary["warnings"]:
         print(f"{PROG}: warning: {line}", file=sys.stderr)
     t = result.summary["timing"]
@@ -146,7 +147,7 @@ def cmd_inspect(args) -> int:
         return 0
     if path.suffix == ".ssp":
         from .system import load_system
-        with load_system(path) as system:
+        with load_system(path, allow_outside_sources=args.allow_outside_sources) as system:
             for comp, info in system.components.items():
                 print(f"component {comp}: {info.source} ({info.model_identifier}, "
                       f"{len(info.variables)} variables)")
@@ -184,6 +185,13 @@ def _table(header, rows):
     print("  ".join("-" * max(w, len(h)) for h, w in zip(header, widths)))
     for r in rows:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
+
+
+def _allow_outside(p) -> None:
+    p.add_argument("--allow-outside-sources", action="store_true",
+                   help="load files the SSP's SystemStructure.ssd refers to outside the archive "
+                        "(absolute paths, '..', file: URIs; refused by default); a run's "
+                        "summary.json lists them")
 
 
 def add_montecarlo(sub) -> None:
@@ -240,6 +248,7 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--no-disk-check", action="store_true",
                      help="run even if signals.csv, as estimated, would not fit in the output "
                           "folder's free space (a compressing file system, say)")
+    _allow_outside(run)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)
@@ -249,6 +258,7 @@ def parser() -> argparse.ArgumentParser:
     sub.add_parser("build", help="build the FMUs and the SSP package").set_defaults(func=cmd_build)
     ins = sub.add_parser("inspect", help="show the interface of an FMU or an SSP as a table")
     ins.add_argument("file", help="an .fmu or .ssp file")
+    _allow_outside(ins)
     ins.set_defaults(func=cmd_inspect)
     add_montecarlo(sub)
     cc = sub.add_parser("check-contract", help="check that an FMU fits a component's socket before a swap")

@@ -17,13 +17,24 @@ one entry is unsafe:
 Errors are UnsafeArchiveError (a CosimError: one line naming the archive, the entry and the
 reason). Every check but the counted bytes runs before anything is written; if the counted
 bytes (or the file system) stop the extraction, the files this call wrote are removed.
+
+`resolve_reference` confines the other way in: a file reference written inside an archive
+(an SSD's `source`, RFC 3986 relative to the archive's root) is resolved in the extracted
+folder, and said to lie outside it when it is absolute, a file: URI, climbs out with '..' or
+leads out through a symbolic link; references no local file stands behind (another scheme, a
+host, a query) are refused outright.
 """
 from __future__ import annotations
 
+import os
+import posixpath
 import re
 import stat
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
+from urllib.parse import unquote, urlsplit
+from urllib.request import url2pathname
 
 from .errors import CosimError
 
@@ -125,3 +136,49 @@ def _check_entry(archive, info: zipfile.ZipInfo, root: Path) -> Path:
         refuse(f"resolves to {dest}, not a path inside the target folder {root}")
     return dest
 
+
+
+@dataclass(frozen=True)
+class Reference:
+    uri: str                 # as written
+    path: Path               # the file it names
+    outside: str | None      # how it leaves the archive; None when inside
+
+
+def resolve_reference(uri: str, root, archive) -> Reference:
+    """The file that the reference `uri`, written in `archive` and relative to its root, names
+    in the archive extracted to `root`. Outside references are resolved as if the archive were
+    a folder at its own path: `../Plant.fmu` is the file beside it. Raises ValueError (the
+    reason) for a reference that names no local file."""
+    if not uri or "\0" in uri:
+        raise ValueError("is empty or holds a NUL character")
+    if "\\" in uri:
+        raise ValueError("holds a backslash (a Windows path separator)")
+    parts = urlsplit(uri)
+    if parts.query or parts.fragment:
+        raise ValueError("has a query or fragment: it names no file")
+    if _DRIVE.match(uri):
+        raise ValueError("starts with a drive letter")
+    if parts.scheme == "file":
+        if parts.netloc not in ("", "localhost"):
+            raise ValueError(f"names the host {parts.netloc!r}")
+        named = Path(url2pathname(parts.path))
+        if not named.is_absolute():
+            raise ValueError("is a file: URI with a relative path")
+        return Reference(uri, named, "is a file: URI")
+    if parts.scheme:
+        raise ValueError(f"has the scheme {parts.scheme!r}: only files can be loaded")
+    if parts.netloc:
+        raise ValueError(f"names the host {parts.netloc!r}")
+    path = unquote(parts.path)
+    if path.startswith("/"):
+        return Reference(uri, Path(path), "is an absolute path")
+    rel = posixpath.normpath(path)
+    if rel == ".." or rel.startswith("../"):
+        return Reference(uri, Path(os.path.normpath(Path(archive).absolute() / rel)),
+                         "climbs out of the archive with '..'")
+    inside = Path(root) / rel
+    real = inside.resolve()
+    if not real.is_relative_to(Path(root).resolve()):
+        return Reference(uri, real, "leads out of the archive through a symbolic link")
+    return Reference(uri, inside, None)

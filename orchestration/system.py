@@ -1,9 +1,11 @@
-"""The system as the master sees it, read from the SSP archive with fmpy's SSD reader:
+"""The system as the master sees it, read from the SSP archive (orchestration.ssd):
 components (FMU, modelDescription variables), scalar connections, and the parameter sets
 bound to each component.
 
 Names are checked against the FMUs' modelDescriptions, not against our interface tables, so
-a vendor FMU with the same connectors can be dropped into the archive.
+a vendor FMU with the same connectors can be dropped into the archive. Every file the SSD
+refers to must lie inside the archive unless `allow_outside_sources` (then System.outside
+lists them).
 """
 from __future__ import annotations
 
@@ -13,19 +15,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fmpy import read_model_description
-from fmpy.ssp.ssd import Component as SsdComponent
-from fmpy.ssp.ssd import read_ssd
 
 from . import preflight
 from .errors import SspError
-from .safe_archive import safe_extract
+from .safe_archive import Reference, safe_extract
+from .ssd import Connection, read_ssd
 from .ssp_package import SSP_FILE
 
 
 @dataclass
 class ComponentInfo:
     name: str
-    source: str                   # path inside the SSP
+    source: str                   # the SSD's reference (a path inside the SSP), or the replacement's file
     fmu_path: Path                # the FMU file, extracted from the SSP
     unzip_dir: Path               # the FMU extracted
     model_description: object     # fmpy ModelDescription
@@ -34,14 +35,6 @@ class ComponentInfo:
     @property
     def model_identifier(self) -> str:
         return self.model_description.coSimulation.modelIdentifier
-
-
-@dataclass(frozen=True)
-class Connection:
-    start: str            # component name
-    start_var: str        # scalar variable name
-    end: str
-    end_var: str
 
 
 @dataclass
@@ -54,6 +47,8 @@ class System:
     _tmp: tempfile.TemporaryDirectory | None = None
     # component -> contract report of the FMU swapped in for ours (orchestration.swap)
     replaced: dict[str, object] = field(default_factory=dict)
+    # (element, reference) of the files loaded from outside the archive (allow_outside_sources)
+    outside: list[tuple[str, Reference]] = field(default_factory=list)
 
     def close(self):
         if self._tmp is not None:
@@ -70,62 +65,59 @@ class System:
         return {(c.end, c.end_var) for c in self.connections}
 
 
-def load_system(ssp_path: Path = SSP_FILE) -> System:
-    """Read the SSP (validating the SSD and SSVs against the SSP 1.0 schemas), extract its
-    FMUs to a temporary folder and check every connection against the modelDescriptions."""
+def load_system(ssp_path: Path = SSP_FILE, *, allow_outside_sources: bool = False) -> System:
+    """Read the SSP (validating the SSD and SSVs against the SSP 1.0 schemas), extract it and
+    its FMUs to a temporary folder and check every connection against the modelDescriptions.
+    A file reference outside the archive is refused unless `allow_outside_sources`."""
     ssp_path = Path(ssp_path)
     if not ssp_path.exists():
         raise SspError(f"{ssp_path} is missing: run `adcs-cosim build` (or `make build`)")
-    ssd = _read_ssd(ssp_path)
+    xml = _ssd_text(ssp_path)
     tmp = tempfile.TemporaryDirectory(prefix="adcs_cosim_")
     try:
-        safe_extract(ssp_path, tmp.name)
+        root = safe_extract(ssp_path, Path(tmp.name) / "ssp")
+        ssd = read_ssd(xml, root, ssp_path, allow_outside_sources)
         components = {}
         sets: dict[str, dict[str, list]] = {}
-        for element in ssd.system.elements:
-            if not isinstance(element, SsdComponent):
-                raise SspError(f"{ssp_path}: element {element.name} is not a component "
-                                   "(nested systems are not supported)")
-            fmu_path = Path(tmp.name) / element.source
-            if not fmu_path.exists():
-                raise SspError(f"{ssp_path}: component {element.name} refers to missing {element.source}")
+        for k, element in enumerate(ssd.components):
+            fmu_path = element.source.path
+            if not fmu_path.is_file():
+                raise SspError(f"{ssp_path}: component {element.name} refers to missing {element.source.uri}")
+            source = element.source.uri
             try:
                 md = read_model_description(str(fmu_path), validate=False)
             except Exception as err:  # noqa: BLE001 - fmpy raises bare Exceptions for broken FMUs
-                raise SspError(f"{ssp_path}: component {element.name}: {element.source} has no "
+                raise SspError(f"{ssp_path}: component {element.name}: {source} has no "
                                f"readable modelDescription ({_one_line(err)})") from None
             if md.coSimulation is None:
-                raise SspError(f"{ssp_path}: component {element.name}: {element.source} does not "
+                raise SspError(f"{ssp_path}: component {element.name}: {source} does not "
                                "support co-simulation")
-            unzip = safe_extract(fmu_path, Path(tmp.name) / "fmus" / element.name)
-            info = ComponentInfo(element.name, element.source, fmu_path, unzip, md,
-                                 {v.name: v for v in md.modelVariables})
-            components[element.name] = info
-            for binding in element.parameterBindings:
-                for pset in binding.parameterValues:
-                    rows = [(p.name, p.type, p.value) for p in pset.parameters]
-                    sets.setdefault(pset.name, {})[element.name] = rows
-        connections = [Connection(c.startElement, c.startConnector, c.endElement, c.endConnector)
-                       for c in ssd.system.connections]
+            # numbered, not named: a component's name is the SSD's text, not a safe path
+            unzip = safe_extract(fmu_path, Path(tmp.name) / "fmus" / str(k))
+            components[element.name] = ComponentInfo(element.name, source, fmu_path, unzip, md,
+                                                     {v.name: v for v in md.modelVariables})
+            for set_name, rows in element.parameter_sets.items():
+                sets.setdefault(set_name, {})[element.name] = rows
+        connections = ssd.connections
         where = f"{ssp_path}: SystemStructure.ssd"
-        with zipfile.ZipFile(ssp_path) as z:
-            preflight.check_ssd_connectors(where, preflight.ssd_connectors(z.read("SystemStructure.ssd")),
-                                           connections)
+        preflight.check_ssd_connectors(where, preflight.ssd_connectors(xml), connections)
         _check_connections(connections, components, where)
         preflight.check_units(where, connections, components)
         preflight.check_parameter_sets(str(ssp_path), sets, components)
-        return System(ssp_path, components, connections, sets, tmp)
+        return System(ssp_path, components, connections, sets, tmp, outside=ssd.outside)
     except BaseException:
         tmp.cleanup()
         raise
 
 
-def _read_ssd(ssp_path: Path):
-    """fmpy's SSD reader, its errors (not a zip, no SSD, XML or schema errors, which fmpy
-    reports over several lines) as one SspError line."""
+def _ssd_text(ssp_path: Path) -> bytes:
+    """SystemStructure.ssd's bytes; a file that is not a zip or has no SSD as one SspError line."""
     try:
-        return read_ssd(str(ssp_path), validate=True)
-    except Exception as err:  # noqa: BLE001 - zipfile, lxml and fmpy's bare Exception
+        with zipfile.ZipFile(ssp_path) as z:
+            return z.read("SystemStructure.ssd")
+    except KeyError:
+        raise SspError(f"{ssp_path}: cannot read SystemStructure.ssd: the archive has none") from None
+    except (zipfile.BadZipFile, OSError) as err:
         raise SspError(f"{ssp_path}: cannot read SystemStructure.ssd: {_one_line(err)}") from None
 
 

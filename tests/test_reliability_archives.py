@@ -1,9 +1,14 @@
 """Hostile archives: orchestration.safe_archive.safe_extract refuses zips that would write
 outside the target folder, carry links or special files, or decompress without bound, with
-an error naming the archive and the entry; it extracts our own FMUs and SSP byte for byte."""
+an error naming the archive and the entry; it extracts our own FMUs and SSP byte for byte.
+An SSP whose SSD refers to a file outside it (a component's FMU, a parameter set, a signal
+dictionary, an icon) is refused with one line naming the element and the reference, unless
+--allow-outside-sources, which a run's summary.json records with the paths."""
 from __future__ import annotations
 
+import json
 import os
+import re
 import stat
 import struct
 import zipfile
@@ -13,7 +18,8 @@ import pytest
 
 from fmu_harness import ROOT, fmu_path
 from orchestration.errors import CosimError
-from orchestration.safe_archive import MAX_ENTRIES, MAX_TOTAL_BYTES, UnsafeArchiveError, safe_extract
+from orchestration.safe_archive import (MAX_ENTRIES, MAX_TOTAL_BYTES, UnsafeArchiveError, resolve_reference,
+                                        safe_extract)
 
 SSP = ROOT / "build" / "ssp" / "CubeSatADCS.ssp"
 
@@ -189,3 +195,164 @@ def test_target_folder_is_created_and_returned(tmp_path):
     assert out == tmp_path / "new" / "deep"
     assert (out / "a" / "b" / "c.txt").read_bytes() == b"abc" and (out / "d.txt").read_bytes() == b"d"
     assert set(os.listdir(out)) == {"a", "d.txt"}
+
+
+# ---------------------------------------------------------------- references leaving the archive
+@pytest.mark.parametrize("uri, path", [
+    ("resources/Plant.fmu", "resources/Plant.fmu"),
+    ("./resources/../resources/Plant.fmu", "resources/Plant.fmu"),
+    ("resources/Plant%20v2.fmu", "resources/Plant v2.fmu"),
+    ("a%2e%2e/Plant.fmu", "a../Plant.fmu"),            # a name, not a '..' segment
+])
+def test_references_inside_the_archive(uri, path, tmp_path):
+    ref = resolve_reference(uri, tmp_path / "root", tmp_path / "x.ssp")
+    assert ref.outside is None and ref.path == tmp_path / "root" / path
+
+
+@pytest.mark.parametrize("uri, reason, named", [
+    ("resources/../../x/Plant.fmu", "climbs out of the archive with '..'", "{tmp}/x/Plant.fmu"),
+    ("resources/../../../../../../../../x/Plant.fmu", "climbs out", "/x/Plant.fmu"),
+    ("%2e%2e/Plant.fmu", "climbs out", "{tmp}/Plant.fmu"),          # percent-encoded dots decode
+    ("/x/Plant.fmu", "is an absolute path", "/x/Plant.fmu"),
+    ("file:///x/Plant.fmu", "is a file: URI", "/x/Plant.fmu"),
+    ("file://localhost/x/Plant.fmu", "is a file: URI", "/x/Plant.fmu"),
+])
+def test_references_outside_the_archive_say_how_and_where(uri, reason, named, tmp_path):
+    """Outside references are resolved as if the archive x.ssp were a folder: '../Plant.fmu'
+    is the file beside it."""
+    ref = resolve_reference(uri, tmp_path / "root", tmp_path / "x.ssp")
+    assert reason in ref.outside and ref.path == Path(named.format(tmp=tmp_path))
+
+
+@pytest.mark.parametrize("uri, reason", [
+    ("http://example.com/Plant.fmu", "scheme 'http'"), ("https://example.com/Plant.fmu", "scheme 'https'"),
+    ("//server/share/Plant.fmu", "names the host 'server'"), ("file://server/x/Plant.fmu", "names the host"),
+    ("file:x/Plant.fmu", "relative path"), ("C:/x/Plant.fmu", "drive letter"),
+    ("resources\\..\\..\\Plant.fmu", "backslash"), ("Plant.fmu#frag", "fragment"), ("", "empty"),
+])
+def test_references_that_name_no_local_file_are_refused(uri, reason, tmp_path):
+    with pytest.raises(ValueError, match=re.escape(reason)):
+        resolve_reference(uri, tmp_path / "root", tmp_path / "x.ssp")
+
+
+def test_a_reference_through_a_link_in_the_folder_is_outside(tmp_path):
+    """safe_extract writes no links, but the check does not rely on it."""
+    (tmp_path / "root").mkdir()
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "root" / "resources").symlink_to(tmp_path / "elsewhere")
+    ref = resolve_reference("resources/Plant.fmu", tmp_path / "root", tmp_path / "x.ssp")
+    assert "symbolic link" in ref.outside and ref.path == tmp_path / "elsewhere" / "Plant.fmu"
+
+
+PLANT = 'source="resources/Plant.fmu"'
+HOSTILE_SOURCES = {   # case -> (SSD edit with {dir} = a folder outside the SSP, words of the refusal)
+    "component up and out": (lambda t, d: t.replace(PLANT, f'source="resources/../../../../../../../..{d}/Plant.fmu"'),
+                             ["component plant: source 'resources/../../../../../../../..{dir}/Plant.fmu'",
+                              "climbs out", "it names {dir}/Plant.fmu, outside the SSP", "--allow-outside-sources"]),
+    "component absolute": (lambda t, d: t.replace(PLANT, f'source="{d}/Plant.fmu"'),
+                           ["component plant: source '{dir}/Plant.fmu' is an absolute path", "{dir}/Plant.fmu"]),
+    "component file URI": (lambda t, d: t.replace(PLANT, f'source="file://{d}/Plant.fmu"'),
+                           ["component plant: source 'file://{dir}/Plant.fmu' is a file: URI"]),
+    "parameter set up and out": (lambda t, d: t.replace('source="CONASAT_plant.ssv"', 'source="../CONASAT_plant.ssv"'),
+                                 ["component plant: parameter binding: source '../CONASAT_plant.ssv'", "climbs out"]),
+    "parameter mapping": (lambda t, d: t.replace('<ssd:ParameterBinding source="CONASAT_plant.ssv"/>',
+                                                 '<ssd:ParameterBinding source="CONASAT_plant.ssv"><ssd:ParameterMapping '
+                                                 'source="../../map.ssm"/></ssd:ParameterBinding>'),
+                          ["component plant: parameter mapping: source '../../map.ssm' climbs out"]),
+    "signal dictionary": (lambda t, d: t.replace("</ssd:Connections>", '</ssd:Connections><ssd:SignalDictionaries>'
+                                                 f'<ssd:SignalDictionary name="bus" source="{d}/bus.ssb"/></ssd:SignalDictionaries>'),
+                          ["signal dictionary bus: source '{dir}/bus.ssb' is an absolute path"]),
+    "icon": (lambda t, d: _in_plant(t, 'y2="120.0"/>', 'y2="120.0" iconSource="../icon.png"/>'),
+             ["component plant: icon: iconSource '../icon.png' climbs out"]),
+}
+
+
+def _in_plant(text, old, new):
+    from test_reliability_system_support import in_component
+    return in_component(text, "plant", old, new)
+
+
+@pytest.fixture(scope="module")
+def outside(tmp_path_factory):
+    """A folder outside the SSPs holding Plant.fmu; the SSPs in its folder ssps/, beside the
+    CONASAT plant set that '../CONASAT_plant.ssv' names."""
+    d = tmp_path_factory.mktemp("outside")
+    (d / "ssps").mkdir()
+    with zipfile.ZipFile(SSP) as z:
+        (d / "Plant.fmu").write_bytes(z.read("resources/Plant.fmu"))
+        (d / "ssps" / "CONASAT_plant.ssv").write_bytes(z.read("CONASAT_plant.ssv"))
+    return d
+
+
+def _hostile_ssp(case, outside) -> Path:
+    from test_reliability_system_support import altered_ssp
+    edit = HOSTILE_SOURCES[case][0]
+    return altered_ssp(outside / "ssps" / f"{case.replace(' ', '_')}.ssp", ssd=lambda t: edit(t, str(outside)))
+
+
+@pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
+@pytest.mark.parametrize("case", list(HOSTILE_SOURCES))
+def test_an_ssp_whose_references_leave_it_is_refused(case, outside, tmp_path, capsys):
+    from test_reliability_system_support import cli, one_error_line
+    ssp = _hostile_ssp(case, outside)
+    out = tmp_path / "out"
+    rc, _, err = cli(capsys, "run", "conasat-nominal", "--stop", "1", "--ssp", ssp, "--out", out, "--quiet")
+    one_error_line(rc, err, f"{ssp}: ", *(w.format(dir=outside) for w in HOSTILE_SOURCES[case][1]))
+    assert not out.exists()
+
+
+@pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
+def test_allow_outside_sources_loads_them_and_the_summary_says_which(outside, tmp_path, capsys):
+    """The issue's case, allowed: the plant comes from the folder outside, the CONASAT plant set
+    from beside the SSP ('../' of a reference in x.ssp is x.ssp's folder); the run completes, warns once per reference, and summary.json records
+    the option and the paths. Without the option the same SSP is refused (above)."""
+    from orchestration.api import run_scenario
+    from test_reliability_system_support import altered_ssp, cli
+    ssp = altered_ssp(outside / "ssps" / "both.ssp", ssd=lambda t: HOSTILE_SOURCES["parameter set up and out"][0](
+        HOSTILE_SOURCES["component up and out"][0](t, str(outside)), None))
+    rc, _, err = cli(capsys, "run", "conasat-nominal", "--stop", "1", "--ssp", ssp, "--out", tmp_path / "out",
+                     "--quiet", "--no-plots", "--allow-outside-sources")
+    assert rc == 0, err
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["complete"] and s["allow_outside_sources"] is True
+    assert [(o["element"], o["path"]) for o in s["outside_sources"]] == [
+        ("component plant", str(outside / "Plant.fmu")),
+        ("component plant: parameter binding", str(outside / "ssps" / "CONASAT_plant.ssv"))]
+    assert err.count("adcs-cosim: warning: component plant") == 2 and "outside the SSP" in err
+    r = run_scenario("conasat-nominal", stop_time=1.0, out_dir=tmp_path / "api", plots=False)
+    assert r.summary["allow_outside_sources"] is False and r.summary["outside_sources"] == []
+
+
+@pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
+def test_a_remote_source_is_refused_even_when_outside_sources_are_allowed(outside, tmp_path):
+    from orchestration.system import load_system
+    from test_reliability_system_support import altered_ssp
+    ssp = altered_ssp(tmp_path / "http.ssp", ssd=lambda t: t.replace(PLANT, 'source="https://example.com/Plant.fmu"'))
+    with pytest.raises(CosimError, match=re.escape(f"{ssp}: component plant: source "
+                                                   "'https://example.com/Plant.fmu' has the scheme 'https'")):
+        load_system(ssp, allow_outside_sources=True)
+
+
+@pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
+def test_a_source_that_is_a_link_in_the_archive_is_refused(tmp_path):
+    from orchestration.system import load_system
+    from test_reliability_system_support import altered_ssp
+    ssp = altered_ssp(tmp_path / "link.ssp", drop=("resources/Plant.fmu",))
+    with zipfile.ZipFile(ssp, "a") as z:
+        z.writestr(_with_mode("resources/Plant.fmu", stat.S_IFLNK | 0o777), "/etc/Plant.fmu")
+    with pytest.raises(UnsafeArchiveError, match="entry 'resources/Plant.fmu': symbolic link"):
+        load_system(ssp)
+
+
+@pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
+def test_a_component_name_is_not_a_path(tmp_path):
+    """A component named '../../x' (the SSD's text) once chose the folder its FMU was
+    extracted to: now the folders are numbered, and nothing lands beside the temporary one."""
+    from orchestration.system import load_system
+    from test_reliability_system_support import altered_ssp
+    evil = f"../../adcs-evil-{os.getpid()}"
+    ssp = altered_ssp(tmp_path / "name.ssp", ssd=lambda t: t.replace('"plant"', f'"{evil}"'))
+    with load_system(ssp) as system:
+        unzip = system.components[evil].unzip_dir
+        assert unzip.resolve().is_relative_to(Path(system._tmp.name).resolve())
+        assert not (Path(system._tmp.name) / "fmus" / evil).exists()

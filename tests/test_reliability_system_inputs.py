@@ -84,12 +84,21 @@ SSP_CASES = {
     "parameter-set value against the schema": (
         dict(files={"CONASAT_sensors.ssv": lambda d: replace_once(d.decode(), '<ssv:Real value="5.0" unit="deg/h"/>',
                                                                   '<ssv:Real value="five" unit="deg/h"/>').encode()}),
-        ["{ssp}: cannot read SystemStructure.ssd", "'five' is not a valid value"]),
+        ["{ssp}: component sensors: cannot read CONASAT_sensors.ssv", "not valid against SystemStructureParameterValues.xsd",
+         "'five' is not a valid value"]),
     "parameter-set value of another type than the FMU's": (
         dict(files={"CONASAT_plant.ssv": lambda d: replace_once(
             d.decode(), '<ssv:Parameter name="n_wheels">\n      <ssv:Integer value="3"/>',
             '<ssv:Parameter name="n_wheels">\n      <ssv:Real value="2.5"/>').encode()}),
         ["{ssp}: parameter set CONASAT", "n_wheels is Integer: cannot read '2.5'"]),
+    "parameter mapping": (dict(ssd=lambda t: replace_once(t, '<ssd:ParameterBinding source="CONASAT_plant.ssv"/>',
+                                                          '<ssd:ParameterBinding source="CONASAT_plant.ssv">'
+                                                          '<ssd:ParameterMapping source="map.ssm"/></ssd:ParameterBinding>')),
+                          ["{ssp}: component plant: parameter mappings are not supported"]),
+    "parameter binding of the system": (
+        dict(ssd=lambda t: replace_once(t, "<ssd:Elements>", '<ssd:ParameterBindings><ssd:ParameterBinding '
+                                        'source="CONASAT_plant.ssv"/></ssd:ParameterBindings><ssd:Elements>')),
+        ["{ssp}: system CubeSatADCS: parameter bindings of the system itself are not supported"]),
     "FMU that is not a zip": (dict(files={"resources/Sensors.fmu": lambda _: b"not a zip"}),
                               ["{ssp}: component sensors", "resources/Sensors.fmu has no readable modelDescription"]),
     "entry escaping the extraction folder": (dict(), ["unsafe archive {ssp}", "entry '../escaped.txt'", "escapes"]),
