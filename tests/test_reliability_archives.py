@@ -307,6 +307,8 @@ def test_allow_outside_sources_loads_them_and_the_summary_says_which(outside, tm
     from beside the SSP ('../' of a reference in x.ssp is x.ssp's folder); the run completes, warns once per reference, and summary.json records
     the option and the paths. Without the option the same SSP is refused (above)."""
     from orchestration.api import run_scenario
+    from orchestration.ssd import OutsideReferenceError
+    from orchestration.system import load_system
     from test_reliability_system_support import altered_ssp, cli
     ssp = altered_ssp(outside / "ssps" / "both.ssp", ssd=lambda t: HOSTILE_SOURCES["parameter set up and out"][0](
         HOSTILE_SOURCES["component up and out"][0](t, str(outside)), None))
@@ -321,6 +323,8 @@ def test_allow_outside_sources_loads_them_and_the_summary_says_which(outside, tm
     assert err.count("adcs-cosim: warning: component plant") == 2 and "outside the SSP" in err
     r = run_scenario("conasat-nominal", stop_time=1.0, out_dir=tmp_path / "api", plots=False)
     assert r.summary["allow_outside_sources"] is False and r.summary["outside_sources"] == []
+    with pytest.raises(OutsideReferenceError):    # what an API caller catches to ask the user
+        load_system(ssp)
 
 
 @pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
