@@ -354,9 +354,9 @@ def test_a_campaign_runs_in_process_by_default_and_through_fmi_alike(client, ssp
 
 def test_command_line_on_a_scheduler_and_resume(client, ssp, tmp_path, capsys):
     from orchestration.cli import main
-    from orchestration.scenario import load_scenario, scenario_paths
-    path = tmp_path / "g1-mc.toml"
-    path.write_text(scenario_paths()["goliat-case1"].read_text() + """
+    from orchestration.scenario import scenario_paths
+    path = tmp_path / "g1-mc.toml"   # goliat-case1 with a small campaign of its own instead of the file's
+    path.write_text(scenario_paths()["goliat-case1"].read_text().split("\n[montecarlo]")[0] + """
 [montecarlo]
 runs = 2
 seed = 8
@@ -368,10 +368,6 @@ kind = "uniform_so3"
 [montecarlo.dispersions.seed]
 kind = "seed"
 """)
-    try:
-        load_scenario(path)
-    except ScenarioError as err:
-        pytest.skip(f"the scenario reader does not take [montecarlo] yet: {err}")
     argv = ["montecarlo", str(path), "--scheduler", client.scheduler.address, "--out", str(tmp_path / "out"),
             "--ssp", str(ssp), "--quiet"]
     assert main(argv) == 0
