@@ -29,8 +29,8 @@ from . import requirements as reqs
 from .errors import CosimError, FmuCallError, ScenarioError
 from .events import schedule
 from .master import Master
-from .recorder import CsvRecorder, read_signals
-from .scenario import SWEEP_ORDER, Scenario, load_scenario
+from .recorder import CsvRecorder, estimate_bytes, read_signals
+from .scenario import SWEEP_ORDER, Scenario, check_times, load_scenario
 from .ssp_package import SSP_FILE
 from .system import load_system
 from .values import parse_text, resolve, signal_names
@@ -196,31 +196,37 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
                  out_dir=None, parameter_set: str | None = None, ssp: Path = SSP_FILE,
                  progress: bool = False, plots: bool = True, raise_on_error: bool = True,
                  stop_when=None, engine: str = "fmi", replace: dict | None = None,
-                 record_sockets=()) -> RunResult:
+                 record_sockets=(), disk_check: bool = True, allow_outside_sources: bool = False) -> RunResult:
     """Run one scenario (see the module docstring). `stop_when(master) -> bool`, checked every
     100 steps, ends the run early as a complete run (summary `stopped_early_at`), e.g. once a
     campaign's success condition holds. `engine`: "fmi" (the FMUs through fmpy) or
-    "inprocess" (the FMUs' own Python slaves called directly: bit-identical, no FMI layer).
+    "inprocess" (the model cores in the FMUs' binaries called directly: bit-identical, no FMI layer).
     `replace`: component -> FMU file swapped in for ours after a contract check
     (orchestration.swap), over the scenario's [replace] table; skipped values are listed in
     summary["warnings"]. `record_sockets`: components whose every step is written to
-    trace_<component>.parquet (orchestration.socket_trace; engine "fmi" only)."""
+    trace_<component>.parquet (orchestration.socket_trace; engine "fmi" only).
+    `disk_check`: refuse a run whose signals.csv would not fit in the
+    output folder's free space (estimated from the recorded columns and the record interval).
+    `allow_outside_sources`: load files the SSD refers to outside the SSP archive (refused
+    otherwise); summary["outside_sources"] lists them."""
     sc = dataclasses.replace(scenario) if isinstance(scenario, Scenario) else load_scenario(scenario)
     where = _where(sc)
+    stop_label = f"{where}: stop_time = {sc.stop_time!r}"
     if stop_time is not None:
         sc.stop_time = float(stop_time)
-        if not sc.stop_time > sc.start_time:
-            raise ScenarioError(f"--stop {sc.stop_time:g}: the stop time is not after the start "
-                                f"time {sc.start_time:g} s of {where}")
+        stop_label = f"{where}: --stop {sc.stop_time:g}"
+    check_times(sc.start_time, sc.stop_time, sc.step, stop_label)
     if parameter_set is not None:
         sc.parameter_set = parameter_set
     overrides = dict(overrides or {})
     out = Path(out_dir) if out_dir is not None else OUT_DIR / sc.name
     # everything is checked before the output folder is touched: a bad input leaves no files
-    with load_system(ssp) as system:
+    with load_system(ssp, allow_outside_sources=allow_outside_sources) as system:
         swap.apply(system, {**sc.replace, **(replace or {})})
         socket_trace.check_request(system, record_sockets, engine)
-        warnings: list[str] = []
+        outside = [{"element": owner, "source": ref.uri, "path": str(ref.path)} for owner, ref in system.outside]
+        warnings: list[str] = [f"{o['element']}: {o['source']!r} loaded from {o['path']}, outside the SSP "
+                               "(allow_outside_sources)" for o in outside]
         values, named = start_values(system, sc, overrides, warnings)   # its errors name their table
         with _located(where):
             record, every, actions = _plan(system, sc, values, named)
@@ -228,6 +234,11 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
                             multiples=sc.multiples, order=SWEEP_ORDER, start_values=values,
                             actions=actions, record=record, record_every=every, engine=engine,
                             algorithm=sc.algorithm)
+        if disk_check:
+            rows = -(-master.n_steps // every)   # a row at every record-th step from the first
+            types = ["Real", *(system.components[c].variables[n].type for c, n in record)]
+            preflight.check_disk(out, estimate_bytes(types, rows),
+                                 f"{stop_label}: signals.csv ({rows} rows of {len(types)} columns)")
         _start_output(out, sc)
         recorder = master.recorder = CsvRecorder(out / "signals.csv", [f"{c}.{n}" for c, n in record])
         sockets = [socket_trace.SocketRecorder(out / socket_trace.file_name(c), master, c,
@@ -267,6 +278,7 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
                          "guid": system.components[c].model_description.guid}
                      for c, r in system.replaced.items()},
         "warnings": warnings,
+        "allow_outside_sources": allow_outside_sources, "outside_sources": outside,
         "complete": complete, "error": message,
         "error_log": error.messages if error else [],
         "start_time": sc.start_time, "stop_time": sc.stop_time, "reached_time": master.time,

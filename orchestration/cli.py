@@ -2,11 +2,11 @@
 
     adcs-cosim run SCENARIO [--stop T] [--set component.variable=value ...] [--out DIR]
                             [--engine fmi|inprocess] [--replace component=FILE.fmu ...] [--strict]
-                            [--record-socket component ...]
+                            [--record-socket component ...] [--no-disk-check] [--allow-outside-sources]
     adcs-cosim compare RUN_DIR RUN_DIR [...] [--out DIR]
     adcs-cosim list
     adcs-cosim build
-    adcs-cosim inspect FILE.fmu|FILE.ssp
+    adcs-cosim inspect FILE.fmu|FILE.ssp [--allow-outside-sources]
     adcs-cosim montecarlo SCENARIO [--runs N] [--workers K | --scheduler ADDRESS] [--out DIR] [--engine inprocess|fmi]
     adcs-cosim check-contract SOCKET FILE.fmu
     adcs-cosim test-fmu COMPONENT FILE.fmu [--trace TRACE | --scenario NAME] [--closed-loop SCENARIO]
@@ -61,7 +61,8 @@ def cmd_run(args) -> int:
     result = run_scenario(scenario, stop_time=args.stop, overrides={**mc_overrides, **_parse_sets(args.set)},
                           out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
                           progress=not args.quiet, plots=not args.no_plots, engine=args.engine,
-                          replace=_parse_replace(args.replace), record_sockets=args.record_socket)
+                          replace=_parse_replace(args.replace), record_sockets=args.record_socket,
+                          disk_check=not args.no_disk_check, allow_outside_sources=args.allow_outside_sources)
     for line in result.summary["warnings"]:
         print(f"{PROG}: warning: {line}", file=sys.stderr)
     t = result.summary["timing"]
@@ -170,7 +171,7 @@ def cmd_inspect(args) -> int:
         return 0
     if path.suffix == ".ssp":
         from .system import load_system
-        with load_system(path) as system:
+        with load_system(path, allow_outside_sources=args.allow_outside_sources) as system:
             for comp, info in system.components.items():
                 print(f"component {comp}: {info.source} ({info.model_identifier}, "
                       f"{len(info.variables)} variables)")
@@ -201,6 +202,13 @@ def _compact_connections(rows):
 
 def _table(header, rows):
     print("\n".join(table_lines(header, rows)))
+
+
+def _allow_outside(p) -> None:
+    p.add_argument("--allow-outside-sources", action="store_true",
+                   help="load files the SSP's SystemStructure.ssd refers to outside the archive "
+                        "(absolute paths, '..', file: URIs; refused by default); a run's "
+                        "summary.json lists them")
 
 
 def add_montecarlo(sub) -> None:
@@ -257,6 +265,10 @@ def parser() -> argparse.ArgumentParser:
                      help="write every step's inputs and outputs of a component (plant, sensors, "
                           "fsw) to trace_COMPONENT.parquet, for `test-fmu --trace` (repeatable)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots and the report")
+    run.add_argument("--no-disk-check", action="store_true",
+                     help="run even if signals.csv, as estimated, would not fit in the output "
+                          "folder's free space (a compressing file system, say)")
+    _allow_outside(run)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--strict", action="store_true",
                      help=f"exit with status {EXIT_REQUIREMENT_FAILED} when a requirement of the scenario fails")
@@ -274,6 +286,7 @@ def parser() -> argparse.ArgumentParser:
     sub.add_parser("build", help="build the FMUs and the SSP package").set_defaults(func=cmd_build)
     ins = sub.add_parser("inspect", help="show the interface of an FMU or an SSP as a table")
     ins.add_argument("file", help="an .fmu or .ssp file")
+    _allow_outside(ins)
     ins.set_defaults(func=cmd_inspect)
     add_montecarlo(sub)
     cc = sub.add_parser("check-contract", help="check that an FMU fits a component's socket before a swap")
