@@ -25,14 +25,21 @@ def test_every_scenario_declares_a_campaign_whose_first_run_starts(name, tmp_pat
 
 
 @pytest.mark.parametrize("name", ["goliat-case1", "goliat-case2"])
-def test_goliat_campaigns_keep_the_paper_attitude_at_rest_relative_to_lvlh(name):
-    """The rate that makes "at rest relative to LVLH" depends on the attitude: dispersing either
-    alone would start the manoeuvre tumbling. Both wait for the plant's
-    w0_relative_to_att0_frame (the attitude dispersion that keeps the coupling)."""
+def test_goliat_campaigns_turn_the_paper_attitude_and_keep_it_at_rest_relative_to_lvlh(name, tmp_path):
+    """The attitude is dispersed by the plant's att0_offset_deg about the paper's case; the rate
+    is never dispersed, so w0_relative_to_att0_frame keeps every run at rest relative to LVLH
+    (w_BO = 0 at t0), where a dispersed attitude with a fixed inertial rate would tumble."""
     camp = mc.load_campaign(name)
-    initial = {"plant.q0", "plant.att0_euler_deg", "plant.att0_euler_seq", "plant.w0_BI_B_rpm"}
-    assert not {d.target for d in camp.dispersions} & initial
-    assert {d.kind for d in camp.dispersions}.isdisjoint({"uniform_so3", "rate"})
+    targets = {d.target for d in camp.dispersions}
+    assert "plant.att0_offset_deg" in targets
+    assert not targets & {"plant.q0", "plant.att0_euler_deg", "plant.att0_euler_seq", "plant.w0_BI_B_rpm"}
+    for k in (1, 2):
+        sc, overrides = mc.prepare_run(name, k)
+        assert any(abs(x) > 0.1 for x in overrides["plant.att0_offset_deg"])
+        r = run_scenario(sc, stop_time=0.1, overrides=overrides, out_dir=tmp_path / str(k), plots=False,
+                         engine="inprocess")
+        w = [r.signals[f"plant.w_BO_B[{i}]"][0] for i in (1, 2, 3)]
+        assert max(map(abs, w)) < 1e-15
 
 
 def test_the_validation_campaign_is_the_scenario_table(monkeypatch):

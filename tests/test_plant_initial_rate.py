@@ -82,3 +82,26 @@ def test_a_body_on_a_principal_axis_stays_at_rest_in_the_orbit_frame():
 def test_off_by_default_the_rate_is_relative_to_inertial():
     p = Plant({"att0_frame": 2, "w0_BI_B_rpm": (0.6, 0.3, 0.9)})
     assert np.allclose(p.get("w_BI_B"), np.array([0.6, 0.3, 0.9]) * math.pi / 30, rtol=1e-15)
+
+
+def R3(t):
+    """frame rotation about z"""
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
+
+
+def test_the_attitude_offset_turns_the_initial_body_frame():
+    """att0_offset_deg: C_BA = C(offset) C_BA0, here 30 deg about z_B after 1-2-3 (90, 0, 0)
+    from inertial: C_BI = R3(30 deg) R1(90 deg); and no offset is no change at all."""
+    base = {**CIRCULAR, "att0_frame": 1, "att0_euler_deg": (90.0, 0.0, 0.0)}
+    p = Plant({**base, "att0_offset_deg": (0.0, 0.0, 30.0)})
+    assert np.allclose(dcm(p.get("q_BI")), R3(math.radians(30.0)) @ R1(math.pi / 2), rtol=0, atol=1e-15)
+    assert np.array_equal(Plant({**base, "att0_offset_deg": (0.0, 0.0, 0.0)}).get("q_BI"), Plant(base).get("q_BI"))
+
+
+def test_an_offset_attitude_at_rest_in_lvlh_stays_at_rest():
+    """Goliat's campaigns disperse the attitude with the offset while the rate stays 'at rest
+    relative to LVLH': w_BO = 0 at t0 for any offset."""
+    p = Plant({**CIRCULAR, "att0_frame": 2, "att0_euler_deg": (-117.74, 172.71, -82.29), "att0_euler_seq": 121,
+               "att0_offset_deg": (3.0, -4.0, 5.0), "w0_BI_B_rpm": (0.0, 0.0, 0.0), "w0_relative_to_att0_frame": True})
+    assert np.linalg.norm(p.get("w_BO_B")) < 1e-18

@@ -52,6 +52,8 @@ PLANT = Interface(
               "0 = use q0 instead", "Integer"),
         param("att0_euler_deg", (60.0, 30.0, 40.0), "deg", "Initial Euler angles (t1, t2, t3)"),
         param("q0", (0.0, 0.0, 0.0, 1.0), "", "Initial quaternion (scalar last) when att0_euler_seq = 0"),
+        param("att0_offset_deg", (0.0, 0.0, 0.0), "deg", "Rotation vector of a further rotation of the initial body "
+              "frame, after att0_euler_deg or q0: C_BA = C(offset) C_BA (an attitude dispersed about a nominal one)"),
         param("w0_BI_B_rpm", (0.6, 0.3, 0.9), "rpm", "Initial body rate, body axes: relative to inertial, "
               "or to the att0_frame frame when w0_relative_to_att0_frame"),
         param("w0_relative_to_att0_frame", False, "", "w0_BI_B_rpm is the rate relative to the att0_frame frame "

@@ -24,7 +24,8 @@
    the step.
 
    Initial attitude: q_BI = q_BA (x) q_AI with A the att0_frame frame (orbit frame, inertial,
-   LVLH) at the initial orbit state. Initial rate: w0_BI_B_rpm, or with
+   LVLH) at the initial orbit state, q_BA from att0_euler_deg (or q0), then turned by the
+   rotation vector att0_offset_deg: q_BA <- q(offset) (x) q_BA. Initial rate: w0_BI_B_rpm, or with
    w0_relative_to_att0_frame w_BI = w_BA + C_BA w_AI, w_AI the frame's rate at t0 (that of the
    orbit frame for O and L, plant_orbit_frame_rate; 0 for I).
 
@@ -238,6 +239,14 @@ static int initial_attitude(const ModelData *d, Report *r, const double r0[3], c
     } else {
         return parameter_error(r, d, V_att0_euler_seq, "0 (use q0) or one of 123, 132, 213, 231, 312, 321, 121, 131, "
                                "212, 232, 313, 323");
+    }
+    double offset[3];
+    for (int i = 0; i < 3; i++) offset[i] = d->v[V_att0_offset_deg + i] * DEG;
+    const double angle = rot_norm(offset);
+    if (angle > 0.0) {      /* a frame rotation about the offset's axis: C_BA <- C(q_off) C_BA */
+        double q_off[4];
+        rot_quat_from_axis_angle(offset, angle, q_off);
+        rot_qmul(q_off, q_BA, q_BA);
     }
     for (int i = 0; i < 3; i++) w[i] = d->v[V_w0_BI_B_rpm + i] * RPM;
     if (frame == 1.0) {
