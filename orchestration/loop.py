@@ -17,6 +17,8 @@ import tempfile
 from ctypes import POINTER, c_double, c_int64, c_void_p
 from pathlib import Path
 
+import numpy as np
+
 from .errors import FmuCallError
 
 SOURCE = Path(__file__).resolve().parent / "loop.c"
@@ -44,7 +46,8 @@ class _Loop(ctypes.Structure):
                 ("t0", c_double), ("h", c_double), ("n", c_int64), ("every", c_int64), ("n_rec", c_int64),
                 ("rec_idx", c_void_p), ("rec_is_int", c_void_p), ("real_bus", c_void_p), ("int_bus", c_void_p),
                 ("rows", POINTER(c_double)), ("row_step", POINTER(c_int64)), ("n_rows", c_int64),
-                ("max_rows", c_int64), ("fail_comp", c_int64), ("fail_call", c_int64), ("fail_status", c_int64)]
+                ("max_rows", c_int64), ("fail_comp", c_int64), ("fail_call", c_int64), ("fail_status", c_int64),
+                ("clock", c_double)]
 
 
 _LIB = False   # not looked for yet
@@ -119,7 +122,6 @@ class CLoop:
         kinds = [master.pos[k] for k in master.record]
         rec_idx = (c_int64 * max(len(kinds), 1))(*[i for _, i in kinds])
         rec_int = (c_int64 * max(len(kinds), 1))(*[b == "int" for b, _ in kinds])
-        self.rec_ints = [j for j, (b, _) in enumerate(kinds) if b == "int"]
         self._rows = (c_double * (MAX_ROWS * max(len(kinds), 1)))()
         self._row_step = (c_int64 * MAX_ROWS)()
         self._keep += [rec_idx, rec_int]
@@ -168,14 +170,11 @@ class CLoop:
 
     def _write_rows(self):
         """The rows taken so far, as master._record writes them."""
-        L, recorder, ints = self.L, self.master.recorder, self.rec_ints
-        n_rec, rows, t0, h = L.n_rec, self._rows, L.t0, L.h
-        for r in range(L.n_rows):
-            values = rows[r * n_rec:(r + 1) * n_rec]
-            texts = list(map(repr, values))
-            for k in ints:
-                texts[k] = str(int(values[k]))
-            recorder.write(t0 + self._row_step[r] * h, texts)
+        L = self.L
+        if L.n_rows:
+            steps = np.ctypeslib.as_array(self._row_step)[:L.n_rows]
+            rows = np.ctypeslib.as_array(self._rows)[:L.n_rows * L.n_rec].reshape(L.n_rows, L.n_rec)
+            self.master.recorder.write(L.t0 + steps * L.h, rows)
         L.n_rows = 0
 
 

@@ -273,14 +273,12 @@ class Master:
                 vals = np.zeros(n, _NPTYPE[t])
                 ptr = vals.ctypes.data_as(POINTER(_CTYPE[t]))
                 self.instances[comp].sets.append((t, vr, n, vals, bus, idx, ptr))
-        # recording: real columns then int columns, permuted back to the requested order
+        # recording: each column's place in a row of doubles, real ones and int ones
         kinds = [self.pos[k] for k in self.record]
         self._rec_real = np.array([i for b, i in kinds if b == "real"], np.intp)
         self._rec_int = np.array([i for b, i in kinds if b == "int"], np.intp)
-        order = [k for k, (b, _) in enumerate(kinds) if b == "real"] + \
-                [k for k, (b, _) in enumerate(kinds) if b == "int"]
-        self._rec_perm = None if order == list(range(len(order))) else \
-            [order.index(k) for k in range(len(order))]
+        self._rec_real_at = np.array([k for k, (b, _) in enumerate(kinds) if b == "real"], np.intp)
+        self._rec_int_at = np.array([k for k, (b, _) in enumerate(kinds) if b == "int"], np.intp)
 
     def _bind_calls(self):
         """Replace type names by each instance's low-level functions (after loading): the FMU's
@@ -470,12 +468,10 @@ class Master:
                     inst.state = "fatal" if err.status >= 4 else "failed"
                     raise FmuCallError(inst.name, t, err.function, err.status,
                                        list(inst.messages)) from None
-        texts = list(map(repr, self.buses["real"][self._rec_real].tolist()))
-        if len(self._rec_int):
-            texts += list(map(str, self.buses["int"][self._rec_int].tolist()))
-        if self._rec_perm is not None:
-            texts = [texts[k] for k in self._rec_perm]
-        self.recorder.write(t, texts)
+        row = np.empty((1, len(self.record)))
+        row[0, self._rec_real_at] = self.buses["real"][self._rec_real]
+        row[0, self._rec_int_at] = self.buses["int"][self._rec_int]
+        self.recorder.write((t,), row)
 
     @contextlib.contextmanager
     def _guard(self, inst, where, t=None):

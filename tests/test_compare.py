@@ -18,8 +18,7 @@ def write_run(folder, t, columns: dict, requirements=(), units=None):
     """A run folder as `adcs-cosim run` leaves it: signals.csv and summary.json."""
     folder.mkdir(parents=True)
     rec = CsvRecorder(folder / "signals.csv", list(columns))
-    for k, tk in enumerate(t):
-        rec.write(float(tk), [repr(float(v[k])) for v in columns.values()])
+    rec.write(t, np.column_stack(list(columns.values())))
     rec.close()
     units = units or {}
     summary = {"scenario": "hand-made", "complete": True, "kpis": {"pointing": {"max_deg": float(columns["a"][-1])}},

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from orchestration import api
@@ -30,13 +31,13 @@ pytestmark = pytest.mark.skipif(not SSP_FILE.exists(), reason="build/ssp/CubeSat
 
 
 class Rows:
-    """A recorder that keeps the rows (the master's repr texts: equal texts, equal bits)."""
+    """A recorder that keeps the rows, as bytes (equal bytes, equal bits)."""
 
     def __init__(self):
         self.rows = []
 
-    def write(self, t, texts):
-        self.rows.append((repr(t), tuple(texts)))
+    def write(self, times, values):
+        self.rows += [(np.float64(t).tobytes(), row.tobytes()) for t, row in zip(times, np.asarray(values))]
 
 
 def _scenarios():
