@@ -198,7 +198,7 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
                  stop_when=None, engine: str = "fmi", replace: dict | None = None,
                  record_sockets=(), disk_check: bool = True, allow_outside_sources: bool = False) -> RunResult:
     """Run one scenario (see the module docstring). `stop_when(master) -> bool`, checked every
-    100 steps, ends the run early as a complete run (summary `stopped_early_at`), e.g. once a
+    STOP_WHEN_EVERY (100) steps, ends the run early as a complete run (summary `stopped_early_at`), e.g. once a
     campaign's success condition holds. `engine`: "fmi" (the FMUs through fmpy) or
     "inprocess" (the model cores in the FMUs' binaries called directly: bit-identical, no FMI layer).
     `replace`: component -> FMU file swapped in for ours after a contract check
@@ -240,7 +240,8 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
             preflight.check_disk(out, estimate_bytes(types, rows),
                                  f"{stop_label}: signals.csv ({rows} rows of {len(types)} columns)")
         _start_output(out, sc)
-        recorder = master.recorder = CsvRecorder(out / "signals.csv", [f"{c}.{n}" for c, n in record])
+        recorder = master.recorder = CsvRecorder(out / "signals.csv", [f"{c}.{n}" for c, n in record],
+                                                 [system.components[c].variables[n].type for c, n in record])
         sockets = [socket_trace.SocketRecorder(out / socket_trace.file_name(c), master, c,
                                                _trace_meta(system, sc, c, named))
                    for c in record_sockets]
@@ -253,7 +254,8 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
                 for s in sockets:
                     s.attach()
                 context = {k: master.value(*k.split(".", 1)) for k in _context_names(system)}
-                master.run(progress=_interruptible(sigint, _stop_hook(master, bar, stop_when)))
+                master.run(progress=_interruptible(sigint, _stop_hook(master, bar, stop_when)),
+                           progress_every=STOP_WHEN_EVERY if stop_when else PROGRESS_EVERY)
         except EarlyStop as stop:
             stopped_at = stop.time
         except FmuCallError as err:
@@ -290,7 +292,7 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
         "timing": master.timing(), "columns": [{"name": "time", "type": "Real", "unit": "s"}, *columns_meta],
         "kpis": {}, "requirements": [], "verdict": reqs.verdict([]),
     }
-    result = RunResult(sc, out, complete, {}, summary, message)
+    result = RunResult(sc, out, complete, {}, summary, message, recorder.signals)
     signals = result.signals
     context["t_end"] = master.time
     context["pointing_threshold_deg"] = float(sc.kpis.get("pointing", {}).get("threshold_deg", 5.0))
@@ -362,6 +364,12 @@ class ProgressBar:
 
 
 # ---------------------------------------------------------------------------- early stop
+# Steps between two calls of the progress hook: each hands the C loop back to Python (0.1 ms),
+# so a 1000-step stretch costs 1 % at 10 us per step and answers Ctrl-C within a second where
+# a step takes 1 ms. stop_when is checked every 100 steps: a campaign's result depends on it.
+PROGRESS_EVERY, STOP_WHEN_EVERY = 1000, 100
+
+
 class EarlyStop(Exception):
     """Raised by the progress hook when `stop_when` holds; ends the run as complete."""
 
@@ -414,7 +422,7 @@ def _sigint_between_steps():
 
 
 def _interruptible(flag: list, hook):
-    """The progress hook, raising KeyboardInterrupt once Ctrl-C was pressed (every 100 steps)."""
+    """The progress hook, raising KeyboardInterrupt once Ctrl-C was pressed."""
     def check(t: float):
         if hook is not None:
             hook(t)

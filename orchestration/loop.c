@@ -58,6 +58,7 @@ typedef struct {
     double *rows;
     int64_t *row_step, n_rows, max_rows;
     int64_t fail_comp, fail_call, fail_status;
+    double clock;                /* when the last timed call ended */
 } loop_t;
 
 enum { LOOP_DONE = 0, LOOP_ROWS_FULL = 1, LOOP_FAILED = 2 };
@@ -99,20 +100,27 @@ static int transfer(loop_t *L, int64_t k, xfer_t *x, int64_t n_x)
     return LOOP_DONE;
 }
 
+/* The wall time since the last timed call ended: one clock reading per call, the loop's own
+   few instructions between two calls counted with the second */
+static double lap(loop_t *L)
+{
+    const double t = now(), d = t - L->clock;
+    L->clock = t;
+    return d;
+}
+
 static int exchange(loop_t *L, int64_t k, xfer_t *x, int64_t n_x)
 {
-    double w = now();
     int rc = transfer(L, k, x, n_x);
-    L->comp[k].exchange_s += now() - w;
+    L->comp[k].exchange_s += lap(L);
     return rc;
 }
 
 static int do_step(loop_t *L, int64_t k, double t, double H)
 {
     comp_t *c = &L->comp[k];
-    double w = now();
     int s = c->step4 ? c->step4(c->c, t, H, 1) : c->step3(c->c, t, H);
-    c->step_s += now() - w;
+    c->step_s += lap(L);
     return s > WARNING ? fail(L, k, CALL_DO_STEP, s) : LOOP_DONE;
 }
 
@@ -141,6 +149,7 @@ static int record(loop_t *L, int64_t n)
 int loop_run(loop_t *L, int64_t n_end)
 {
     const int64_t last = L->n_comp - 1;
+    L->clock = now();
     for (; L->n < n_end; L->n++) {
         const int64_t n = L->n;
         const double t = L->t0 + (double)n * L->h;
