@@ -19,7 +19,10 @@ fmus: $(STAMP)
 ssp: fmus
 	$(PY) -m orchestration.ssp_package
 
+# the sources byte-compiled, as pip does for what it installs (an editable install is not): with
+# PYTHONDONTWRITEBYTECODE set, as on our machines, each start compiled them again (0.13 s a run)
 build: fmus ssp
+	$(PY) -m compileall -q orchestration fmus
 
 # our components' reference socket traces of every scenario (build/traces), for `adcs-cosim test-fmu`
 traces: ssp
