@@ -5,6 +5,7 @@ all but the FMI and adcs_* functions), so a test calls an equation's C function 
     lib = clib.model("AdcsFsw")             # the wrapper, fmus/common and the model
     f = clib.fn(lib, "rot_qmul", None, clib.D4, clib.D4, clib.D4)
     q = clib.zeros(4); f(clib.arr(0, 0, 0, 1), clib.arr(0, 0, 0, 1), q)
+    L = clib.functions(lib, {"rot_qmul": (None, clib.D4, clib.D4, clib.D4)})   # L.rot_qmul(...)
 
 Each library is built once per source state, in a temporary folder of the session.
 """
@@ -64,6 +65,19 @@ def fn(lib: ctypes.CDLL, name: str, restype, *argtypes):
     f = lib[name]
     f.restype, f.argtypes = restype, list(argtypes)
     return f
+
+
+class functions:
+    """The library's functions named in `signatures` (name -> (restype, *argtypes)) as
+    attributes, each a function object of its own (fn); any other name is the library's."""
+
+    def __init__(self, lib: ctypes.CDLL, signatures: dict[str, tuple]):
+        self._lib = lib
+        for name, (restype, *argtypes) in signatures.items():
+            setattr(self, name, fn(lib, name, restype, *argtypes))
+
+    def __getattr__(self, name):
+        return getattr(self._lib, name)
 
 
 def zeros(n: int):

@@ -77,21 +77,21 @@ class Options(ctypes.Structure):
 
 @functools.lru_cache(maxsize=None)
 def lib():
-    L = clib.model("AdcsFsw")
     D, P = POINTER(c_double), POINTER(c_int)
-    clib.fn(L, "two_axis_options", None, POINTER(Options))
-    clib.fn(L, "two_axis_init", c_int, c_void_p, D, D, c_double, POINTER(Options), c_char_p, c_size_t)
-    clib.fn(L, "two_axis_reset", None, c_void_p, c_double, c_void_p, c_void_p)
-    clib.fn(L, "two_axis_command", None, c_void_p, c_double, c_void_p, c_void_p, c_void_p)
-    clib.fn(L, "two_axis_decompose", c_int, c_void_p, D, P, D)
-    clib.fn(L, "two_axis_sequence", c_int, c_void_p, D, P, D)
-    clib.fn(L, "two_axis_slew_time", c_double, c_void_p, c_int, c_double)
-    clib.fn(L, "two_axis_slew_profile", None, c_double, c_double, c_double, c_double, D, D, D)
-    clib.fn(L, "two_axis_fine_pointing_xy", None, D, D, D, D, D, D)
-    clib.fn(L, "two_axis_fine_pointing_z", c_double, D, D, c_double, c_double)
-    clib.fn(L, "two_axis_magnetic_z_leak_xy", None, c_double, D, D)
-    clib.fn(L, "two_axis_magnetic_assist_dipole", None, c_double, D, D, D, D)
-    return L
+    return clib.functions(clib.model("AdcsFsw"), {
+        "two_axis_options": (None, POINTER(Options)),
+        "two_axis_init": (c_int, c_void_p, D, D, c_double, POINTER(Options), c_char_p, c_size_t),
+        "two_axis_reset": (None, c_void_p, c_double, c_void_p, c_void_p),
+        "two_axis_command": (None, c_void_p, c_double, c_void_p, c_void_p, c_void_p),
+        "two_axis_decompose": (c_int, c_void_p, D, P, D),
+        "two_axis_sequence": (c_int, c_void_p, D, P, D),
+        "two_axis_slew_time": (c_double, c_void_p, c_int, c_double),
+        "two_axis_slew_profile": (None, c_double, c_double, c_double, c_double, D, D, D),
+        "two_axis_fine_pointing_xy": (None, D, D, D, D, D, D),
+        "two_axis_fine_pointing_z": (c_double, D, D, c_double, c_double),
+        "two_axis_magnetic_z_leak_xy": (None, c_double, D, D),
+        "two_axis_magnetic_assist_dipole": (None, c_double, D, D, D, D),
+    })
 
 
 class TwoAxisError(Exception):

@@ -111,13 +111,13 @@ def config(J, wheels=(), gg_on=True, aero_on=True, cp=(0.0, 0.0, 0.0)) -> PlantC
 @functools.lru_cache(maxsize=None)
 def lib():
     """The plant's C (and fmus/common's) with every function visible."""
-    L = clib.model("Plant")
     C = POINTER(PlantConfig)
-    clib.fn(L, "plant_rk4", None, C, D, c_double, D, D, D, D, D)
-    clib.fn(L, "plant_external_torque", None, C, D, D, D, D)
-    clib.fn(L, "plant_body_rate", None, C, D, D)
-    clib.fn(L, "plant_motor_torque", c_double, c_double, c_int, c_double, c_double, c_double, c_double)
-    clib.fn(L, "plant_coulomb_torque", c_double, c_double, c_double, c_double)
-    clib.fn(L, "plant_sticks", c_int, c_double, c_double, c_double, c_double)
-    clib.fn(L, "plant_orbit_frame_rate", None, D, D, D, c_int, D)
-    return L
+    return clib.functions(clib.model("Plant"), {
+        "plant_rk4": (None, C, D, c_double, D, D, D, D, D),
+        "plant_external_torque": (None, C, D, D, D, D),
+        "plant_body_rate": (None, C, D, D),
+        "plant_motor_torque": (c_double, c_double, c_int, c_double, c_double, c_double, c_double),
+        "plant_coulomb_torque": (c_double, c_double, c_double, c_double),
+        "plant_sticks": (c_int, c_double, c_double, c_double, c_double),
+        "plant_orbit_frame_rate": (None, D, D, D, c_int, D),
+    })

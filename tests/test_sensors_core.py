@@ -17,12 +17,12 @@ from test_sensors_support import ARCSEC, SensorsCore
 
 @pytest.fixture(scope="module")
 def lib():
-    lib = clib.model("Sensors")
-    clib.fn(lib, "sens_last_sample", c_int64, c_double, c_double, POINTER(c_int64), c_double, POINTER(c_double))
-    clib.fn(lib, "sens_quantise", c_double, c_double, c_double)
-    clib.fn(lib, "sens_clip", c_double, c_double, c_double)
-    clib.fn(lib, "sens_boresight_triad", None, clib.D3, clib.D9)
-    return lib
+    return clib.functions(clib.model("Sensors"), {
+        "sens_last_sample": (c_int64, c_double, c_double, POINTER(c_int64), c_double, POINTER(c_double)),
+        "sens_quantise": (c_double, c_double, c_double),
+        "sens_clip": (c_double, c_double, c_double),
+        "sens_boresight_triad": (None, clib.D3, clib.D9),
+    })
 
 
 @pytest.mark.parametrize("h, period", [(0.1, 0.1), (0.02, 0.1), (0.1, 1.0), (0.01, 0.03), (0.3, 0.1)])

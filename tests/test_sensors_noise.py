@@ -35,11 +35,11 @@ U32_4, U32_2 = c_uint32 * 4, c_uint32 * 2
 
 @pytest.fixture(scope="module")
 def lib():
-    lib = clib.model("Sensors")
-    clib.fn(lib, "sens_philox4x32_10", None, POINTER(c_uint32), POINTER(c_uint32), POINTER(c_uint32))
-    clib.fn(lib, "sens_normal_pair", None, c_uint32, c_uint32, c_int64, c_uint32, POINTER(c_double))
-    clib.fn(lib, "sens_noise_rows", None, c_uint32, c_uint32, c_int64, c_int64, c_int, POINTER(c_double))
-    return lib
+    return clib.functions(clib.model("Sensors"), {
+        "sens_philox4x32_10": (None, POINTER(c_uint32), POINTER(c_uint32), POINTER(c_uint32)),
+        "sens_normal_pair": (None, c_uint32, c_uint32, c_int64, c_uint32, POINTER(c_double)),
+        "sens_noise_rows": (None, c_uint32, c_uint32, c_int64, c_int64, c_int, POINTER(c_double)),
+    })
 
 
 def rows(lib, seed: int, stream: int, k: int, n: int, dim: int) -> np.ndarray:
@@ -206,7 +206,7 @@ def test_star_tracker_takes_row_k_of_stream_6(lib):
     s = SensorsCore({"seed": seed, "st_on": True, "st_period": 0.1}, {"q_BI": q})
     noise = rows(lib, seed, 6, 0, n, 3)
     triad = clib.zeros(9)
-    clib.fn(lib, "sens_boresight_triad", None, clib.D3, clib.D9)(clib.arr(0.0, 0.0, 1.0), triad)
+    clib.fn(lib._lib, "sens_boresight_triad", None, clib.D3, clib.D9)(clib.arr(0.0, 0.0, 1.0), triad)
     e = np.array(list(triad)).reshape(3, 3)
     worst = 0.0
     for k in range(n):
