@@ -136,6 +136,29 @@ def wrong_order(md, fmu) -> list:
     return results
 
 
+def bad_state(md, fmu) -> list:
+    """A serialised state cut short, or of another build (its GUID hash changed), is refused;
+    the instance goes on, and the state as it was restores."""
+    results = []
+    initialise(md, fmu, results)
+    fmi3 = md.fmiVersion == "3.0"
+    get, ser, deser, put = ((fmu.getFMUState, fmu.serializeFMUState, fmu.deserializeFMUState, fmu.setFMUState)
+                            if fmi3 else (fmu.getFMUstate, fmu.serializeFMUstate, fmu.deSerializeFMUstate,
+                                          fmu.setFMUstate))
+    good = ser(get())
+    other = bytearray(good)
+    other[8] ^= 0xFF                    # the first byte of the GUID hash (after the magic number)
+    call(results, "deserialize cut short", deser, good[:len(good) // 2])
+    call(results, "deserialize another build", deser, bytes(other))
+    call(results, "doStep", step, md, fmu, 0.0, 0.1)
+    call(results, "restore", lambda: put(deser(good)))
+    call(results, "doStep after restore", step, md, fmu, 0.0, 0.1)
+    if fmi3:
+        call(results, "enterEventMode", fmu.enterEventMode)
+        call(results, "getDirectionalDerivative", fmu.getDirectionalDerivative, [1], [1], [1.0], 1)
+    return results
+
+
 def main(argv):
     path, sequence, *rest = argv
     logging = "logging" in rest
@@ -143,6 +166,8 @@ def main(argv):
     md, fmu = open_fmu(path, logging, messages)
     if sequence == "bad_input":
         results = bad_input(md, fmu, float(rest[0]))
+    elif sequence == "bad_state":
+        results = bad_state(md, fmu)
     elif sequence == "steps":
         results = []
         by_name = {v.name: v for v in md.modelVariables}

@@ -160,6 +160,20 @@ def test_fmu_state_round_trip_and_serialisation(fmus, kind):
 
 
 @pytest.mark.parametrize("kind", ["fmi2", "fmi3"])
+def test_a_foreign_or_cut_state_is_refused_and_what_fmi3_leaves_out_is_an_error(fmus, kind):
+    out = child(fmus[kind], "bad_state")
+    got = dict(out["results"])
+    assert got["deserialize cut short"] == 3 and got["deserialize another build"] == 3
+    assert got["doStep"] == got["restore"] == got["doStep after restore"] == "ok"
+    errors = [m for s, _, m in out["messages"] if s == 3]
+    assert any("state" in m for m in errors), errors
+    if kind == "fmi3":
+        assert got["enterEventMode"] == 3 and got["getDirectionalDerivative"] == 3
+        assert any("event mode is not provided" in m for m in errors), errors
+        assert any("fmi3GetDirectionalDerivative is not provided" in m for m in errors), errors
+
+
+@pytest.mark.parametrize("kind", ["fmi2", "fmi3"])
 def test_a_hundred_instances_in_one_process(fmus, kind):
     instances = []
     for k in range(100):

@@ -1,4 +1,5 @@
-"""Property-based fuzzing of each FMU through fmpy, in child processes (test_reliability_support).
+"""Property-based fuzzing of each native FMU (build/fmus) through fmpy, in child processes
+(test_reliability_support).
 
 The variables come from each built FMU's modelDescription. Each case sets a few parameters and inputs to hostile values (extreme magnitudes 1e300,
 1e-300, 5e-324, signed zeros, NaN, infinities, sign flips and 1e-12..1e12 rescalings of the
@@ -7,7 +8,7 @@ hostile (0, negative, NaN, infinite, 1e300). The property, for every FMI call:
   * it returns (no crash: the child process is not killed by a signal) within the timeout
     (no hang);
   * it succeeds with every Real output finite (no silent NaN), or it is rejected with
-    fmi2Error/fmi2Fatal and an error-level log message that names the cause: a declared
+    fmi2Error (never fmi2Fatal) and an error-level log message that names the cause: a declared
     parameter or input ("parameter X = v is invalid: valid range is ...") or the step size;
     a message reporting an internal error (an exception the model did not anticipate) fails.
 Default run: 300 cases per FMU, derandomised (the same cases every run); `-m slow` runs
