@@ -4,13 +4,21 @@ whole file takes well under two minutes. An example that stops working (a rename
 campaign a scenario does not declare, an API argument that went) fails here.
 
 What is changed, and only that (`shorten`):
-  * `--stop` becomes STOP s (and is added to `run` and `montecarlo`), `--runs` becomes RUNS;
+  * `--stop` becomes STOP s (and is added to `run` and `montecarlo`, except a `--strict` run,
+    whose requirements hold only over its whole scenario), `--runs` becomes RUNS;
   * `--out` goes under the test's temporary folder (and is added to `run` and `montecarlo`),
     `build` writes there too: nothing is written into the repository;
-  * the placeholder `path/to/Vendor.fmu` is IdealSensors.fmu, the vendor-style C FMU that
-    tools/build_vendor_fmu.py builds from tests/vendor/ideal_sensors; any other `path/to/`
-    placeholder fails the test until it is mapped here.
-The `make` lines are not run: `make test` is this suite, `make demo` one `adcs-cosim run`.
+  * the placeholders are files (PLACEHOLDERS): `path/to/Vendor.fmu` is IdealSensors.fmu, the
+    vendor-style C FMU that tools/build_vendor_fmu.py builds from tests/vendor/ideal_sensors;
+    `vendor/MySensors.fmu` and `build/MyAdcsFsw.fmu`, which the README tests with `test-fmu`,
+    are our own Sensors and AdcsFsw FMUs (which pass); the Python prototype's FMU is built from
+    docs/examples/bdot_fsw.py; any other `path/to/` placeholder fails the test until it is
+    mapped here;
+  * the run folders `compare` reads, and the socket trace `test-fmu --trace` reads, are made
+    first by short runs when no earlier command made them.
+The `make` lines are not run: `make test` is this suite, `make demo` one `adcs-cosim run`. The
+README's pytest example is a test file: tests/test_testbench_pytest_plugin.py runs the example
+files it is taken from.
 """
 from __future__ import annotations
 
@@ -28,7 +36,8 @@ ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 STOP = 10.0      # s
 RUNS = 2
-PLACEHOLDERS = {"path/to/Vendor.fmu": "vendor"}
+PLACEHOLDERS = {"path/to/Vendor.fmu": "vendor", "vendor/MySensors.fmu": "sensors", "build/MyAdcsFsw.fmu": "fsw",
+                "build/fmus/prototypes/BdotFsw.fmu": "prototype"}
 
 pytestmark = needs_ssp
 
@@ -50,7 +59,8 @@ def commands(text: str) -> list[str]:
 
 
 def python_examples(text: str) -> list[str]:
-    return [body for lang, body in code_blocks(text) if lang == "python"]
+    """The Python blocks that are programs (not pytest files)."""
+    return [body for lang, body in code_blocks(text) if lang == "python" and "def test_" not in body]
 
 
 README_COMMANDS = commands(README.read_text())
@@ -72,8 +82,11 @@ def shorten(command: str, tmp: Path, files: dict[str, Path]) -> list[str]:
             args[k + 1] = str(RUNS)
         elif a == "--out":
             args[k + 1] = str(tmp / args[k + 1].replace("/", "_"))
+        elif a == "--trace" and args[k + 1].startswith("out/"):
+            folder, name = args[k + 1].rsplit("/", 1)
+            args[k + 1] = str(tmp / folder.replace("/", "_") / name)
     if args and args[0] in ("run", "montecarlo"):
-        if "--stop" not in args:
+        if "--stop" not in args and "--strict" not in args:
             args += ["--stop", str(STOP)]
         if "--out" not in args:
             args += ["--out", str(tmp / "out")]
@@ -82,7 +95,10 @@ def shorten(command: str, tmp: Path, files: dict[str, Path]) -> list[str]:
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory) -> dict[str, Path]:
-    return {"vendor": load_vendor_tool().build_vendor_fmu(tmp_path_factory.mktemp("vendor"), "ideal")}
+    from fmus.python.build import prototype_fmu
+    return {"vendor": load_vendor_tool().build_vendor_fmu(tmp_path_factory.mktemp("vendor"), "ideal"),
+            "sensors": ROOT / "build" / "fmus" / "Sensors.fmu", "fsw": ROOT / "build" / "fmus" / "AdcsFsw.fmu",
+            "prototype": prototype_fmu(ROOT / "docs" / "examples" / "bdot_fsw.py", tmp_path_factory.mktemp("proto"))}
 
 
 def run_command(command: str, tmp: Path, files, monkeypatch, capsys) -> str:
@@ -94,6 +110,12 @@ def run_command(command: str, tmp: Path, files, monkeypatch, capsys) -> str:
     if args[:1] == ["build"]:   # read when `build` runs; other modules bind SSP_FILE at import
         monkeypatch.setattr(ssp_package, "FMU_DIR", tmp / "build" / "fmus")
         monkeypatch.setattr(ssp_package, "SSP_FILE", tmp / "build" / "ssp" / "CubeSatADCS.ssp")
+    if args[:1] == ["compare"]:
+        for d in args[1:]:
+            if not d.startswith("-") and not Path(d).exists():
+                short_run(d)
+    if "--trace" in args and not Path(trace := args[args.index("--trace") + 1]).exists():
+        short_run(Path(trace).parent, "--record-socket", Path(trace).stem.removeprefix("trace_"))
     try:
         rc = cli.main(args)
     except SystemExit as exit_:      # argparse: unknown command or option
@@ -101,6 +123,10 @@ def run_command(command: str, tmp: Path, files, monkeypatch, capsys) -> str:
     out, err = capsys.readouterr()
     assert rc == 0, f"{command} (run as adcs-cosim {shlex.join(args)}): status {rc}\n{err}"
     return out
+
+
+def short_run(out, *options):
+    assert cli.main(["run", "conasat-nominal", "--stop", str(STOP), "--out", str(out), "--quiet", *options]) == 0
 
 
 def test_the_readme_shows_commands_and_a_python_example():
@@ -115,7 +141,7 @@ def test_readme_command(command, files, tmp_path, monkeypatch, capsys):
     if command == "adcs-cosim build":
         assert (tmp_path / "build" / "ssp" / "CubeSatADCS.ssp").exists()
     if " run " in f" {command} ":
-        assert f"{STOP:g} s simulated" in out and "results: " in out
+        assert (f"{STOP:g} s simulated" in out or "--strict" in command) and "results: " in out
     if " montecarlo " in f" {command} ":
         assert f"{RUNS} of {RUNS} runs recorded" in out and f"{RUNS} completed" in out
 
@@ -128,12 +154,17 @@ def test_the_runner_fails_a_command_that_does_not_work(files, tmp_path, monkeypa
 
 
 def test_readme_python_example(tmp_path, monkeypatch, capsys):
+    """The API example with its stop time shortened and its "out/..." folders under tmp_path;
+    the runs it reads but does not write (the demo's) are made first by short runs."""
     (code,) = python_examples(README.read_text())
     short, n = re.subn(r"stop_time=[0-9.e+]+", f"stop_time={STOP!r}", code)
-    short, m = re.subn(r"out_dir=\"[^\"]*\"", f"out_dir={str(tmp_path / 'api')!r}", short)
-    assert n == m == 1, "the example's stop_time and out_dir are what this test shortens"
+    assert n == 1, "the example's stop_time is what this test shortens"
+    written = set(re.findall(r'out_dir="out/([^"]*)"', short))
+    for name in set(re.findall(r'"out/([^"]*)"', short)) - written:
+        short_run(tmp_path / name)
+    short = re.sub(r'"out/([^"]*)"', lambda m: repr(str(tmp_path / m.group(1))), short)
     monkeypatch.chdir(ROOT)
     exec(compile(short, "README.md (python example)", "exec"), {})
     out = capsys.readouterr().out.splitlines()
-    assert out[0].startswith("True ") and out[1] == str(tmp_path / "api" / "report.html")
-    assert (tmp_path / "api" / "report.html").exists()
+    assert any(line.startswith("True ") for line in out) and str(tmp_path / "kp008" / "report.html") in out
+    assert (tmp_path / "kp008-vs-nominal" / "compare.html").exists()
