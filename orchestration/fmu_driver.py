@@ -12,17 +12,14 @@ makes a call and returns its status instead, for tests of the FMU's error behavi
 """
 from __future__ import annotations
 
-import ctypes
 import tempfile
 from pathlib import Path
 
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, free)
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave
 
-from .master import _LOG_ROUTER, _LOGS   # fmpy has one logger per process: route by instance
+from .master import _LOGS, routed_callbacks   # fmpy has one logger per process: route by instance
 from .safe_archive import safe_extract
 from .values import scalar_names
 
@@ -52,15 +49,8 @@ class FmuDriver:
             self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzipped),
                                    modelIdentifier=self.md.coSimulation.modelIdentifier,
                                    instanceName=instance_name)
-            _LOGS[id(self)] = self.messages
-            cb = fmi2CallbackFunctions()
-            cb.logger = _LOG_ROUTER
-            cb.componentEnvironment = id(self)
-            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-            addLoggerProxy(ctypes.byref(cb))
-            self._callbacks = cb   # the C side keeps pointers into it
-            self.slave.instantiate(loggingOn=True, callbacks=cb)
+            self._callbacks = routed_callbacks(self, self.messages)   # kept alive: the C side points into it
+            self.slave.instantiate(loggingOn=True, callbacks=self._callbacks)
             self.phase = "instantiated"
             if initialise:
                 self.initialise(values, stop_time)

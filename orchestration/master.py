@@ -102,15 +102,8 @@ class _Instance:
             self.state = "instantiated"
             return
 
-        _LOGS[id(self)] = self.messages
-        cb = fmi2CallbackFunctions()
-        cb.logger = _LOG_ROUTER
-        cb.componentEnvironment = id(self)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(cb))
-        self._callbacks = cb  # the C side keeps pointers into it: keep it alive
-        self.fmu.instantiate(loggingOn=True, callbacks=cb)
+        self._callbacks = routed_callbacks(self, self.messages)   # kept alive: the C side points into it
+        self.fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
         self.state = "instantiated"
 
     def set_values(self, items):
@@ -160,6 +153,19 @@ def _route_log(env, instance, status, category, message):
 
 
 _LOG_ROUTER = fmi2CallbackLoggerTYPE(_route_log)
+
+
+def routed_callbacks(owner, messages) -> fmi2CallbackFunctions:
+    """fmpy's callbacks for an instance of `owner`'s, its log messages routed to `messages` until
+    _LOGS.pop(id(owner)); keep the result as long as the instance lives."""
+    _LOGS[id(owner)] = messages
+    cb = fmi2CallbackFunctions()
+    cb.logger = _LOG_ROUTER
+    cb.componentEnvironment = id(owner)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(ctypes.byref(cb))
+    return cb
 
 
 class Master:

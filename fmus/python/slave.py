@@ -45,6 +45,15 @@ class _Slave(Fmi2Slave):
         self.log(f"{self.instance_name}: {message}", Fmi2Status.error, "logStatusError")
         raise FmuError(message) from None
 
+    # a state is bytes already (pythonfmu's default would JSON-encode a dict of variable values)
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return state
+
+    @staticmethod
+    def _fmu_state_from_bytes(state) -> bytes:
+        return bytes(state)
+
 
 class CoreSlave(_Slave):
     """A model's C core behind pythonfmu. A subclass sets `interface` and `model_identifier`."""
@@ -124,14 +133,6 @@ class CoreSlave(_Slave):
 
     def _set_fmu_state(self, state):
         self._call(self.core.set_state, bytes(state))
-
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return state
-
-    @staticmethod
-    def _fmu_state_from_bytes(state) -> bytes:
-        return bytes(state)
 
 
 class Prototype(_Slave):
@@ -216,11 +217,3 @@ class Prototype(_Slave):
 
     def _set_fmu_state(self, state):
         self.__dict__.update(pickle.loads(state))
-
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return state
-
-    @staticmethod
-    def _fmu_state_from_bytes(state) -> bytes:
-        return bytes(state)
