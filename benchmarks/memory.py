@@ -5,9 +5,9 @@
 2. Flatness: conasat-nominal for --orbits orbits (the CONASAT orbit, a = R_E + 630 km,
    T = 2 pi sqrt(a^3 / mu) = 5839 s), RSS sampled from /proc/self/statm during the loop at
    10 %, 50 % and 100 % of the steps (the master's stop_when hook, every 100 steps), then
-   after the KPIs (signals read back) in a fresh process. A leak per step (an FMI call that
-   keeps a Python object, a log that grows) shows as RSS growing from 10 % to 100 %; the
-   recorder streams to disk, so nothing else grows with the run's length.
+   after the KPIs in a fresh process. The recorder keeps the rows it writes (8 bytes a value)
+   for the run's KPIs and report, so RSS grows by those; a leak per step (an FMI call that
+   keeps a Python object, a log that grows) shows as growth beyond them from 10 % to 100 %.
 """
 from __future__ import annotations
 
@@ -45,13 +45,16 @@ def child(engine: str, stop: float, out: str, plots: bool, ssp: str) -> dict:
 
     def sample(master):
         while marks and master.steps_done >= marks[0] * n_steps - 1e-9:
-            samples[f"{round(100 * marks.pop(0))} %"] = rss_mb()
+            mark = f"{round(100 * marks.pop(0))} %"
+            samples[mark] = rss_mb()
+            samples["rows " + mark] = master.recorder.rows * len(master.recorder.types) * 8 / 2**20
         return False
 
     samples["before"] = rss_mb()
     r = run_scenario("conasat-nominal", stop_time=stop, engine=engine, out_dir=out, plots=plots,
                      ssp=Path(ssp), stop_when=sample)
     samples.setdefault("100 %", rss_mb())  # the last hook call may fall before the last step
+    samples.setdefault("rows 100 %", len(r.signals) * len(r.signals.dtype) * 8 / 2**20)
     samples["after KPIs" + (", plots" if plots else "")] = rss_mb()
     samples["peak"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     samples["wall_s"] = r.summary["timing"]["wall_s"]
@@ -86,8 +89,10 @@ def main(argv=None) -> int:
     for k in ("before", "10 %", "50 %", "100 %", "after KPIs", "peak"):
         print(f"   {k:12s}{flat[k]:8.1f} MB")
     growth = flat["100 %"] - flat["10 %"]
-    per_step = growth * 2**20 / (0.9 * stop / 0.1)
-    print(f"   growth 10 % -> 100 %: {growth:+.1f} MB ({per_step:+.1f} bytes per step)")
+    rows = flat["rows 100 %"] - flat["rows 10 %"]
+    per_step = (growth - rows) * 2**20 / (0.9 * stop / 0.1)
+    print(f"   growth 10 % -> 100 %: {growth:+.1f} MB, of which the recorded rows {rows:.1f} MB; beyond them "
+          f"{growth - rows:+.1f} MB ({per_step:+.1f} bytes per step)")
     return 0
 
 

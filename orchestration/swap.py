@@ -55,7 +55,7 @@ def swap_component(system, component: str, fmu) -> contract.ContractReport:
             "orchestrator does not apply (it passes values as they are): "
             + "; ".join(map(str, report.conversions)), report)
     md = read_model_description(str(path), validate=False)
-    unzip = safe_extract(path, Path(system._tmp.name) / "replaced" / component)
+    unzip = safe_extract(path, system.scratch() / "replaced" / component)
     system.components[component] = ComponentInfo(component, str(path), path, unzip, md,
                                                   {v.name: v for v in md.modelVariables})
     system.replaced[component] = report

@@ -44,16 +44,23 @@ class System:
     connections: list[Connection]
     # set name -> component name -> [(scalar name, type, text value)]
     parameter_sets: dict[str, dict[str, list[tuple[str, str, str]]]]
-    _tmp: tempfile.TemporaryDirectory | None = None
+    root: Path | None = None      # the folder the archive and its FMUs are extracted to
     # component -> contract report of the FMU swapped in for ours (orchestration.swap)
     replaced: dict[str, object] = field(default_factory=dict)
     # (element, reference) of the files loaded from outside the archive (allow_outside_sources)
     outside: list[tuple[str, Reference]] = field(default_factory=list)
+    _scratch: tempfile.TemporaryDirectory | None = None
+
+    def scratch(self) -> Path:
+        """A folder of this system's own (for the FMUs swapped in), removed by close()."""
+        if self._scratch is None:
+            self._scratch = tempfile.TemporaryDirectory(prefix="adcs_cosim_")
+        return Path(self._scratch.name)
 
     def close(self):
-        if self._tmp is not None:
-            self._tmp.cleanup()
-            self._tmp = None
+        if self._scratch is not None:
+            self._scratch.cleanup()
+            self._scratch = None
 
     def __enter__(self):
         return self
@@ -65,17 +72,29 @@ class System:
         return {(c.end, c.end_var) for c in self.connections}
 
 
+# The archives extracted in this process, kept until it exits: a campaign's worker runs many runs
+# of one SSP, and its extraction (the archive and its three FMUs) was 0.15 s of a 0.35 s run.
+# Keyed by the file's path, size and modification time, so a changed SSP is extracted again.
+_EXTRACTED: dict[tuple, tempfile.TemporaryDirectory] = {}
+
+
 def load_system(ssp_path: Path = SSP_FILE, *, allow_outside_sources: bool = False) -> System:
     """Read the SSP (validating the SSD and SSVs against the SSP 1.0 schemas), extract it and
-    its FMUs to a temporary folder and check every connection against the modelDescriptions.
-    A file reference outside the archive is refused unless `allow_outside_sources`."""
+    its FMUs to a temporary folder (once per process and version of the file) and check every
+    connection against the modelDescriptions. A file reference outside the archive is refused
+    unless `allow_outside_sources` (whose files are extracted anew each time)."""
     ssp_path = Path(ssp_path)
     if not ssp_path.exists():
         raise SspError(f"{ssp_path} is missing: run `adcs-cosim build` (or `make build`)")
     xml = _ssd_text(ssp_path)
-    tmp = tempfile.TemporaryDirectory(prefix="adcs_cosim_")
+    st = ssp_path.stat()
+    key = (str(ssp_path.resolve()), st.st_size, st.st_mtime_ns)
+    cached = None if allow_outside_sources else _EXTRACTED.get(key)
+    tmp = cached or tempfile.TemporaryDirectory(prefix="adcs_cosim_")
     try:
-        root = safe_extract(ssp_path, Path(tmp.name) / "ssp")
+        root = Path(tmp.name) / "ssp"
+        if cached is None:
+            safe_extract(ssp_path, root)
         ssd = read_ssd(xml, root, ssp_path, allow_outside_sources)
         components = {}
         sets: dict[str, dict[str, list]] = {}
@@ -93,7 +112,9 @@ def load_system(ssp_path: Path = SSP_FILE, *, allow_outside_sources: bool = Fals
                 raise SspError(f"{ssp_path}: component {element.name}: {source} does not "
                                "support co-simulation")
             # numbered, not named: a component's name is the SSD's text, not a safe path
-            unzip = safe_extract(fmu_path, Path(tmp.name) / "fmus" / str(k))
+            unzip = Path(tmp.name) / "fmus" / str(k)
+            if cached is None:
+                safe_extract(fmu_path, unzip)
             components[element.name] = ComponentInfo(element.name, source, fmu_path, unzip, md,
                                                      {v.name: v for v in md.modelVariables})
             for set_name, rows in element.parameter_sets.items():
@@ -104,9 +125,14 @@ def load_system(ssp_path: Path = SSP_FILE, *, allow_outside_sources: bool = Fals
         _check_connections(connections, components, where)
         preflight.check_units(where, connections, components)
         preflight.check_parameter_sets(str(ssp_path), sets, components)
-        return System(ssp_path, components, connections, sets, tmp, outside=ssd.outside)
+        if allow_outside_sources:    # this system's own: close() removes it
+            return System(ssp_path, components, connections, sets, Path(tmp.name), outside=ssd.outside,
+                          _scratch=tmp)
+        _EXTRACTED[key] = tmp
+        return System(ssp_path, components, connections, sets, Path(tmp.name))
     except BaseException:
-        tmp.cleanup()
+        if cached is None:
+            tmp.cleanup()
         raise
 
 

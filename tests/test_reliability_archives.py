@@ -358,5 +358,5 @@ def test_a_component_name_is_not_a_path(tmp_path):
     ssp = altered_ssp(tmp_path / "name.ssp", ssd=lambda t: t.replace('"plant"', f'"{evil}"'))
     with load_system(ssp) as system:
         unzip = system.components[evil].unzip_dir
-        assert unzip.resolve().is_relative_to(Path(system._tmp.name).resolve())
-        assert not (Path(system._tmp.name) / "fmus" / evil).exists()
+        assert unzip.resolve().is_relative_to(system.root.resolve())
+        assert not (system.root / "fmus" / evil).exists()
