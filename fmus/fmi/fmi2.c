@@ -177,26 +177,19 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
 {
     INSTANCE(c);
-    if (!state) return (fmi2Status)adcs_refuse(in, "fmi2GetFMUstate with a NULL pointer");
-    if (!*state && !(*state = malloc(adcs_state_size())))
-        return (fmi2Status)adcs_refuse(in, "fmi2GetFMUstate (out of memory)");
-    return (fmi2Status)adcs_get_state(in, *state);
+    return (fmi2Status)adcs_state_get(in, state, "fmi2GetFMUstate");
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
 {
     INSTANCE(c);
-    if (!state) return (fmi2Status)adcs_refuse(in, "fmi2SetFMUstate with a NULL state");
-    return (fmi2Status)adcs_set_state(in, state);
+    return (fmi2Status)adcs_state_put(in, state, "fmi2SetFMUstate");
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
 {
     INSTANCE(c);
-    if (state) {
-        free(*state);
-        *state = NULL;
-    }
+    adcs_state_free(state);
     return fmi2OK;
 }
 
@@ -211,18 +204,13 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
 {
     INSTANCE(c);
-    if (!state || adcs_check_state(in, state, size)) return fmi2Error;
-    memcpy(bytes, state, size);
-    return fmi2OK;
+    return (fmi2Status)adcs_state_serialize(in, state, bytes, size, "fmi2SerializeFMUstate");
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state)
 {
     INSTANCE(c);
-    if (!state || adcs_check_state(in, bytes, size)) return fmi2Error;
-    if (!*state && !(*state = malloc(size))) return (fmi2Status)adcs_refuse(in, "fmi2DeSerializeFMUstate (out of memory)");
-    memcpy(*state, bytes, size);
-    return fmi2OK;
+    return (fmi2Status)adcs_state_deserialize(in, bytes, size, state, "fmi2DeSerializeFMUstate");
 }
 
 /* ------------------------------------------------------------------ co-simulation */

@@ -370,26 +370,19 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], si
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state)
 {
     INSTANCE(instance);
-    if (!state) return (fmi3Status)adcs_refuse(in, "fmi3GetFMUState with a NULL pointer");
-    if (!*state && !(*state = malloc(adcs_state_size())))
-        return (fmi3Status)adcs_refuse(in, "fmi3GetFMUState (out of memory)");
-    return (fmi3Status)adcs_get_state(in, *state);
+    return (fmi3Status)adcs_state_get(in, state, "fmi3GetFMUState");
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state)
 {
     INSTANCE(instance);
-    if (!state) return (fmi3Status)adcs_refuse(in, "fmi3SetFMUState with a NULL state");
-    return (fmi3Status)adcs_set_state(in, state);
+    return (fmi3Status)adcs_state_put(in, state, "fmi3SetFMUState");
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state)
 {
     INSTANCE(instance);
-    if (state) {
-        free(*state);
-        *state = NULL;
-    }
+    adcs_state_free(state);
     return fmi3OK;
 }
 
@@ -404,18 +397,13 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state,
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte bytes[], size_t size)
 {
     INSTANCE(instance);
-    if (!state || adcs_check_state(in, state, size)) return fmi3Error;
-    memcpy(bytes, state, size);
-    return fmi3OK;
+    return (fmi3Status)adcs_state_serialize(in, state, bytes, size, "fmi3SerializeFMUState");
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[], size_t size, fmi3FMUState *state)
 {
     INSTANCE(instance);
-    if (!state || adcs_check_state(in, bytes, size)) return fmi3Error;
-    if (!*state && !(*state = malloc(size))) return (fmi3Status)adcs_refuse(in, "fmi3DeserializeFMUState (out of memory)");
-    memcpy(*state, bytes, size);
-    return fmi3OK;
+    return (fmi3Status)adcs_state_deserialize(in, bytes, size, state, "fmi3DeserializeFMUState");
 }
 
 /* ------------------------------------------------------------------ co-simulation */

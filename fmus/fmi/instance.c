@@ -423,6 +423,46 @@ int adcs_set_state(Instance *in, const void *state)
     return ADCS_OK;
 }
 
+/* The FMI translations' FMU states: a host's state is an InstanceData in memory of the wrapper's
+   (malloc); `call` is the FMI function's name, for the messages. */
+int adcs_state_get(Instance *in, void **state, const char *call)
+{
+    if (!state) return error(in, "%s with a NULL pointer", call);
+    if (!*state && !(*state = malloc(sizeof in->x))) return error(in, "%s: out of memory", call);
+    return adcs_get_state(in, *state);
+}
+
+int adcs_state_put(Instance *in, const void *state, const char *call)
+{
+    if (!state) return error(in, "%s with a NULL state", call);
+    return adcs_set_state(in, state);
+}
+
+void adcs_state_free(void **state)
+{
+    if (state) {
+        free(*state);
+        *state = NULL;
+    }
+}
+
+int adcs_state_serialize(Instance *in, const void *state, void *bytes, size_t size, const char *call)
+{
+    if (!state || !bytes) return error(in, "%s with a NULL state or buffer", call);
+    if (adcs_check_state(in, state, size)) return ADCS_ERROR;
+    memcpy(bytes, state, size);
+    return ADCS_OK;
+}
+
+int adcs_state_deserialize(Instance *in, const void *bytes, size_t size, void **state, const char *call)
+{
+    if (!state || !bytes) return error(in, "%s with a NULL state or buffer", call);
+    if (adcs_check_state(in, bytes, size)) return ADCS_ERROR;
+    if (!*state && !(*state = malloc(size))) return error(in, "%s: out of memory", call);
+    memcpy(*state, bytes, size);
+    return ADCS_OK;
+}
+
 double *adcs_values(Instance *in) { return in->x.d.v; }
 
 double adcs_time(Instance *in) { return in->x.time; }

@@ -83,5 +83,10 @@ ADCS_EXPORT double adcs_time(Instance *in);
 /* for the FMI translations */
 void adcs_log(Instance *in, int status, unsigned category, const char *fmt, ...);
 int adcs_refuse(Instance *in, const char *call);   /* a call the phase does not allow */
+int adcs_state_get(Instance *in, void **state, const char *call);
+int adcs_state_put(Instance *in, const void *state, const char *call);
+void adcs_state_free(void **state);
+int adcs_state_serialize(Instance *in, const void *state, void *bytes, size_t size, const char *call);
+int adcs_state_deserialize(Instance *in, const void *bytes, size_t size, void **state, const char *call);
 
 #endif
