@@ -23,10 +23,15 @@ import re
 import sys
 from pathlib import Path
 
-from . import contract
-from .errors import CosimError, ScenarioError
-from .ssp_package import SSP_FILE
-from .text_table import table_lines
+# One command runs one single-threaded simulation: OpenBLAS's threads would only spin after
+# numpy's import (0.1 s of CPU a start) and share the cores with it. A user's own setting wins.
+# Set before the imports below, which import numpy.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from . import contract  # noqa: E402
+from .errors import CosimError, ScenarioError  # noqa: E402
+from .ssp_package import SSP_FILE  # noqa: E402
+from .text_table import table_lines  # noqa: E402
 
 PROG = "adcs-cosim"
 EXIT_REQUIREMENT_FAILED = 3
