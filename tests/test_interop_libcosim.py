@@ -106,7 +106,7 @@ pytestmark = pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.
 @pytest.fixture(scope="module")
 def libcosim(tmp_path_factory):
     out = tmp_path_factory.mktemp("libcosim") / "samples.json"
-    env = {**os.environ, "ADCS_FMU_PYTHON": sys.executable, "PYTHONPATH": str(ROOT)}
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
     p = subprocess.run([sys.executable, __file__, str(SSP), str(out), repr(STOP)], cwd=ROOT,
                        env=env, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stdout + p.stderr

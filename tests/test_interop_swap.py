@@ -6,7 +6,7 @@ runs first and refuses a misfit with its report; the parameter set's and the sce
 values for variables IdealSensors lacks are skipped with one warning line each.
 
 With ideal sensors the conasat-nominal loop points better than with ours (no gyro bias, no
-magnetometer bias or noise): after 300 s, measured max 0.25 deg (ours: mean 0.70, max 0.76).
+magnetometer bias or noise): after 300 s, measured max 0.25 deg (ours: mean 0.70, max 0.78).
 """
 from __future__ import annotations
 
