@@ -15,6 +15,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, calloc, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free
@@ -32,9 +33,9 @@ def flat(values: dict) -> dict:
     {'b[1]': 1, 'b[2]': 2, 'K[1,1]': 1, ..., 'on': True}."""
     out = {}
     for name, v in values.items():
-        if isinstance(v, (tuple, list)):
+        if isinstance(v, (tuple, list, np.ndarray)):
             for i, x in enumerate(v, 1):
-                if isinstance(x, (tuple, list)):
+                if isinstance(x, (tuple, list, np.ndarray)):
                     out.update({f"{name}[{i},{j}]": y for j, y in enumerate(x, 1)})
                 else:
                     out[f"{name}[{i}]"] = x

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from test_fsw_support import (DipoleIntegralLaw, MomentumDumping, PidLaw, allocate, allocator, bdot_dipole,
-                              body_torque, dump_dipole, mag_pd_dipole, saturates, torque_to_dipole, wheel_momentum)
+                              body_torque, dump_dipole, mag_pd_dipole, rotate, saturates, torque_to_dipole,
+                              wheel_momentum)
 
 J_CONASAT = np.diag([0.0547, 0.0519, 0.0574])
 M_MAX = (0.07, 0.07, 0.07)
@@ -32,15 +33,6 @@ def _clip_ok(m, limits, unclipped):
     assert m @ u > 0.0
 
 
-def _rotate(q, v):
-    """C(q) v (seed 001 eq. 3), plain floats: the rigid body below runs 30000 RK4 stages."""
-    e1, e2, e3, n = q
-    x, y, z = v
-    return ((n * n + e1 * e1 - e2 * e2 - e3 * e3) * x + 2.0 * (e1 * e2 + n * e3) * y + 2.0 * (e1 * e3 - n * e2) * z,
-            2.0 * (e1 * e2 - n * e3) * x + (n * n - e1 * e1 + e2 * e2 - e3 * e3) * y + 2.0 * (e2 * e3 + n * e1) * z,
-            2.0 * (e1 * e3 + n * e2) * x + 2.0 * (e2 * e3 - n * e1) * y + (n * n - e1 * e1 - e2 * e2 + e3 * e3) * z)
-
-
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
@@ -50,7 +42,7 @@ def _rigid_body_step(q, w, m, B_I, dt, n_sub, J):
     jx, jy, jz = J
 
     def f(q, w):
-        g = _cross(m, _rotate(q, B_I))
+        g = _cross(m, rotate(q, B_I))
         wx, wy, wz = w
         e1, e2, e3, n = q
         wd = ((g[0] - (wy * jz * wz - wz * jy * wy)) / jx, (g[1] - (wz * jx * wx - wx * jz * wz)) / jy,
@@ -114,7 +106,7 @@ def test_bdot_detumbles_rigid_body_in_constant_field():
 
     def H_I(q, w):
         e1, e2, e3, n = q
-        return np.array(_rotate((-e1, -e2, -e3, n), tuple(j * x for j, x in zip(J, w))))
+        return np.array(rotate((-e1, -e2, -e3, n), tuple(j * x for j, x in zip(J, w))))
 
     def E(w):
         return 0.5 * sum(j * x * x for j, x in zip(J, w))
@@ -123,10 +115,10 @@ def test_bdot_detumbles_rigid_body_in_constant_field():
     H0, E0 = H_I(q, w), E(w)
     h_par0 = H0 @ b_hat
     h_perp0 = np.linalg.norm(H0 - h_par0 * b_hat)
-    B_prev = _rotate(q, B_I)
+    B_prev = rotate(q, B_I)
     e_prev = E0
     for k in range(15000):                                   # 1500 s
-        B_B = _rotate(q, B_I)
+        B_B = rotate(q, B_I)
         m = bdot_dipole(B_B, B_prev, dt, 5.0, M_MAX) if k else (0.0, 0.0, 0.0)
         B_prev = B_B
         q, w = _rigid_body_step(q, w, m, B_I, dt, 2, J)

@@ -11,7 +11,7 @@ import random
 
 import pytest
 
-from test_fsw_support import ResidualDipoleEstimator, attitude_error, defaults, mag_pd_dipole
+from test_fsw_support import ResidualDipoleEstimator, attitude_error, defaults, mag_pd_dipole, rotate
 
 # fsw.c's estimator: 60 s blocks, 10 blocks before an estimate, forgetting 0.99 per block,
 # blocks with a rate above 0.01 rad/s dropped
@@ -75,15 +75,6 @@ def _quat_axis(axis, angle):
     return (*_scale(math.sin(0.5 * angle), a), math.cos(0.5 * angle))
 
 
-def _rotate(q, v):
-    """C(q) v (seed 001 eq. 3)."""
-    e1, e2, e3, n = q
-    x, y, z = v
-    return ((n * n + e1 * e1 - e2 * e2 - e3 * e3) * x + 2.0 * (e1 * e2 + n * e3) * y + 2.0 * (e1 * e3 - n * e2) * z,
-            2.0 * (e1 * e2 - n * e3) * x + (n * n - e1 * e1 + e2 * e2 - e3 * e3) * y + 2.0 * (e2 * e3 + n * e1) * z,
-            2.0 * (e1 * e3 + n * e2) * x + 2.0 * (e2 * e3 - n * e1) * y + (n * n - e1 * e1 - e2 * e2 + e3 * e3) * z)
-
-
 def _quat_from_rows(x, y, z):
     """q (eta >= 0) of the rotation matrix with rows x, y, z (largest-component method)."""
     c = (x, y, z)
@@ -142,16 +133,16 @@ def _fly(law, q0_BO, w0_BO, t_end, estimator=None, seed=1):
     r, v = _orbit(0.0)
     q_OI = _quat_from_rows(*_orbit_frame(r, v))
     q = _qmul(q0_BO, q_OI)
-    w = _add(w0_BO, _rotate(q, _scale(N, _orbit_frame(r, v)[2])))
+    w = _add(w0_BO, rotate(q, _scale(N, _orbit_frame(r, v)[2])))
     err = []
     for k in range(round(t_end / DT)):
         t = k * DT
         r, v = _orbit(t)
         C_OI = _orbit_frame(r, v)
         q_BO = _qmul(q, _qconj(_quat_from_rows(*C_OI)))
-        w_BO = _sub(w, _rotate(q, _scale(N, C_OI[2])))
+        w_BO = _sub(w, rotate(q, _scale(N, C_OI[2])))
         B_I = _field_I(r, t)
-        B_B = _rotate(q, B_I)
+        B_B = rotate(q, B_I)
         m_res_est = estimator.estimate if estimator is not None else (0.0, 0.0, 0.0)
         m = law(q_BO, w_BO, B_B, _scale(-1.0, m_res_est))
         if estimator is not None:
@@ -163,10 +154,10 @@ def _fly(law, q0_BO, w0_BO, t_end, estimator=None, seed=1):
 
 def _rk4(q, w, m, B_I, r_hat):
     def f(qq, ww):
-        rb = _rotate(qq, r_hat)
+        rb = rotate(qq, r_hat)
         jr = tuple(j * x for j, x in zip(J_DIAG, rb))
         jw = tuple(j * x for j, x in zip(J_DIAG, ww))
-        g = _add(_cross(m, _rotate(qq, B_I)), _scale(3.0 * N * N, _cross(rb, jr)))
+        g = _add(_cross(m, rotate(qq, B_I)), _scale(3.0 * N * N, _cross(rb, jr)))
         wd = tuple(x / j for x, j in zip(_sub(g, _cross(ww, jw)), J_DIAG))
         e1, e2, e3, n = qq
         wx, wy, wz = ww

@@ -17,6 +17,7 @@ from ctypes import POINTER, Structure, c_char_p, c_double, c_int, c_int64
 import numpy as np
 
 import clib
+from fmu_harness import flat
 from fmus.adcs_fsw.interface import ADCS_FSW
 from fmus.core import Core
 
@@ -215,22 +216,17 @@ def allocator(axes, torque_max, n, active=None) -> Allocator:
     return a
 
 
+def rotate(q, v):
+    """C(q) v (seed 001 eq. 3) in plain floats, for the tests' own rigid bodies (tens of
+    thousands of RK4 stages): an independent truth, not the C's rot_* functions."""
+    e1, e2, e3, n = q
+    x, y, z = v
+    return ((n * n + e1 * e1 - e2 * e2 - e3 * e3) * x + 2.0 * (e1 * e2 + n * e3) * y + 2.0 * (e1 * e3 - n * e2) * z,
+            2.0 * (e1 * e2 - n * e3) * x + (n * n - e1 * e1 + e2 * e2 - e3 * e3) * y + 2.0 * (e2 * e3 + n * e1) * z,
+            2.0 * (e1 * e3 + n * e2) * x + 2.0 * (e2 * e3 - n * e1) * y + (n * n - e1 * e1 - e2 * e2 + e3 * e3) * z)
+
+
 # ---------------------------------------------------------------- the AdcsFsw core
-def flat(values: dict) -> dict:
-    """{'b': (1, 2), 'K': ((1, 2), (3, 4))} -> FMI names {'b[1]': 1, ..., 'K[1,1]': 1, ...}."""
-    out = {}
-    for name, v in values.items():
-        if isinstance(v, (tuple, list, np.ndarray)):
-            for i, x in enumerate(v, 1):
-                if isinstance(x, (tuple, list, np.ndarray)):
-                    out.update({f"{name}[{i},{j}]": y for j, y in enumerate(x, 1)})
-                else:
-                    out[f"{name}[{i}]"] = x
-        else:
-            out[name] = v
-    return out
-
-
 class FswCore:
     """The AdcsFsw C core (fmus.core.Core) with the truth world's epoch; `put(inputs)` sets
     inputs by FMI or base name, `step(h)` advances from the current time, `vec(name)` reads a

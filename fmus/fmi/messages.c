@@ -144,28 +144,31 @@ static int report(Report *r, const char *head, const char *valid, va_list ap)
     return 1;
 }
 
-int parameter_error(Report *r, const ModelData *d, int v, const char *valid, ...)
+/* "<kind> NAME = VALUE is invalid: <rule>" + valid, for the variable at value reference v */
+static int variable_error(Report *r, const ModelData *d, int v, const char *kind, const char *rule,
+                          const char *valid, va_list ap)
 {
     const Group *G = group_at(v);
     char value[MESSAGE_MAX / 2], head[MESSAGE_MAX];
     put_value(value, sizeof value, d, G);
-    snprintf(head, sizeof head, "parameter %s = %s is invalid: valid range is ", G->name, value);
+    snprintf(head, sizeof head, "%s %s = %s is invalid: %s", kind, G->name, value, rule);
+    return report(r, head, valid, ap);
+}
+
+int parameter_error(Report *r, const ModelData *d, int v, const char *valid, ...)
+{
     va_list ap;
     va_start(ap, valid);
-    report(r, head, valid, ap);
+    variable_error(r, d, v, "parameter", "valid range is ", valid, ap);
     va_end(ap);
     return 1;
 }
 
 int input_error(Report *r, const ModelData *d, int v, const char *valid, ...)
 {
-    const Group *G = group_at(v);
-    char value[MESSAGE_MAX / 2], head[MESSAGE_MAX];
-    put_value(value, sizeof value, d, G);
-    snprintf(head, sizeof head, "input %s = %s is invalid: must be ", G->name, value);
     va_list ap;
     va_start(ap, valid);
-    report(r, head, valid, ap);
+    variable_error(r, d, v, "input", "must be ", valid, ap);
     va_end(ap);
     return 1;
 }
