@@ -17,7 +17,7 @@ fmus: $(STAMP)
 	$(PY) -m fmus.build
 
 ssp: fmus
-	$(PY) -m orchestration.ssp_package
+	$(PY) -m orchestration.ssp.package
 
 # the sources byte-compiled, as pip does for what it installs (an editable install is not): with
 # PYTHONDONTWRITEBYTECODE set, as on our machines, each start compiled them again (0.13 s a run)
@@ -34,7 +34,7 @@ test: build
 demo: build
 	$(PY) -m orchestration.cli run conasat-nominal --out out/conasat-nominal
 
-# the full issue-6 validation (docs/validation.md and docs/validation/*.png), then the slow tests
+# the papers' full validation (docs/validation.md and docs/validation/*.png), then the slow tests
 validate: build
 	$(PY) -m orchestration.validation
 	$(PY) -m pytest -q -m slow

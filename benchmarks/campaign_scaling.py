@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestration import montecarlo as mc
+from orchestration.campaign import montecarlo as mc
 
 FAKE_TABLE = {"seed": 1, "dispersions": {"rate": {"kind": "rate", "magnitude": {"uniform": [0.0, 3.0]}},
                                          "attitude": {"kind": "uniform_so3"}}}

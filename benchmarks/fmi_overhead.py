@@ -6,7 +6,7 @@ variants in this one process, all giving the same bits:
   inprocess         engine "inprocess": the C loop over the model cores' adcs_* functions;
   fmi               engine "fmi": the C loop over the FMUs' fmi2 functions, loaded by fmpy;
   fmi-python-loop   engine "fmi" held to the master's Python loop (what runs without a C
-                    compiler: orchestration/master.py).
+                    compiler: orchestration/engine/master.py).
 So fmi - inprocess is what the FMI layer (fmi2.c's translation, fmpy's loading) adds per step,
 and fmi-python-loop - fmi what the C loop saves. The variant that goes first rotates; medians
 over the rounds, in CPU time (the robust one when the machine is loaded) and wall time.
@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from orchestration import loop  # noqa: E402
+from orchestration.engine import loop  # noqa: E402
 from orchestration.api import run_scenario  # noqa: E402
 
 VARIANTS = ("inprocess", "fmi", "fmi-python-loop")

@@ -23,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from orchestration.ssp_package import SSP_FILE  # noqa: E402
+from orchestration.ssp.package import SSP_FILE  # noqa: E402
 
 MU, R_E, ALTITUDE = 3.986004418e14, 6378137.0, 630e3   # CONASAT set (seed 001)
 PERIOD = 2.0 * math.pi * math.sqrt((R_E + ALTITUDE) ** 3 / MU)

@@ -30,7 +30,7 @@ def pages(work: Path) -> dict[str, tuple[Path, str]]:
     from distributed import Client, LocalCluster
 
     from orchestration.api import compare_runs, run_scenario
-    from orchestration.montecarlo import run_campaign
+    from orchestration.campaign.montecarlo import run_campaign
     nominal = run_scenario("conasat-nominal", out_dir=work / "nominal", engine="inprocess").out_dir
     nodump = run_scenario("conasat-nominal", out_dir=work / "nodump", engine="inprocess",
                           overrides={"fsw.dump_on": False}).out_dir

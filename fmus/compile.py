@@ -56,8 +56,11 @@ PLATFORMS = {
     # platform: (compiler, extension, flags of its own, libraries)
     "linux64": ("cc", ".so", ("-fPIC", "-fvisibility=hidden"), ("-lm",)),
     "win64": ("x86_64-w64-mingw32-gcc", ".dll",
-              # mingw's own C99 printf: the same number formatting as glibc's, and %zu
-              ("-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc"), ()),
+              # mingw's own C99 printf: the same number formatting as glibc's, and %zu; no link
+              # time stamp and no image base hashed from the (temporary) output path: the same
+              # sources give the same bytes
+              ("-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc", "-Wl,--no-insert-timestamp",
+               "-Wl,--disable-auto-image-base"), ()),
 }
 # -O3: a fifth less CPU per step than -O2 in the closed loop, and the same bits (GCC reorders no
 # floating-point arithmetic without -ffast-math)

@@ -108,7 +108,8 @@ class Core:
     def load(cls, model, **kwargs) -> "Core":
         """An instance of a model (an identifier, or a fmus.compile.Model) compiled from this
         tree into build/lib/linux64."""
-        from .compile import HERE, model as spec, write_binary
+        from .compile import HERE, write_binary
+        from .compile import model as spec
         m = spec(model)
         return cls(write_binary(m, HERE.parent / "build" / "lib" / "linux64"), m.interface, **kwargs)
 

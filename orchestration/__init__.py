@@ -1,3 +1,16 @@
-"""Co-simulation of the CubeSat ADCS FMUs: SSP generation and packaging, the fmpy-based
-master, scenarios, KPIs, plots and reports, the `adcs-cosim` command line and its Python API
-(`orchestration.api.run_scenario`)."""
+"""Co-simulation of the CubeSat ADCS FMUs: the `adcs-cosim` command line (`cli`) and its
+Python API (`api.run_scenario`) on top of six sub-packages, one concern each.
+
+Layers, top to bottom; a module imports only from its own layer or those below it (checked by
+tests/orchestration/test_layers.py, see ARCHITECTURE.md):
+
+    cli
+    validation   the papers' validation report (docs/validation.md)
+    testbench    testing one FMU for a socket (`adcs-cosim test-fmu`, the pytest plugin)
+    campaign     Monte Carlo campaigns on Dask and their report
+    api          run_scenario, compare_runs: one run, from scenario to report
+    scenario     the scenario files and their requirements
+    analysis     KPIs, plots, the HTML reports   |   ssp   the system description, the sockets
+    engine       stepping the FMUs, recording their outputs
+    errors       the error types every layer raises
+"""

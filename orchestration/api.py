@@ -6,7 +6,7 @@
 
 Every run writes to its output folder: signals.csv (streamed while running), summary.json
 (scenario, parameter set, overrides, KPIs, the requirement table, timing, complete or not),
-PNG plots and report.html (orchestration/report.py). Each file is written under a temporary name and renamed when complete. An FMU
+PNG plots and report.html (orchestration/analysis/report.py). Each file is written under a temporary name and renamed when complete. An FMU
 failure mid-run keeps what was recorded, marks summary.json incomplete and raises
 FmuCallError (after the files are written) unless `raise_on_error=False`.
 """
@@ -23,19 +23,25 @@ from pathlib import Path
 
 import numpy as np
 
-from . import kpi as kpis_mod
-from . import preflight, socket_trace, swap
-from . import requirements as reqs
-from .errors import CosimError, FmuCallError, ScenarioError
-from .events import schedule
-from .master import Master
-from .recorder import CsvRecorder, estimate_bytes, read_signals
-from .scenario import SWEEP_ORDER, Scenario, check_times, load_scenario
-from .ssp_package import SSP_FILE
-from .system import load_system
-from .values import parse_text, resolve, signal_names
+from orchestration.analysis import kpi as kpis_mod
+from orchestration.engine import socket_trace
+from orchestration.engine.events import schedule
+from orchestration.engine.master import Master
+from orchestration.engine.recorder import CsvRecorder, estimate_bytes, read_signals
+from orchestration.engine.values import parse_text, resolve, signal_names
+from orchestration.errors import CosimError, FmuCallError, ScenarioError
+from orchestration.paths import ROOT
+from orchestration.scenario import requirements as reqs
+from orchestration.scenario.definition import (
+    SWEEP_ORDER,
+    Scenario,
+    check_times,
+    load_scenario,
+)
+from orchestration.ssp import preflight, swap
+from orchestration.ssp.package import SSP_FILE
+from orchestration.ssp.system import load_system
 
-ROOT = Path(__file__).resolve().parent.parent
 OUT_DIR = ROOT / "out"
 
 
@@ -51,7 +57,7 @@ class RunResult:
 
     @property
     def requirements(self) -> list[dict]:
-        """The requirement table (orchestration/requirements.py): one row per requirement."""
+        """The requirement table (orchestration/scenario/requirements.py): one row per requirement."""
         return self.summary["requirements"]
 
     @property
@@ -70,7 +76,7 @@ def _ssv_value(sv, text):
 def start_values(system, scenario: Scenario, overrides: dict, warnings: list | None = None):
     """(start values, set by name): the parameter set, then the scenario's parameters and
     initial inputs, then the overrides (later wins); each a [(component, scalar, value)].
-    Values for variables a component's FMU lacks (a replaced one, orchestration.swap) are
+    Values for variables a component's FMU lacks (a replaced one, orchestration.ssp.swap) are
     skipped, one line each appended to `warnings`."""
     warnings = [] if warnings is None else warnings
     where = _where(scenario)
@@ -146,7 +152,7 @@ def _record_list(system, scenario: Scenario) -> list[tuple[str, str]]:
         if name not in kpis_mod.KPIS:
             raise ScenarioError(f"unknown KPI {name!r} (known: {', '.join(kpis_mod.KPIS)})")
         wanted += kpis_mod.KPIS[name].signals
-    from .report import REPORT_SIGNALS
+    from orchestration.analysis.report import REPORT_SIGNALS
     available = [s for s in REPORT_SIGNALS if _exists(system, s)]
     seen, out = set(), []
     for s in wanted + available:
@@ -202,9 +208,9 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     campaign's success condition holds. `engine`: "fmi" (the FMUs through fmpy) or
     "inprocess" (the model cores in the FMUs' binaries called directly: bit-identical, no FMI layer).
     `replace`: component -> FMU file swapped in for ours after a contract check
-    (orchestration.swap), over the scenario's [replace] table; skipped values are listed in
+    (orchestration.ssp.swap), over the scenario's [replace] table; skipped values are listed in
     summary["warnings"]. `record_sockets`: components whose every step is written to
-    trace_<component>.parquet (orchestration.socket_trace; engine "fmi" only).
+    trace_<component>.parquet (orchestration.engine.socket_trace; engine "fmi" only).
     `disk_check`: refuse a run whose signals.csv would not fit in the
     output folder's free space (estimated from the recorded columns and the record interval).
     `allow_outside_sources`: load files the SSD refers to outside the SSP archive (refused
@@ -304,8 +310,8 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     summary["context"] = context  # what the plots read besides the signals: a report can be rebuilt
     summary["files"] = ["signals.csv", "summary.json", *(p.name for p in traces if p is not None)]
     if plots:
-        from .plots import make_plots
-        from .report import REPORT_FILES, write_report
+        from orchestration.analysis.plots import make_plots
+        from orchestration.analysis.report import REPORT_FILES, write_report
         pngs = make_plots(signals, out, context) if len(signals) > 1 else []
         summary["files"] += [p.name for p in pngs] + REPORT_FILES
     _write_json(out / "summary.json", _finite(summary))
@@ -332,7 +338,7 @@ def _trace_meta(system, sc: Scenario, comp: str, named) -> dict:
 
 def _context_names(system) -> list[str]:
     """Parameters the KPIs and plots read (e.g. the true gyro bias), those the system has."""
-    from .report import CONTEXT
+    from orchestration.analysis.report import CONTEXT
     names = set(kpis_mod.CONTEXT) | set(CONTEXT)
     return sorted(n for n in names if _param_exists(system, n))
 
@@ -432,8 +438,8 @@ def _interruptible(flag: list, hook):
 
 
 def compare_runs(run_dirs, out_dir=None):
-    """One report comparing runs (orchestration/compare.py): the requirement tables side by
+    """One report comparing runs (orchestration/analysis/compare.py): the requirement tables side by
     side and every common signal overlaid with its difference to the first run. Returns the
     Comparison; its page is `out_dir / "compare.html"` (default: beside the first run)."""
-    from .compare import compare
+    from orchestration.analysis.compare import compare
     return compare(run_dirs, out_dir)

@@ -28,10 +28,10 @@ from pathlib import Path
 # Set before the imports below, which import numpy.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from . import contract  # noqa: E402
-from .errors import CosimError, ScenarioError  # noqa: E402
-from .ssp_package import SSP_FILE  # noqa: E402
-from .text_table import table_lines  # noqa: E402
+from orchestration.analysis.text_table import table_lines  # noqa: E402
+from orchestration.errors import CosimError, ScenarioError  # noqa: E402
+from orchestration.ssp import contract  # noqa: E402
+from orchestration.ssp.package import SSP_FILE  # noqa: E402
 
 PROG = "adcs-cosim"
 EXIT_REQUIREMENT_FAILED = 3
@@ -58,10 +58,10 @@ def _parse_replace(items: list[str]) -> dict[str, Path]:
 
 
 def cmd_run(args) -> int:
-    from .api import run_scenario
+    from orchestration.api import run_scenario
     scenario, mc_overrides = args.scenario, {}
     if args.mc_run is not None:  # run K of the scenario's Monte Carlo campaign, reproduced exactly
-        from .montecarlo import prepare_run
+        from orchestration.campaign.montecarlo import prepare_run
         scenario, mc_overrides = prepare_run(args.scenario, args.mc_run, args.mc_seed, ssp=args.ssp)
     result = run_scenario(scenario, stop_time=args.stop, overrides={**mc_overrides, **_parse_sets(args.set)},
                           out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
@@ -91,7 +91,7 @@ def _judged(row) -> str:
 
 
 def cmd_compare(args) -> int:
-    from .api import compare_runs
+    from orchestration.api import compare_runs
     result = compare_runs(args.run_dirs, out_dir=args.out)
     print(f"compared {len(result.runs)} runs, {len(result.common)} common signals")
     print(f"report: {result.page}")
@@ -99,12 +99,12 @@ def cmd_compare(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from .validation import validate
+    from orchestration.validation.paper import validate
     return validate(args)
 
 
 def cmd_list(args) -> int:
-    from .scenario import list_scenarios
+    from orchestration.scenario.definition import list_scenarios
     rows = [(s.name, s.parameter_set, f"{s.stop_time:g} s", _shorten(s.description, 72))
             for s in list_scenarios()]
     _table(["scenario", "set", "stop", "description"], rows)
@@ -118,8 +118,7 @@ def _shorten(text: str, n: int) -> str:
 
 def cmd_build(args) -> int:
     from fmus.build import main as build_fmus
-
-    from . import ssp_package as sp
+    from orchestration.ssp import package as sp
     build_fmus(["--out", str(sp.FMU_DIR)])
     try:
         print(sp.build_ssp(sp.SSP_FILE, sp.FMU_DIR))
@@ -175,7 +174,7 @@ def cmd_inspect(args) -> int:
         _table(["variable", "causality", "type", "unit", "description"], _fmu_rows(md))
         return 0
     if path.suffix == ".ssp":
-        from .system import load_system
+        from orchestration.ssp.system import load_system
         with load_system(path, allow_outside_sources=args.allow_outside_sources) as system:
             for comp, info in system.components.items():
                 print(f"component {comp}: {info.source} ({info.model_identifier}, "
@@ -217,7 +216,7 @@ def _allow_outside(p) -> None:
 
 
 def add_montecarlo(sub) -> None:
-    """The `montecarlo` subcommand (orchestration.montecarlo, docs/montecarlo.md)."""
+    """The `montecarlo` subcommand (orchestration.campaign.montecarlo, docs/montecarlo.md)."""
     mc = sub.add_parser("montecarlo", help="run (or resume) the scenario's Monte Carlo campaign on Dask")
     mc.add_argument("scenario", help="scenario name or .toml file with a [montecarlo] table")
     mc.add_argument("--runs", type=int, help="number of runs (default: the scenario's montecarlo.runs)")
@@ -236,7 +235,7 @@ def add_montecarlo(sub) -> None:
     mc.add_argument("--quiet", action="store_true", help="no progress bar")
 
     def cmd_montecarlo(args) -> int:
-        from .montecarlo import run_campaign, summary_text
+        from orchestration.campaign.montecarlo import run_campaign, summary_text
         print(summary_text(run_campaign(
             args.scenario, args.runs, out_dir=args.out, seed=args.seed, stop_time=args.stop,
             workers=args.workers, scheduler=args.scheduler, ssp=args.ssp,
@@ -285,7 +284,7 @@ def parser() -> argparse.ArgumentParser:
     cmp.add_argument("--out", type=Path, help="output folder (default: <first RUN_DIR>/compare)")
     cmp.set_defaults(func=cmd_compare)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)
-    from .validation import add_arguments
+    from orchestration.validation.paper import add_arguments
     add_arguments(sub.add_parser("validate", help="run the paper validation and write "
                                  "docs/validation.md")).set_defaults(func=cmd_validate)
     sub.add_parser("build", help="build the FMUs and the SSP package").set_defaults(func=cmd_build)
@@ -297,7 +296,8 @@ def parser() -> argparse.ArgumentParser:
     cc = sub.add_parser("check-contract", help="check that an FMU fits a component's socket before a swap")
     contract.add_arguments(cc)
     cc.set_defaults(func=contract.run)
-    from . import reference_traces, testbench
+    from orchestration.testbench import reference_traces
+    from orchestration.testbench import runner as testbench
     tf = sub.add_parser("test-fmu", help="test an FMU for a socket: contract, open loop against a "
                                          "trace, closed-loop KPIs")
     testbench.add_arguments(tf)

@@ -18,6 +18,6 @@ def ideal_sensors(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def nominal_traces(tmp_path_factory) -> dict[str, Path]:
     """Our three components' socket traces of the first 100 s of conasat-nominal."""
-    from orchestration.reference_traces import make_traces
+    from orchestration.testbench.reference_traces import make_traces
     paths = make_traces(["conasat-nominal"], stop=100.0, root=tmp_path_factory.mktemp("traces"))
     return {p.stem.removeprefix("trace_"): p for p in paths}

@@ -8,8 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from orchestration import cli, ssp_gen
-from orchestration.ssp_package import FMU_DIR, build_ssp
+from orchestration import cli
+
+from orchestration.ssp import generate as ssp_gen
+from orchestration.ssp.package import FMU_DIR, build_ssp
 
 ROOT = Path(__file__).resolve().parent.parent
 HAVE_FMUS = all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS)
@@ -156,7 +158,7 @@ def test_build(monkeypatch, tmp_path, capsys):
     import shutil
 
     import fmus.build
-    from orchestration import ssp_package
+    from orchestration.ssp import package as ssp_package
     monkeypatch.setattr(ssp_package, "FMU_DIR", tmp_path / "fmus")
     monkeypatch.setattr(ssp_package, "SSP_FILE", tmp_path / "ssp" / "CubeSatADCS.ssp")
     built = []

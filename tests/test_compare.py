@@ -1,4 +1,4 @@
-"""Comparing runs (orchestration/compare.py, `adcs-cosim compare`) on run folders written by
+"""Comparing runs (orchestration/analysis/compare.py, `adcs-cosim compare`) on run folders written by
 hand: common signals, the differences (exact, and onto the baseline's grid where the grids
 differ), the requirement tables side by side, and the errors."""
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 from orchestration.api import compare_runs
 from orchestration.cli import main
 from orchestration.errors import CosimError
-from orchestration.recorder import CsvRecorder
+from orchestration.engine.recorder import CsvRecorder
 
 
 def write_run(folder, t, columns: dict, requirements=(), units=None):
@@ -76,7 +76,7 @@ def test_another_grid_is_interpolated_onto_the_baselines_times(runs, tmp_path):
     t2 = np.arange(0.0, 8.01, 0.5)                                       # finer, and ends before the baseline
     fine = write_run(tmp_path / "fine", t2, {"a": t2 * 0.1 + 1.0, "w[1]": t2, "w[2]": t2})
     result = compare_runs([base, fine], out_dir=tmp_path / "cmp3")
-    from orchestration.compare import load_run, on_baseline
+    from orchestration.analysis.compare import load_run, on_baseline
     y = on_baseline(load_run(base), load_run(fine), "a")
     assert np.allclose(y[:9], np.arange(0.0, 9.0) * 0.1 + 1.0, rtol=0, atol=1e-12)
     assert np.isnan(y[9:]).all()                                         # past the other run's end

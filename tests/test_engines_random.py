@@ -11,11 +11,11 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-from orchestration import ssp_gen
+from orchestration.ssp import generate as ssp_gen
 from orchestration.api import run_scenario
 from orchestration.errors import FmuCallError
-from orchestration.scenario import Event, load_scenario
-from orchestration.ssp_package import FMU_DIR, build_ssp
+from orchestration.scenario.definition import Event, load_scenario
+from orchestration.ssp.package import FMU_DIR, build_ssp
 
 pytestmark = pytest.mark.skipif(
     not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS),

@@ -14,7 +14,7 @@ from fmus.core import Core
 from fmus.plant.interface import PLANT
 from fmus.sensors.interface import SENSORS
 from fmu_harness import flat
-from orchestration.parameter_sets import PARAMETER_SETS, core_values
+from orchestration.ssp.parameter_sets import PARAMETER_SETS, core_values
 from test_fsw_support import rotation_angle
 
 H = 0.1

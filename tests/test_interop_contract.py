@@ -1,4 +1,4 @@
-"""The contract check for replacements (issue 7, item 4): orchestration.contract tells
+"""The contract check for replacements (issue 7, item 4): orchestration.ssp.contract tells
 whether an FMU fits a component's socket, before a swap."""
 import math
 from types import SimpleNamespace
@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import pytest
 
 from fmu_harness import fmu_path
-from orchestration.contract import (Mismatch, UnitConversion, _compare_units, check_contract,
+from orchestration.ssp.contract import (Mismatch, UnitConversion, _compare_units, check_contract,
                                     main_check_contract, socket)
 from test_interop_vendor import load_vendor_tool
 

@@ -41,7 +41,7 @@ SIGNALS = {"plant": ["q_BI", "w_BI_B", "q_BO"], "fsw": ["mode"]}
 # ---------------------------------------------------------------------------- the child
 def _scalars(system):
     """(component, signal) -> [(scalar name, value reference, type)] of SIGNALS."""
-    from orchestration.values import signal_names
+    from orchestration.engine.values import signal_names
     out = {}
     for comp, names in SIGNALS.items():
         for base in names:
@@ -62,8 +62,8 @@ def libcosim_main(ssp: str, out: str, stop: float) -> None:
     from libcosimpy.CosimObserver import CosimObserver
 
     from orchestration import api
-    from orchestration.scenario import load_scenario
-    from orchestration.system import load_system
+    from orchestration.scenario.definition import load_scenario
+    from orchestration.ssp.system import load_system
 
     log_output_level(CosimLogLevel.WARNING)
     with load_system(Path(ssp)) as system:  # our reading of the same SSP: names -> references
@@ -115,7 +115,7 @@ def libcosim(tmp_path_factory):
 
 def _ours(tmp_path_factory, algorithm: str) -> dict:
     from orchestration.api import run_scenario
-    from orchestration.scenario import load_scenario
+    from orchestration.scenario.definition import load_scenario
     sc = dataclasses.replace(load_scenario(SCENARIO), algorithm=algorithm, record_interval=1.0)
     res = run_scenario(sc, stop_time=STOP, plots=False, out_dir=tmp_path_factory.mktemp(algorithm))
     s = res.signals
@@ -182,18 +182,19 @@ def test_jacobi_and_gauss_seidel_both_converge(libcosim, jacobi, gauss_seidel):
 
 def test_jacobi_is_chosen_in_the_scenario_file_and_checked(tmp_path):
     from orchestration.errors import ScenarioError
-    from orchestration.master import Master
-    from orchestration.scenario import load_scenario
-    from orchestration.system import load_system
+    from orchestration.engine.master import Master
+    from orchestration.scenario.definition import SWEEP_ORDER, load_scenario
+    from orchestration.ssp.system import load_system
     text = (ROOT / "scenarios" / f"{SCENARIO}.toml").read_text()
     path = tmp_path / "jacobi.toml"
     path.write_text(text.replace("[master]\n", '[master]\nalgorithm = "jacobi"\n', 1))
     assert load_scenario(path).algorithm == "jacobi" and load_scenario(SCENARIO).algorithm == "gauss-seidel"
     with load_system(SSP) as system:
         with pytest.raises(ScenarioError, match="multiples must be 1"):
-            Master(system, step=0.1, start_time=0.0, stop_time=1.0, algorithm="jacobi", multiples={"fsw": 10})
+            Master(system, step=0.1, start_time=0.0, stop_time=1.0, order=SWEEP_ORDER, algorithm="jacobi",
+                   multiples={"fsw": 10})
         with pytest.raises(ScenarioError, match="unknown algorithm 'newton'"):
-            Master(system, step=0.1, start_time=0.0, stop_time=1.0, algorithm="newton")
+            Master(system, step=0.1, start_time=0.0, stop_time=1.0, order=SWEEP_ORDER, algorithm="newton")
 
 
 if __name__ == "__main__":

@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 from orchestration import api
-from orchestration.events import schedule
-from orchestration.master import Master
-from orchestration.scenario import SWEEP_ORDER, load_scenario
-from orchestration.ssp_package import SSP_FILE
-from orchestration.system import load_system
+from orchestration.engine.events import schedule
+from orchestration.engine.master import Master
+from orchestration.scenario.definition import SWEEP_ORDER, load_scenario
+from orchestration.ssp.package import SSP_FILE
+from orchestration.ssp.system import load_system
 
 STOP = 100.0  # s: 1000 steps of 0.1 s each
 

@@ -23,9 +23,9 @@ import pytest
 
 from orchestration.api import run_scenario
 from orchestration.errors import ScenarioError, SspError
-from orchestration.scenario import load_scenario
-from orchestration.ssp_package import SSP_FILE
-from orchestration.swap import ContractRefused
+from orchestration.scenario.definition import load_scenario
+from orchestration.ssp.package import SSP_FILE
+from orchestration.ssp.swap import ContractRefused
 from test_interop_vendor import load_vendor_tool
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -96,7 +96,7 @@ def test_ideal_sensors_point_better_than_ours(runs):
 
 def test_other_components_are_untouched(runs):
     # the same plant and flight software FMUs from the SSP; only the sensors socket changed
-    from orchestration.system import load_system
+    from orchestration.ssp.system import load_system
     with load_system(SSP_FILE) as system:
         guids = {c: i.model_description.guid for c, i in system.components.items()}
     assert runs["ideal"].summary["replaced"]["sensors"]["guid"] != guids["sensors"]

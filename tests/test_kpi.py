@@ -1,4 +1,4 @@
-"""KPI calculators on synthetic signals with known answers (orchestration/kpi.py)."""
+"""KPI calculators on synthetic signals with known answers (orchestration/analysis/kpi.py)."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import clib
-from orchestration import kpi
+from orchestration.analysis import kpi
 
 
 def _sig(t, **cols):

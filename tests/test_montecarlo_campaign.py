@@ -1,4 +1,4 @@
-"""Monte Carlo campaigns on Dask (orchestration/montecarlo.py, campaign_report.py).
+"""Monte Carlo campaigns on Dask (orchestration/campaign/montecarlo.py, campaign_report.py).
 
 One LocalCluster of two single-threaded worker processes serves the module. Most campaigns
 run a fake run function (injected through run_campaign's run_fn, as the seam allows) whose
@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 from scipy.stats import binom
 
-from orchestration import campaign_report as cr
-from orchestration import montecarlo as mc
+from orchestration.campaign import report as cr
+from orchestration.campaign import montecarlo as mc
 from orchestration.errors import ScenarioError
 
 SCENARIO = """\
@@ -270,7 +270,7 @@ def test_criteria_semantics():
 def test_default_pointing_criterion_is_the_kpi_threshold_after_the_window_start():
     """settles_at_s <= after  <=>  the pointing error stays below threshold from `after` on,
     with the orchestrator's own KPI definition."""
-    from orchestration import kpi
+    from orchestration.analysis import kpi
     t = np.arange(0.0, 101.0, 1.0)
     for settle_time, expect in ((30.0, True), (40.0, True), (41.0, False), (1e9, False)):
         err = np.where(t < settle_time, 10.0, 1.0)                 # deg
@@ -306,8 +306,8 @@ REAL = {"runs": 3, "seed": 5, "stop_time": 20.0, "dispersions": {
 
 @pytest.fixture(scope="module")
 def ssp(tmp_path_factory):
-    from orchestration import ssp_gen
-    from orchestration.ssp_package import FMU_DIR, build_ssp
+    from orchestration.ssp import generate as ssp_gen
+    from orchestration.ssp.package import FMU_DIR, build_ssp
     if not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS):
         pytest.skip("build/fmus lacks an FMU: run `make build`")
     return build_ssp(tmp_path_factory.mktemp("ssp") / "CubeSatADCS.ssp")
@@ -354,7 +354,7 @@ def test_a_campaign_runs_in_process_by_default_and_through_fmi_alike(client, ssp
 
 def test_command_line_on_a_scheduler_and_resume(client, ssp, tmp_path, capsys):
     from orchestration.cli import main
-    from orchestration.scenario import scenario_paths
+    from orchestration.scenario.definition import scenario_paths
     path = tmp_path / "g1-mc.toml"   # goliat-case1 with a small campaign of its own instead of the file's
     path.write_text(scenario_paths()["goliat-case1"].read_text().split("\n[montecarlo]")[0] + """
 [montecarlo]

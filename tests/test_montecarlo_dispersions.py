@@ -1,4 +1,4 @@
-"""Monte Carlo dispersions (orchestration/dispersions.py): the distributions drawn, their
+"""Monte Carlo dispersions (orchestration/campaign/dispersions.py): the distributions drawn, their
 reproducibility from (campaign seed, run index), and their independence of run order and of
 the other dispersions.
 
@@ -20,10 +20,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 from scipy.stats import kstest
 
-from orchestration import dispersions as disp
+from orchestration.campaign import dispersions as disp
 from orchestration.errors import ScenarioError
-from orchestration.montecarlo import apply_event_overrides
-from orchestration.scenario import Event, Scenario
+from orchestration.campaign.montecarlo import apply_event_overrides
+from orchestration.scenario.definition import Event, Scenario
 
 N_RUNS = 4000
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-from orchestration import montecarlo as mc
-from orchestration import validation
+from orchestration.campaign import montecarlo as mc
+from orchestration.validation import paper as validation
 from orchestration.api import run_scenario
-from orchestration.scenario import scenario_paths
+from orchestration.scenario.definition import scenario_paths
 
 SCENARIOS = sorted(scenario_paths())
 

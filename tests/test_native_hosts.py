@@ -24,7 +24,7 @@ from fmi_builds import MODELS
 from fmu_harness import FmuRunner, fmu_path
 from fmus.compile import compiler
 from fmus.core import Core
-from orchestration import ssp_gen
+from orchestration.ssp import generate as ssp_gen
 
 ROOT = Path(__file__).resolve().parent.parent
 NATIVE = Path(__file__).resolve().parent / "native"

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from orchestration import ssp_gen
+from orchestration.ssp import generate as ssp_gen
 from orchestration.api import run_scenario
-from orchestration.kpi import quat_angle, vec
-from orchestration.ssp_package import FMU_DIR, build_ssp
+from orchestration.analysis.kpi import quat_angle, vec
+from orchestration.ssp.package import FMU_DIR, build_ssp
 
 pytestmark = pytest.mark.skipif(
     not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS),

@@ -10,14 +10,16 @@ import json
 import numpy as np
 import pytest
 
-from orchestration import cli, ssp_gen
+from orchestration import cli
+
+from orchestration.ssp import generate as ssp_gen
 from orchestration.api import run_scenario
 from orchestration.errors import FmuCallError, ScenarioError
-from orchestration.inprocess import InProcessSlave
-from orchestration.master import Master
-from orchestration.scenario import Event, load_scenario
-from orchestration.ssp_package import FMU_DIR, build_ssp
-from orchestration.system import ComponentInfo, load_system
+from orchestration.engine.inprocess import InProcessSlave
+from orchestration.engine.master import Master
+from orchestration.scenario.definition import SWEEP_ORDER, Event, load_scenario
+from orchestration.ssp.package import FMU_DIR, build_ssp
+from orchestration.ssp.system import ComponentInfo, load_system
 
 pytestmark = pytest.mark.skipif(
     not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS),
@@ -169,7 +171,7 @@ def test_an_fmu_without_a_model_core_cannot_run_in_process(tmp_path):
 
 def test_unknown_engine(ssp):
     with load_system(ssp) as system, pytest.raises(ScenarioError, match="unknown engine 'jit'"):
-        Master(system, step=0.1, start_time=0.0, stop_time=1.0, engine="jit")
+        Master(system, step=0.1, start_time=0.0, stop_time=1.0, order=SWEEP_ORDER, engine="jit")
 
 
 def test_command_line_engine(capsys, ssp, tmp_path):

@@ -1,4 +1,4 @@
-"""The master's C loop (orchestration/loop.c) against its Python loop (master.py), on two test-model
+"""The master's C loop (orchestration/engine/loop.c) against its Python loop (master.py), on two test-model
 FMUs (tests/fmi_model) coupled both ways, a.x -> b.u and b.x -> a.u: both loops, both engines,
 Gauss-Seidel with step multiples and Jacobi give the same CSV bytes; the Gauss-Seidel result is
 checked against the recurrence it must compute; a failure mid-run names the component, the time
@@ -10,12 +10,12 @@ import pytest
 from fmpy import extract, read_model_description
 
 import fmi_builds
-from orchestration import loop as c_loop
+from orchestration.engine import loop as c_loop
 from orchestration.errors import FmuCallError
-from orchestration.events import Action
-from orchestration.master import Master
-from orchestration.recorder import CsvRecorder, read_signals
-from orchestration.system import ComponentInfo, Connection, System
+from orchestration.engine.events import Action
+from orchestration.engine.master import Master
+from orchestration.engine.recorder import CsvRecorder, read_signals
+from orchestration.ssp.system import ComponentInfo, Connection, System
 
 H, N = 0.1, 40
 

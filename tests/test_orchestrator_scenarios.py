@@ -6,15 +6,18 @@ from types import SimpleNamespace
 import pytest
 
 
-from orchestration import api, ssp_gen
+from orchestration import api
+
+
+from orchestration.ssp import generate as ssp_gen
 from orchestration.errors import ScenarioError
-from orchestration.events import grid_index, schedule
-from orchestration.kpi import KPIS
-from orchestration.parameter_sets import PARAMETER_SETS
-from orchestration.scenario import Event, load_scenario, scenario_paths
-from orchestration.ssp_package import FMU_DIR, build_ssp
-from orchestration.system import load_system
-from orchestration.values import coerce, parse_text
+from orchestration.engine.events import grid_index, schedule
+from orchestration.analysis.kpi import KPIS
+from orchestration.ssp.parameter_sets import PARAMETER_SETS
+from orchestration.scenario.definition import Event, load_scenario, scenario_paths
+from orchestration.ssp.package import FMU_DIR, build_ssp
+from orchestration.ssp.system import load_system
+from orchestration.engine.values import coerce, parse_text
 
 HAVE_FMUS = all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS)
 needs_fmus = pytest.mark.skipif(not HAVE_FMUS, reason="build/fmus lacks an FMU: run `make build`")

@@ -29,7 +29,7 @@ from fmus.python import loader
 from fmus.python.deploy import deploy
 from fmus.python.build import prototype_fmu
 from orchestration.api import run_scenario
-from orchestration.recorder import read_signals
+from orchestration.engine.recorder import read_signals
 
 ROOT = Path(__file__).resolve().parent.parent
 NATIVE = Path(__file__).resolve().parent / "native"

@@ -104,7 +104,7 @@ def files(tmp_path_factory) -> dict[str, Path]:
 def run_command(command: str, tmp: Path, files, monkeypatch, capsys) -> str:
     """`command` through the command line in this process, from the repository root; its
     stdout. Fails on a non-zero status, argparse's included."""
-    from orchestration import ssp_package
+    from orchestration.ssp import package as ssp_package
     monkeypatch.chdir(ROOT)
     args = shorten(command, tmp, files)
     if args[:1] == ["build"]:   # read when `build` runs; other modules bind SSP_FILE at import

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from orchestration.recorder import CsvRecorder, estimate_bytes, read_signals
+from orchestration.engine.recorder import CsvRecorder, estimate_bytes, read_signals
 
 
 def _write(path, rows, columns, types=None, block=5):

@@ -1,4 +1,4 @@
-"""Hostile archives: orchestration.safe_archive.safe_extract refuses zips that would write
+"""Hostile archives: orchestration.engine.safe_archive.safe_extract refuses zips that would write
 outside the target folder, carry links or special files, or decompress without bound, with
 an error naming the archive and the entry; it extracts our own FMUs and SSP byte for byte.
 An SSP whose SSD refers to a file outside it (a component's FMU, a parameter set, a signal
@@ -18,7 +18,7 @@ import pytest
 
 from fmu_harness import ROOT, fmu_path
 from orchestration.errors import CosimError
-from orchestration.safe_archive import (MAX_ENTRIES, MAX_TOTAL_BYTES, UnsafeArchiveError, resolve_reference,
+from orchestration.engine.safe_archive import (MAX_ENTRIES, MAX_TOTAL_BYTES, UnsafeArchiveError, resolve_reference,
                                         safe_extract)
 
 SSP = ROOT / "build" / "ssp" / "CubeSatADCS.ssp"
@@ -307,8 +307,8 @@ def test_allow_outside_sources_loads_them_and_the_summary_says_which(outside, tm
     from beside the SSP ('../' of a reference in x.ssp is x.ssp's folder); the run completes, warns once per reference, and summary.json records
     the option and the paths. Without the option the same SSP is refused (above)."""
     from orchestration.api import run_scenario
-    from orchestration.ssd import OutsideReferenceError
-    from orchestration.system import load_system
+    from orchestration.ssp.ssd import OutsideReferenceError
+    from orchestration.ssp.system import load_system
     from test_reliability_system_support import altered_ssp, cli
     ssp = altered_ssp(outside / "ssps" / "both.ssp", ssd=lambda t: HOSTILE_SOURCES["parameter set up and out"][0](
         HOSTILE_SOURCES["component up and out"][0](t, str(outside)), None))
@@ -329,7 +329,7 @@ def test_allow_outside_sources_loads_them_and_the_summary_says_which(outside, tm
 
 @pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
 def test_a_remote_source_is_refused_even_when_outside_sources_are_allowed(outside, tmp_path):
-    from orchestration.system import load_system
+    from orchestration.ssp.system import load_system
     from test_reliability_system_support import altered_ssp
     ssp = altered_ssp(tmp_path / "http.ssp", ssd=lambda t: t.replace(PLANT, 'source="https://example.com/Plant.fmu"'))
     with pytest.raises(CosimError, match=re.escape(f"{ssp}: component plant: source "
@@ -339,7 +339,7 @@ def test_a_remote_source_is_refused_even_when_outside_sources_are_allowed(outsid
 
 @pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
 def test_a_source_that_is_a_link_in_the_archive_is_refused(tmp_path):
-    from orchestration.system import load_system
+    from orchestration.ssp.system import load_system
     from test_reliability_system_support import altered_ssp
     ssp = altered_ssp(tmp_path / "link.ssp", drop=("resources/Plant.fmu",))
     with zipfile.ZipFile(ssp, "a") as z:
@@ -352,7 +352,7 @@ def test_a_source_that_is_a_link_in_the_archive_is_refused(tmp_path):
 def test_a_component_name_is_not_a_path(tmp_path):
     """A component named '../../x' (the SSD's text) once chose the folder its FMU was
     extracted to: now the folders are numbered, and nothing lands beside the temporary one."""
-    from orchestration.system import load_system
+    from orchestration.ssp.system import load_system
     from test_reliability_system_support import altered_ssp
     evil = f"../../adcs-evil-{os.getpid()}"
     ssp = altered_ssp(tmp_path / "name.ssp", ssd=lambda t: t.replace('"plant"', f'"{evil}"'))

@@ -224,7 +224,7 @@ def test_non_finite_stop_time_in_the_file(stop, capsys, tmp_path):
 
 
 def _free_space(monkeypatch, free: int):
-    from orchestration import preflight
+    from orchestration.ssp import preflight
     monkeypatch.setattr(preflight.shutil, "disk_usage",
                         lambda path: SimpleNamespace(total=10**12, used=10**12 - free, free=free))
 

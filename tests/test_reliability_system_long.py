@@ -26,7 +26,7 @@ import math
 import numpy as np
 import pytest
 
-from orchestration.recorder import read_signals
+from orchestration.engine.recorder import read_signals
 from test_reliability_system_support import finish_long_run, needs_ssp, start_long_run
 
 pytestmark = needs_ssp

@@ -166,7 +166,7 @@ def _child(request: dict) -> dict:
     record_interval, rss_at (fractions of the run)."""
     sys.path.insert(0, str(ROOT))
     from orchestration.api import run_scenario
-    from orchestration.scenario import load_scenario
+    from orchestration.scenario.definition import load_scenario
     sc = load_scenario(request["scenario"])
     sc.record_signals = [*sc.record_signals, *request.get("record", [])]
     sc.record_interval = float(request.get("record_interval", sc.record_interval))

@@ -10,7 +10,7 @@ import re
 import pytest
 
 import browser
-from orchestration.ssp_package import SSP_FILE
+from orchestration.ssp.package import SSP_FILE
 
 REASON = browser.unavailable() or (None if SSP_FILE.exists() else f"{SSP_FILE} is missing: run `make build`")
 pytestmark = pytest.mark.skipif(REASON is not None, reason=REASON or "")
@@ -35,7 +35,7 @@ def campaign_report(tmp_path_factory):
     requirement, so the report links failed runs as well as the worst ones."""
     from distributed import Client, LocalCluster
 
-    from orchestration.montecarlo import run_campaign
+    from orchestration.campaign.montecarlo import run_campaign
     table = {"runs": 4, "seed": 11, "stop_time": 40.0, "dispersions": {"attitude": {"kind": "uniform_so3"}}}
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
             Client(cluster) as client:

@@ -1,4 +1,4 @@
-"""The requirement table (orchestration/requirements.py): parsing a scenario's
+"""The requirement table (orchestration/scenario/requirements.py): parsing a scenario's
 [[requirements]], value, margin and verdict on hand-made KPIs, the table in summary.json and
 the report, `adcs-cosim run --strict`, and requirements as a campaign's default criteria."""
 from __future__ import annotations
@@ -7,12 +7,12 @@ import json
 
 import pytest
 
-from orchestration import campaign_report as cr
-from orchestration import montecarlo as mc
-from orchestration import requirements as req
+from orchestration.campaign import report as cr
+from orchestration.campaign import montecarlo as mc
+from orchestration.scenario import requirements as req
 from orchestration.cli import EXIT_REQUIREMENT_FAILED, main
 from orchestration.errors import ScenarioError
-from orchestration.scenario import SCENARIO_DIR, load_scenario
+from orchestration.scenario.definition import SCENARIO_DIR, load_scenario
 
 KPIS = {"pointing": {"max_deg": 1.5, "settles_at_s": None, "final_deg": 0.2},
         "actuators": {"peak_wheel_torque_Nm": [6.25e-4, 4.0e-4, 6.3e-4, 0.0]},

@@ -10,8 +10,8 @@ from fmpy import read_model_description
 from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
-from orchestration import ssp_gen
-from orchestration.ssp_package import FMU_DIR, build_ssp
+from orchestration.ssp import generate as ssp_gen
+from orchestration.ssp.package import FMU_DIR, build_ssp
 
 FMUS = {c.name: FMU_DIR / f"{c.model_identifier}.fmu" for c in ssp_gen.COMPONENTS}
 pytestmark = pytest.mark.skipif(not all(p.exists() for p in FMUS.values()),

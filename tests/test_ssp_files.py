@@ -10,9 +10,9 @@ import fmpy.ssp.ssd as fmpy_ssd
 import pytest
 from lxml import etree
 
-from orchestration import ssp_gen
-from orchestration.eclipse_fit import eclipse_intervals, illumination_history
-from orchestration.parameter_sets import CONASAT_ECLIPSES, PARAMETER_SETS
+from orchestration.ssp import generate as ssp_gen
+from orchestration.validation.eclipse_fit import eclipse_intervals, illumination_history
+from orchestration.ssp.parameter_sets import CONASAT_ECLIPSES, PARAMETER_SETS
 
 SSP = Path(__file__).resolve().parent.parent / "ssp"
 SSV_FILES = [ssp_gen.ssv_name(s, c) for c in ssp_gen.COMPONENTS for s in ssp_gen.bound_sets(c)]
@@ -26,7 +26,7 @@ def _tree(name):
 
 
 def test_committed_files_are_the_generator_output():
-    assert ssp_gen.stale_files(SSP) == [], "run `python -m orchestration.ssp_gen`"
+    assert ssp_gen.stale_files(SSP) == [], "run `python -m orchestration.ssp.folder`"
 
 
 @pytest.mark.parametrize("name, xsd", [("SystemStructure.ssd", "SystemStructureDescription.xsd"),

@@ -5,9 +5,9 @@ import json
 import pytest
 
 from fmu_harness import fmu_path
-from orchestration.acceptance import check_requirements, scenario_requirements
+from orchestration.testbench.acceptance import check_requirements, scenario_requirements
 from orchestration.cli import main
-from orchestration.scenario import load_scenario
+from orchestration.scenario.definition import load_scenario
 
 OURS = {"plant": "Plant", "sensors": "Sensors", "fsw": "AdcsFsw"}
 

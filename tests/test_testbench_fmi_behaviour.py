@@ -4,8 +4,8 @@ process, so that a crash fails only its case."""
 import os
 
 from fmu_harness import fmu_path
-from orchestration.child import Crash, run_cases
-from orchestration.fmi_behaviour import WRONG_ORDER, nan_inputs, wrong_order
+from orchestration.engine.child import Crash, run_cases
+from orchestration.testbench.fmi_behaviour import WRONG_ORDER, nan_inputs, wrong_order
 
 
 def test_our_sensors_reject_a_nan_on_every_input_with_fmi2error():

@@ -8,7 +8,7 @@ from fmu_harness import ROOT, fmu_path
 
 pytest_plugins = ["pytester"]
 EXAMPLES = ROOT / "docs" / "examples"
-PLUGIN = "orchestration.pytest_plugin"
+PLUGIN = "orchestration.testbench.pytest_plugin"
 
 
 def _example(pytester, name: str, fmu) -> None:
@@ -52,7 +52,7 @@ def test_the_entry_point_loads_the_plugin(pytester, monkeypatch):
     (info / "entry_points.txt").write_text(f"[pytest11]\n{PLUGIN} = {PLUGIN}\n")
     monkeypatch.setenv("PYTHONPATH", f"{site}:{ROOT}")
     pytester.makepyfile(test_fixtures="""
-        from orchestration.fmu_driver import FmuDriver
+        from orchestration.engine.fmu_driver import FmuDriver
 
         def test_fixtures(adcs_fmu, adcs_trace):
             fmu = adcs_fmu(%r, values={"illumination": 0.0})

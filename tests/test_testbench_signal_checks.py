@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from fmu_harness import fmu_path
-from orchestration.contract import socket
-from orchestration.open_loop import replay
-from orchestration.signal_checks import MIN_SAMPLES, compare, failures, tolerance_table
-from orchestration.socket_trace import Trace
+from orchestration.ssp.contract import socket
+from orchestration.testbench.open_loop import replay
+from orchestration.testbench.signal_checks import MIN_SAMPLES, compare, failures, tolerance_table
+from orchestration.engine.socket_trace import Trace
 
 
 def _verdicts(comparisons):

@@ -10,10 +10,10 @@ from fmu_harness import fmu_path
 from orchestration.api import run_scenario
 from orchestration.cli import main
 from orchestration.errors import ScenarioError
-from orchestration.open_loop import replay
-from orchestration import reference_traces
-from orchestration.reference_traces import reference_trace, trace_path
-from orchestration.socket_trace import Trace, read_meta
+from orchestration.testbench.open_loop import replay
+from orchestration.testbench import reference_traces
+from orchestration.testbench.reference_traces import reference_trace, trace_path
+from orchestration.engine.socket_trace import Trace, read_meta
 from fmus.sensors.interface import SENSORS
 
 OURS = {"plant": "Plant", "sensors": "Sensors", "fsw": "AdcsFsw"}
@@ -97,7 +97,7 @@ def test_a_convertible_unit_is_converted(tmp_path):
     """The replay converts a unit the contract calls convertible (IdealSensorsMismatched
     declares gyro_w_B in deg/s): ours = factor * theirs + offset."""
     from fmpy import read_model_description
-    from orchestration.contract import unit_conversions
+    from orchestration.ssp.contract import unit_conversions
     from test_interop_vendor import load_vendor_tool
     md = read_model_description(str(load_vendor_tool().build_vendor_fmu(tmp_path, "mismatched")))
     ours = {n: v.unit for n, v, _ in SENSORS.scalars if v.causality != "parameter"}

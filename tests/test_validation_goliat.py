@@ -4,10 +4,10 @@ ours must end within 0.5 deg and 0.01 deg/s."""
 import numpy as np
 import pytest
 
-from orchestration import kpi
+from orchestration.analysis import kpi
 from orchestration.api import run_scenario
-from orchestration.scenario import load_scenario
-from orchestration.validation import GOLIAT_CASES, GOLIAT_TORQUE_MAX, goliat_metrics
+from orchestration.scenario.definition import load_scenario
+from orchestration.validation.paper import GOLIAT_CASES, GOLIAT_TORQUE_MAX, goliat_metrics
 
 
 @pytest.fixture(scope="module", params=sorted(GOLIAT_CASES))

@@ -4,9 +4,9 @@ eclipse). The full 18000 s run is `make validate` (docs/validation.md)."""
 import numpy as np
 import pytest
 
-from orchestration import kpi
+from orchestration.analysis import kpi
 from orchestration.api import run_scenario
-from orchestration.validation import (PAPER_ECLIPSES, WHEEL_TORQUE_MAX, eclipses, estimation_deg,
+from orchestration.validation.paper import (PAPER_ECLIPSES, WHEEL_TORQUE_MAX, eclipses, estimation_deg,
                                       max_after, pointing_deg)
 
 

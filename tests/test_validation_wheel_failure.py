@@ -5,11 +5,11 @@ the flight software must be in TWO_AXIS, never having chattered, with the nadir 
 import numpy as np
 import pytest
 
-from orchestration import kpi
+from orchestration.analysis import kpi
 from orchestration.api import run_scenario
-from orchestration.montecarlo import apply_event_overrides
-from orchestration.scenario import load_scenario
-from orchestration.validation import wheel_failure_metrics
+from orchestration.campaign.montecarlo import apply_event_overrides
+from orchestration.scenario.definition import load_scenario
+from orchestration.validation.paper import wheel_failure_metrics
 
 T_FAIL = 600.0
 

@@ -3,7 +3,7 @@ pytest plugin (installed with the package). Put the FMU's path in FMU and run
 `pytest test_flight_software.py`; the reference trace is recorded on first use."""
 import pytest
 
-from orchestration.fmu_asserts import (assert_fits_socket, assert_matches_trace,
+from orchestration.testbench.fmu_asserts import (assert_fits_socket, assert_matches_trace,
                                        assert_nan_inputs_rejected, assert_requirements_met,
                                        assert_wrong_order_refused)
 

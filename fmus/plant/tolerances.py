@@ -1,5 +1,5 @@
 """How a plant FMU's outputs are compared with a recorded trace of ours (`adcs-cosim test-fmu
-plant`, orchestration/signal_checks.py): one entry per output of interface.py.
+plant`, orchestration/testbench/signal_checks.py): one entry per output of interface.py.
 
 The plant is deterministic: with the same parameters and the same commands its outputs
 repeat, so the tolerances leave room only for another implementation's rounding. Kinds:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from .. import compile as cc
 from .. import model_description as md
-from ..build import documentation, write_zip
+from ..archive import documentation, write_zip
 from .loader import PYTHONFMU_BINARY, loader_binary, pythonfmu_binary, pythonfmu_package
 
 HERE = Path(__file__).resolve().parent

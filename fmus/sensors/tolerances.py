@@ -1,5 +1,5 @@
 """How a sensor-suite FMU's outputs are compared with a recorded trace of ours (`adcs-cosim
-test-fmu sensors`, orchestration/signal_checks.py): one entry per output of interface.py.
+test-fmu sensors`, orchestration/testbench/signal_checks.py): one entry per output of interface.py.
 
 Noisy outputs are never compared value by value (another noise generator draws other numbers
 with the same statistics). Kind `noise` compares the candidate's measurement error, its output

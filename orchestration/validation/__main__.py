@@ -1,0 +1,3 @@
+from orchestration.validation.paper import main
+
+raise SystemExit(main())
