@@ -99,7 +99,7 @@ def cmd_compare(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from orchestration.validation.paper import validate
+    from orchestration.validation.report import validate
     return validate(args)
 
 
@@ -284,7 +284,7 @@ def parser() -> argparse.ArgumentParser:
     cmp.add_argument("--out", type=Path, help="output folder (default: <first RUN_DIR>/compare)")
     cmp.set_defaults(func=cmd_compare)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)
-    from orchestration.validation.paper import add_arguments
+    from orchestration.validation.report import add_arguments
     add_arguments(sub.add_parser("validate", help="run the paper validation and write "
                                  "docs/validation.md")).set_defaults(func=cmd_validate)
     sub.add_parser("build", help="build the FMUs and the SSP package").set_defaults(func=cmd_build)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from orchestration.campaign import montecarlo as mc
-from orchestration.validation import paper as validation
+from orchestration.validation import acquisition
 from orchestration.api import run_scenario
 from orchestration.scenario.definition import scenario_paths
 
@@ -49,6 +49,6 @@ def test_the_validation_campaign_is_the_scenario_table(monkeypatch):
         seen.update(scenario=scenario, runs=runs, **kw)
         return mc.CampaignResult(mc.load_campaign(scenario), kw["out_dir"], {}, {}, {}, None, [])
     monkeypatch.setattr(mc, "run_campaign", fake)
-    assert validation.acquisition_campaign(3, 1) == []
+    assert acquisition.acquisition_campaign(3, 1) == []
     assert seen["scenario"] == "conasat-acquisition" and seen["runs"] == 3
-    assert "table" not in seen and seen["run_fn"] is validation.acquisition_run
+    assert "table" not in seen and seen["run_fn"] is acquisition.acquisition_run

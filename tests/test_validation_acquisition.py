@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from orchestration.api import run_scenario
-from orchestration.validation.paper import AcquisitionStop, _first_10deg, acquisition_metrics
+from orchestration.validation.acquisition import AcquisitionStop, _first_10deg, acquisition_metrics
 
 
 class FakeMaster:

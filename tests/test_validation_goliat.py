@@ -7,7 +7,7 @@ import pytest
 from orchestration.analysis import kpi
 from orchestration.api import run_scenario
 from orchestration.scenario.definition import load_scenario
-from orchestration.validation.paper import GOLIAT_CASES, GOLIAT_TORQUE_MAX, goliat_metrics
+from orchestration.validation.goliat import GOLIAT_CASES, GOLIAT_TORQUE_MAX, goliat_metrics
 
 
 @pytest.fixture(scope="module", params=sorted(GOLIAT_CASES))

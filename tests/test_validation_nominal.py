@@ -6,8 +6,8 @@ import pytest
 
 from orchestration.analysis import kpi
 from orchestration.api import run_scenario
-from orchestration.validation.paper import (PAPER_ECLIPSES, WHEEL_TORQUE_MAX, eclipses, estimation_deg,
-                                      max_after, pointing_deg)
+from orchestration.validation.nominal import PAPER_ECLIPSES, WHEEL_TORQUE_MAX
+from orchestration.validation.runs import eclipses, estimation_deg, max_after, pointing_deg
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from orchestration.analysis import kpi
 from orchestration.api import run_scenario
 from orchestration.campaign.montecarlo import apply_event_overrides
 from orchestration.scenario.definition import load_scenario
-from orchestration.validation.paper import wheel_failure_metrics
+from orchestration.validation.wheel_failure import wheel_failure_metrics
 
 T_FAIL = 600.0
 

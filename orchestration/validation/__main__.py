@@ -1,3 +1,3 @@
-from orchestration.validation.paper import main
+from orchestration.validation.report import main
 
 raise SystemExit(main())

@@ -1,5 +1,5 @@
-"""Choose the CONASAT epoch and RAAN so that the nominal run's eclipses fall where seed 001
-reports them (begin near 2240, 8065 and 13890 s, about 2130 s long): `python -m
+"""Choose the CONASAT epoch and RAAN so that the nominal run's eclipses fall where Carrara et al.
+report them (begin near 2240, 8065 and 13890 s, about 2130 s long): `python -m
 orchestration.validation.eclipse_fit` prints the fit and the eclipse times it gives.
 
 Eclipse times come from the plant's own model (its C core alone, fmus/core.py: the two-body +

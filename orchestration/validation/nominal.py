@@ -1,0 +1,134 @@
+"""Section 1: conasat-nominal against Carrara et al. (CONASAT), §5: eclipses, the wheel torque at
+the start, pointing and estimation errors, the gyro bias, the wheel momentum with and without dumping.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from orchestration.analysis import kpi
+from orchestration.analysis.plots import pyplot
+from orchestration.validation.runs import (
+    CONASAT,
+    Row,
+    _fmt,
+    _save,
+    _shade,
+    eclipses,
+    estimation_deg,
+    max_after,
+    pointing_deg,
+    run,
+)
+
+# Carrara et al. (CONASAT): the eclipses' begin and length (s), as the paper gives them
+PAPER_ECLIPSES = ((2240.0, 2130.0), (8065.0, 2130.0), (13890.0, 2130.0))
+WHEEL_TORQUE_MAX = CONASAT["wheel_torque_max"][0]   # N.m
+WHEEL_H_MAX = CONASAT["wheel_h_max"][0]             # N.m.s
+
+def validate(reuse=False):
+    on = run("conasat-nominal", "conasat-nominal", reuse=reuse)
+    off = run("conasat-nominal", "conasat-nominal-nodump", overrides={"fsw.dump_on": False}, reuse=reuse)
+    s, t = on.sig, on.sig["time"]
+    rows, figs = [], []
+    ecl = eclipses(s)
+    measured = ", ".join(f"{e['start_s']:.0f} s for {e['duration_s']:.0f} s" if e["duration_s"]
+                         else f"{e['start_s']:.0f} s (open)" for e in ecl if e["start_s"] is not None)
+    dev = [abs(e["start_s"] - p[0]) for e, p in zip(ecl, PAPER_ECLIPSES) if e["start_s"] is not None]
+    durs = [abs(e["duration_s"] - p[1]) for e, p in zip(ecl, PAPER_ECLIPSES) if e["duration_s"]]
+    rows.append(Row("eclipses (begin, length)", "2240, 8065, 13890 s; ~2130 s", measured,
+                    f"begin within {max(dev):.1f} s, length within {max(durs):.0f} s" if dev and durs else "-",
+                    bool(dev) and max(dev) < 10.0 and max(durs) < 30.0, on.command))
+    tau = np.max(np.abs(kpi.vec(s, "plant.tau_wheel")[:, :3]), axis=1)
+    at_limit = t[tau >= 0.99 * WHEEL_TORQUE_MAX]
+    t_sat = float(at_limit[-1]) if len(at_limit) else None
+    t_half = kpi.settle_time(t, tau, 0.5 * WHEEL_TORQUE_MAX)
+    rows.append(Row("wheel torque at start", "at the 0.625 mN.m limit, decays after ~20 s",
+                    f"peak {tau.max() * 1e3:.3f} mN.m; last at the limit {_fmt(t_sat, ' s', 0)}; "
+                    f"below half the limit from {_fmt(t_half, ' s', 0)}",
+                    f"{20 - t_sat:+.0f} s" if t_sat is not None else "-",
+                    t_sat is not None and t_sat <= 25.0, on.command))
+    err = pointing_deg(s)
+    nadir = np.degrees(s["plant.nadir_angle"])
+    dark = np.asarray(s["plant.illumination"]) < 0.5
+    e_ss = max_after(t, err, 300.0)
+    e_dark = float(np.max(err[dark & (t >= 300.0)])) if (dark & (t >= 300.0)).any() else None
+    rows.append(Row("pointing error, steady state (t >= 300 s)", "< 2 deg, eclipses included",
+                    f"max {e_ss:.2f} deg (in eclipse {_fmt(e_dark, ' deg')}); nadir max "
+                    f"{max_after(t, nadir, 300.0):.2f} deg", f"{2.0 - e_ss:+.2f} deg",
+                    e_ss < 2.0, on.command))
+    est = estimation_deg(s)
+    t2 = ecl[1]["end_s"] if len(ecl) > 1 and ecl[1]["end_s"] else None
+    e_est = max_after(t, est, t2) if t2 else None
+    rows.append(Row("estimation error after the 2nd eclipse", "< 2 deg",
+                    f"max {_fmt(e_est, ' deg')} after {_fmt(t2, ' s', 0)} (whole run after 300 s: "
+                    f"max {max_after(t, est, 300.0):.2f} deg)",
+                    f"{2.0 - e_est:+.2f} deg" if e_est is not None else "-",
+                    e_est is not None and e_est < 2.0, on.command))
+    gb = on.summary["kpis"]["gyro_bias"]
+    tb = gb.get("time_to_converge_s")
+    rows.append(Row("gyro bias 90 % converged", "within 37 min",
+                    f"{_fmt(tb / 60 if tb is not None else None, ' min', 1)} (error {gb['initial_error_deg_h']:.0f} "
+                    f"-> {gb['final_error_deg_h']:.1f} deg/h)",
+                    f"{37 - tb / 60:+.1f} min" if tb is not None else "-",
+                    tb is not None and tb <= 37 * 60, on.command))
+    late_on, late_off = t >= 600.0, off.sig["time"] >= 600.0     # after the initial slew
+    h_on = np.max(np.abs(kpi.vec(s, "plant.h_wheel")[late_on, :3]), axis=0)
+    h_off = np.max(np.abs(kpi.vec(off.sig, "plant.h_wheel")[late_off, :3]), axis=0)
+    h0 = np.max(np.abs(kpi.vec(s, "plant.h_wheel")[:, :3]))
+    rows.append(Row("wheel momentum over 3 orbits, t >= 600 s (beyond the paper)",
+                    "no dumping in the paper: wheels spin up from the residual dipole",
+                    f"peak per wheel with dumping {', '.join(f'{h * 1e3:.2f}' for h in h_on)} mN.m.s; "
+                    f"without {', '.join(f'{h * 1e3:.2f}' for h in h_off)} mN.m.s (limit 11.8; "
+                    f"{h0 * 1e3:.2f} during the initial slew)",
+                    f"{(1 - h_on.max() / WHEEL_H_MAX) * 100:.0f} % below the limit",
+                    bool(h_on.max() < WHEEL_H_MAX and h0 < WHEEL_H_MAX), off.command))
+    # figures
+    x = t / 3600.0
+    plt = pyplot()
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    _shade(ax[0], s, x)
+    ax[0].semilogy(x, np.maximum(est, 1e-3), lw=0.6, color="C1", label="estimation error")
+    ax[0].semilogy(x, np.maximum(err, 1e-3), lw=0.6, color="C0", alpha=0.7,
+                   label="pointing error (truth, vs orbit frame)")
+    ax[0].axhline(2.0, color="r", ls="--", lw=0.8, label="Carrara et al.: 2 deg")
+    ax[0].set_ylabel("deg")
+    ax[0].legend(fontsize=8, loc="upper right")
+    ax[0].set_ylim(1e-2, 100)
+    bias = np.linalg.norm(kpi.vec(s, "fsw.gyro_bias_est") - np.radians(50.0) / 3600.0, axis=1)
+    _shade(ax[1], s, x)
+    ax[1].semilogy(x, np.degrees(bias) * 3600.0, lw=0.8, label="|b_est - b_true|")
+    ax[1].axhline(0.1 * 50.0 * math.sqrt(3.0), color="0.4", ls=":", lw=0.8, label="10 % of the initial error")
+    ax[1].axvline(37 / 60, color="r", ls="--", lw=0.8, label="Carrara et al.: 90 % at 37 min")
+    ax[1].set_ylabel("gyro-bias error (deg/h)")
+    ax[1].set_xlabel("time (h)")
+    ax[1].legend(fontsize=8)
+    figs.append(("Pointing and estimation error, gyro-bias error (eclipses shaded)", _save(fig, "nominal_errors.png")))
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
+    first = t <= 120.0
+    for k in range(3):
+        ax[0].plot(t[first], kpi.vec(s, "plant.tau_wheel")[first, k] * 1e3, label=f"wheel {k + 1}")
+    ax[0].axhline(WHEEL_TORQUE_MAX * 1e3, color="r", ls="--", lw=0.8)
+    ax[0].axhline(-WHEEL_TORQUE_MAX * 1e3, color="r", ls="--", lw=0.8)
+    ax[0].set_xlabel("time (s)")
+    ax[0].set_ylabel("wheel torque (mN.m)")
+    ax[0].legend(fontsize=8)
+    ax[1].plot(t[first], err[first])
+    ax[1].set_xlabel("time (s)")
+    ax[1].set_ylabel("pointing error (deg)")
+    figs.append(("The first 120 s: wheel torques at their limit, then the error decays", _save(fig, "nominal_start.png")))
+    fig, ax = plt.subplots(1, 1, figsize=(9, 3.6))
+    for k in range(3):
+        ax.plot(x, kpi.vec(s, "plant.h_wheel")[:, k] * 1e3, lw=0.8, color=f"C{k}",
+                label=f"wheel {k + 1}, dumping on")
+        ax.plot(off.sig["time"] / 3600.0, kpi.vec(off.sig, "plant.h_wheel")[:, k] * 1e3, lw=0.8, ls="--",
+                color=f"C{k}",
+                label=f"wheel {k + 1}, no dumping")
+    ax.axhline(WHEEL_H_MAX * 1e3, color="r", lw=0.8)
+    ax.axhline(-WHEEL_H_MAX * 1e3, color="r", lw=0.8)
+    ax.set_xlabel("time (h)")
+    ax.set_ylabel("wheel momentum (mN.m.s)")
+    ax.legend(fontsize=7, ncol=3)
+    figs.append(("Wheel momentum with and without magnetic dumping (limits 11.8 mN.m.s)", _save(fig, "nominal_wheel_momentum.png")))
+    return rows, figs
