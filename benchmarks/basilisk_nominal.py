@@ -19,11 +19,33 @@ import time
 
 import numpy as np
 from Basilisk.architecture import messaging
-from Basilisk.fswAlgorithms import attTrackingError, hillPoint, mrpFeedback, rwMotorTorque
-from Basilisk.simulation import (coarseSunSensor, eclipse, imuSensor, magneticFieldCenteredDipole,
-                                 magnetometer, reactionWheelStateEffector, simpleNav, spacecraft)
-from Basilisk.utilities import (SimulationBaseClass, macros, orbitalMotion, simIncludeGravBody,
-                                simHelpers, simIncludeRW, simSetPlanetEnvironment)
+from Basilisk.fswAlgorithms import (
+    attTrackingError,
+    hillPoint,
+    mrpFeedback,
+    rwMotorTorque,
+)
+from Basilisk.simulation import (
+    coarseSunSensor,
+    eclipse,
+    imuSensor,
+    magneticFieldCenteredDipole,
+    magnetometer,
+    reactionWheelStateEffector,
+    simpleNav,
+    spacecraft,
+)
+from Basilisk.utilities import (
+    SimulationBaseClass,
+    macros,
+    orbitalMotion,
+    simHelpers,
+    simIncludeGravBody,
+    simIncludeRW,
+    simSetPlanetEnvironment,
+)
+
+from fmus.common.conasat import CONASAT
 
 
 def build(stop: float, step: float = 0.1, record: bool = False):
@@ -35,7 +57,7 @@ def build(stop: float, step: float = 0.1, record: bool = False):
 
     sc = spacecraft.Spacecraft()
     sc.ModelTag = "conasat"
-    inertia = [0.0547, 0, 0, 0, 0.0519, 0, 0, 0, 0.0574]
+    inertia = [x for row in CONASAT["J_B"] for x in row]
     sc.hub.mHub = 8.2
     sc.hub.IHubPntBc_B = simHelpers.np2EigenMatrix3d(inertia)
     add(sc)
@@ -47,7 +69,8 @@ def build(stop: float, step: float = 0.1, record: bool = False):
 
     rw_factory = simIncludeRW.rwFactory()
     for axis in ([1, 0, 0], [0, 1, 0], [0, 0, 1]):
-        rw_factory.create("custom", axis, u_max=0.625e-3, Omega_max=6000.0, maxMomentum=0.0118)
+        rw_factory.create("custom", axis, u_max=CONASAT["wheel_torque_max"][0], Omega_max=6000.0,
+                          maxMomentum=CONASAT["wheel_h_max"][0])
     rws = reactionWheelStateEffector.ReactionWheelStateEffector()
     rw_factory.addToSpacecraft(sc.ModelTag, rws, sc)
     add(rws)
@@ -119,7 +142,7 @@ def build(stop: float, step: float = 0.1, record: bool = False):
     rws.rwMotorCmdInMsg.subscribeTo(alloc.rwMotorTorqueOutMsg)
 
     oe = orbitalMotion.ClassicElements()
-    oe.a, oe.e, oe.i = 6378137.0 + 630e3, 0.0, 25.0 * macros.D2R
+    oe.a, oe.e, oe.i = CONASAT["orbit_a"], CONASAT["orbit_e"], CONASAT["orbit_i_deg"] * macros.D2R
     oe.Omega = oe.omega = oe.f = 0.0
     r, v = orbitalMotion.elem2rv(earth.mu, oe)
     sc.hub.r_CN_NInit, sc.hub.v_CN_NInit = r, v

@@ -5,10 +5,10 @@ outputs feed the plant's inputs under the same names. Modes (Integer): 0 STANDBY
 1 ACQUISITION (safe: magnetic only), 2 NOMINAL (MEKF + wheels), 3 TWO_AXIS (wheels on
 body x and y only). `mode_request` = -1 leaves the automatic mode logic in charge.
 """
+from ..common.conasat import CONASAT
 from ..common.interface import Interface, inp, out, param
 
 MAX_WHEELS = 4
-_WHEEL_AXES = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.57735026918962573,) * 3)
 _CSS_NORMALS = ((1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
                 (0.0, -1.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, -1.0))
 
@@ -18,16 +18,16 @@ ADCS_FSW = Interface(
     "B-dot, magnetic PD pointing, wheel PID with momentum dumping, two-axis control of an "
     "underactuated spacecraft, and the operating-mode state machine",
     [
-        param("epoch_utc", "2026-04-15T00:00:00Z", "", "Epoch of simulation time 0, UTC, ISO 8601", "String"),
+        param("epoch_utc", CONASAT["epoch_utc"], "", "Epoch of simulation time 0, UTC, ISO 8601", "String"),
         param("fsw_period", 0.1, "s", "Control and estimation cycle"),
         # ---- spacecraft knowledge
-        param("J_B", ((0.0547, 0.0, 0.0), (0.0, 0.0519, 0.0), (0.0, 0.0, 0.0574)), "kg.m2", "Inertia known on board, body axes"),
-        param("n_wheels", 3, "", "Number of reaction wheels fitted (0 to 4)", "Integer"),
-        param("wheel_axis_B", _WHEEL_AXES, "", "Unit spin axis of each wheel, body axes"),
+        param("J_B", CONASAT["J_B"], "kg.m2", "Inertia known on board, body axes"),
+        param("n_wheels", CONASAT["n_wheels"], "", "Number of reaction wheels fitted (0 to 4)", "Integer"),
+        param("wheel_axis_B", CONASAT["wheel_axis_B"], "", "Unit spin axis of each wheel, body axes"),
         param("wheel_J", (1.88e-5,) * 4, "kg.m2", "Spin inertia of each wheel rotor"),
-        param("wheel_torque_max", (0.625e-3,) * 4, "N.m", "Torque limit of each wheel"),
-        param("wheel_h_max", (0.0118,) * 4, "N.m.s", "Momentum limit of each wheel"),
-        param("mtq_dipole_max", (0.07,) * 3, "A.m2", "Magnetorquer dipole limit per axis (all zero: no magnetorquers fitted)"),
+        param("wheel_torque_max", CONASAT["wheel_torque_max"], "N.m", "Torque limit of each wheel"),
+        param("wheel_h_max", CONASAT["wheel_h_max"], "N.m.s", "Momentum limit of each wheel"),
+        param("mtq_dipole_max", CONASAT["mtq_dipole_max"], "A.m2", "Magnetorquer dipole limit per axis (all zero: no magnetorquers fitted)"),
         # ---- onboard reference models
         param("field_model", 0, "", "Onboard field model: 0 = IGRF, 1 = tilted dipole", "Integer"),
         param("igrf_degree", 8, "", "Onboard IGRF truncation degree (lower than the plant's truth)", "Integer"),

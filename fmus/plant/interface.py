@@ -1,9 +1,8 @@
 """The plant FMU's connectors and parameters (defaults: CONASAT 8U, seed 001)."""
+from ..common.conasat import CONASAT
 from ..common.interface import Interface, inp, out, param
 
-R_EARTH = 6378137.0
 MAX_WHEELS = 4
-_WHEEL_AXES = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.57735026918962573,) * 3)
 
 PLANT = Interface(
     "Plant",
@@ -12,32 +11,32 @@ PLANT = Interface(
     "disturbance torques",
     [
         # ---- mass properties and actuators
-        param("J_B", ((0.0547, 0.0, 0.0), (0.0, 0.0519, 0.0), (0.0, 0.0, 0.0574)), "kg.m2",
+        param("J_B", CONASAT["J_B"], "kg.m2",
               "Spacecraft inertia about its centre of mass, body axes (wheels' spin inertia included)"),
-        param("n_wheels", 3, "", "Number of reaction wheels in use (0 to 4)", "Integer"),
-        param("wheel_axis_B", _WHEEL_AXES, "", "Unit spin axis of each wheel, body axes (one row a wheel)"),
+        param("n_wheels", CONASAT["n_wheels"], "", "Number of reaction wheels in use (0 to 4)", "Integer"),
+        param("wheel_axis_B", CONASAT["wheel_axis_B"], "", "Unit spin axis of each wheel, body axes (one row a wheel)"),
         param("wheel_J", (1.88e-5,) * 4, "kg.m2", "Spin inertia of each wheel rotor"),
-        param("wheel_torque_max", (0.625e-3,) * 4, "N.m", "Maximum motor torque of each wheel"),
-        param("wheel_h_max", (0.0118,) * 4, "N.m.s", "Maximum stored momentum of each wheel"),
+        param("wheel_torque_max", CONASAT["wheel_torque_max"], "N.m", "Maximum motor torque of each wheel"),
+        param("wheel_h_max", CONASAT["wheel_h_max"], "N.m.s", "Maximum stored momentum of each wheel"),
         param("wheel_viscous", (0.0,) * 4, "N.m.s/rad", "Viscous friction coefficient of each wheel"),
         param("wheel_coulomb", (0.0,) * 4, "N.m", "Coulomb friction torque of each wheel"),
         param("wheel_h0", (0.0,) * 4, "N.m.s", "Initial absolute spin momentum Jw (Omega + a.w) of each wheel"),
-        param("mtq_dipole_max", (0.07,) * 3, "A.m2", "Magnetorquer dipole limit per body axis"),
+        param("mtq_dipole_max", CONASAT["mtq_dipole_max"], "A.m2", "Magnetorquer dipole limit per body axis"),
         # ---- orbit
-        param("epoch_utc", "2026-04-15T00:00:00Z", "", "Epoch of the initial state, UTC, ISO 8601", "String"),
-        param("orbit_a", R_EARTH + 630e3, "m", "Semi-major axis"),
-        param("orbit_e", 0.0, "", "Eccentricity, 0 <= e < 1"),
-        param("orbit_i_deg", 25.0, "deg", "Inclination"),
-        param("orbit_raan_deg", 0.71, "deg", "Right ascension of the ascending node (0.71 with the default epoch: eclipses begin near 2240, 8065 and 13890 s as in seed 001)"),
-        param("orbit_argp_deg", 0.0, "deg", "Argument of perigee"),
-        param("orbit_nu_deg", 0.0, "deg", "True anomaly at the epoch"),
+        param("epoch_utc", CONASAT["epoch_utc"], "", "Epoch of the initial state, UTC, ISO 8601", "String"),
+        param("orbit_a", CONASAT["orbit_a"], "m", "Semi-major axis"),
+        param("orbit_e", CONASAT["orbit_e"], "", "Eccentricity, 0 <= e < 1"),
+        param("orbit_i_deg", CONASAT["orbit_i_deg"], "deg", "Inclination"),
+        param("orbit_raan_deg", CONASAT["orbit_raan_deg"], "deg", "Right ascension of the ascending node (0.71 with the default epoch: eclipses begin near 2240, 8065 and 13890 s as in seed 001)"),
+        param("orbit_argp_deg", CONASAT["orbit_argp_deg"], "deg", "Argument of perigee"),
+        param("orbit_nu_deg", CONASAT["orbit_nu_deg"], "deg", "True anomaly at the epoch"),
         param("j2_on", True, "", "Include the J2 perturbation in the orbit", "Boolean"),
         # ---- environment
         param("field_model", 0, "", "Geomagnetic field: 0 = IGRF, 1 = tilted dipole (IGRF degree 1)", "Integer"),
         param("igrf_degree", 13, "", "IGRF truncation degree, 1 to 13", "Integer"),
         # ---- disturbances
         param("residual_dipole_on", True, "", "Residual magnetic dipole torque on", "Boolean"),
-        param("m_residual_B", (0.01, -0.01, 0.005), "A.m2", "Residual magnetic dipole, body axes"),
+        param("m_residual_B", CONASAT["m_residual_B"], "A.m2", "Residual magnetic dipole, body axes"),
         param("gravity_gradient_on", True, "", "Gravity-gradient torque on", "Boolean"),
         param("aero_on", False, "", "Aerodynamic torque on (exponential atmosphere)", "Boolean"),
         param("aero_area", 0.06, "m2", "Aerodynamic reference area"),

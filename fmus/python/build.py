@@ -30,8 +30,8 @@ FMUS = HERE.parent
 GENERATION_TOOL = "cubesat-adcs-fmus (pythonfmu 0.7.0)"
 
 # the Python modules a slave imports: the slave, the core binding and the interface tables
-_MODULES = ("__init__.py", "core.py", "common/__init__.py", "common/interface.py", "python/__init__.py",
-            "python/slave.py")
+_MODULES = ("__init__.py", "core.py", "common/__init__.py", "common/conasat.py", "common/interface.py",
+            "python/__init__.py", "python/slave.py")
 
 
 def _pythonfmu(model_identifier: str) -> dict[str, bytes]:

@@ -5,6 +5,7 @@ software under the names its inputs use. Fault codes (Integer inputs `*_fault`):
 0 nominal, 1 stuck at the last value, 2 zero output, 3 bias jump (adds `*_fault_bias`),
 4 noise increase (noise sigma times `*_fault_noise_factor`).
 """
+from ..common.conasat import CONASAT
 from ..common.interface import Interface, inp, out, param
 
 MAX_WHEELS = 4
@@ -20,8 +21,8 @@ SENSORS = Interface(
         param("seed", 1, "", "Seed of all noise streams (same seed, same outputs)", "Integer"),
         # ---- gyro, seed 001 eqs. 6, 24
         param("gyro_period", 0.1, "s", "Gyro sample period"),
-        param("gyro_bias_deg_h", (50.0, 50.0, 50.0), "deg/h", "Gyro constant bias b, body axes"),
-        param("gyro_noise_deg_h", 5.0, "deg/h", "Gyro white-noise sigma per sample (v in eq. 24)"),
+        param("gyro_bias_deg_h", CONASAT["gyro_bias_deg_h"], "deg/h", "Gyro constant bias b, body axes"),
+        param("gyro_noise_deg_h", CONASAT["gyro_noise_deg_h"], "deg/h", "Gyro white-noise sigma per sample (v in eq. 24)"),
         param("gyro_arw", 0.0, "rad/sqrt(s)", "Angle random walk (white rate noise density)"),
         param("gyro_rrw", 0.0, "rad/s/sqrt(s)", "Rate random walk: bias drift density"),
         param("gyro_scale_factor", (0.0, 0.0, 0.0), "", "Scale-factor error per axis"),
@@ -32,8 +33,8 @@ SENSORS = Interface(
         param("gyro_fault_noise_factor", 10.0, "", "Noise multiplier of the noise-increase fault"),
         # ---- magnetometer, eq. 23
         param("mag_period", 0.1, "s", "Magnetometer sample period"),
-        param("mag_bias_nT", (400.0, -300.0, 200.0), "nT", "Magnetometer bias b_m, body axes"),
-        param("mag_noise_nT", 100.0, "nT", "Magnetometer white-noise sigma"),
+        param("mag_bias_nT", CONASAT["mag_bias_nT"], "nT", "Magnetometer bias b_m, body axes"),
+        param("mag_noise_nT", CONASAT["mag_noise_nT"], "nT", "Magnetometer white-noise sigma"),
         param("mag_scale_factor", (0.0, 0.0, 0.0), "", "Scale-factor error per axis"),
         param("mag_misalignment", (0.0, 0.0, 0.0), "rad", "Small-angle misalignment of the sensor frame"),
         param("mag_quantum", 0.0, "T", "Quantisation step (0 = none)"),

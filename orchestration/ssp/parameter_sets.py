@@ -9,45 +9,21 @@ overrides `fsw.J_B[1,1]`, say. Values are base names -> scalar / tuple / tuple o
 """
 from __future__ import annotations
 
-R_EARTH = 6378137.0        # m, WGS-84 equatorial radius (fmus/common/orbit.h R_EARTH)
-_AXES4 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.57735026918962573,) * 3)
+from fmus.common.conasat import CONASAT, WHEEL_AXES
 
-# Epoch and RAAN of the CONASAT orbit, fitted by orchestration/validation/eclipse_fit.py so that the
-# eclipses of the 18000 s nominal run begin near 2240, 8065 and 13890 s and last about 2130 s,
-# as seed 001 reports. Measured with the project's orbit, sun and shadow models (illumination
-# crossing 0.5): (start s, duration s) below; 2124 s is the longest eclipse this orbit has
-# (sun in the orbit plane), and the J2 period (5826.2 s) fixes the spacing.
-CONASAT_EPOCH_UTC = "2026-04-15T00:00:00Z"
-CONASAT_RAAN_DEG = 0.71
+# The CONASAT orbit's eclipses, measured with the project's orbit, sun and shadow models
+# (illumination crossing 0.5): (start s, duration s). 2124 s is the longest eclipse this orbit
+# has (sun in the orbit plane), and the J2 period (5826.2 s) fixes the spacing.
 CONASAT_ECLIPSES = ((2238.8, 2124.0), (8064.9, 2124.0), (13891.1, 2123.9))
 
 PARAMETER_SETS: dict[str, dict[str, object]] = {
-    # seed 001 (Carrara et al.): CONASAT 8U
-    "CONASAT": {
-        "J_B": ((0.0547, 0.0, 0.0), (0.0, 0.0519, 0.0), (0.0, 0.0, 0.0574)),
-        "n_wheels": 3,
-        "wheel_axis_B": _AXES4,
-        "wheel_torque_max": (0.625e-3,) * 4,
-        "wheel_h_max": (0.0118,) * 4,
-        "mtq_dipole_max": (0.07,) * 3,
-        "epoch_utc": CONASAT_EPOCH_UTC,
-        "orbit_a": R_EARTH + 630e3,
-        "orbit_e": 0.0,
-        "orbit_i_deg": 25.0,
-        "orbit_raan_deg": CONASAT_RAAN_DEG,
-        "orbit_argp_deg": 0.0,
-        "orbit_nu_deg": 0.0,
-        "m_residual_B": (0.01, -0.01, 0.005),
-        "gyro_bias_deg_h": (50.0, 50.0, 50.0),
-        "gyro_noise_deg_h": 5.0,
-        "mag_bias_nT": (400.0, -300.0, 200.0),
-        "mag_noise_nT": 100.0,
-    },
+    # Carrara et al.: CONASAT 8U, every value the interface tables' default
+    "CONASAT": dict(CONASAT),
     # seed 000 (Dumitriu & Secara): Goliat 1U, two wheels on body x and y, LVLH pointing
     "Goliat": {
         "J_B": ((1.651e-3, 0.0, 0.0), (0.0, 1.651e-3, 0.0), (0.0, 0.0, 1.680e-3)),
         "n_wheels": 2,
-        "wheel_axis_B": _AXES4,
+        "wheel_axis_B": WHEEL_AXES,
         "wheel_torque_max": (0.12e-3,) * 4,
         "mtq_dipole_max": (0.0, 0.0, 0.0),  # Goliat has no magnetorquers
         "orbit_a": 7153.14e3,
