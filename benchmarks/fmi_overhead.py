@@ -22,8 +22,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from orchestration.engine import loop  # noqa: E402
 from orchestration.api import run_scenario  # noqa: E402
+from orchestration.engine import loop  # noqa: E402
 
 VARIANTS = ("inprocess", "fmi", "fmi-python-loop")
 

@@ -10,6 +10,9 @@ import fmpy.ssp.ssd as fmpy_ssd
 import pytest
 from lxml import etree
 
+from fmus.common.interface import flatten
+
+from orchestration.ssp import folder
 from orchestration.ssp import generate as ssp_gen
 from orchestration.validation.eclipse_fit import eclipse_intervals, illumination_history
 from orchestration.ssp.parameter_sets import CONASAT_ECLIPSES, PARAMETER_SETS
@@ -26,7 +29,7 @@ def _tree(name):
 
 
 def test_committed_files_are_the_generator_output():
-    assert ssp_gen.stale_files(SSP) == [], "run `python -m orchestration.ssp.folder`"
+    assert folder.stale_files(SSP) == [], "run `python -m orchestration.ssp.folder`"
 
 
 @pytest.mark.parametrize("name, xsd", [("SystemStructure.ssd", "SystemStructureDescription.xsd"),
@@ -190,7 +193,7 @@ def test_conasat_set_matches_the_fmu_defaults():
     for name, value in PARAMETER_SETS["CONASAT"].items():
         for comp in ssp_gen.parameter_owners("CONASAT")[name]:
             var = comp.interface.by_name[name]
-            assert list(var.flat_start()) == list(ssp_gen._flatten(value)), f"{comp.name}.{name}"
+            assert list(var.flat_start()) == list(flatten(value)), f"{comp.name}.{name}"
 
 
 def test_a_shared_name_means_one_quantity():

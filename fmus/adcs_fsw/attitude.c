@@ -106,12 +106,6 @@ static int davenport_k(int n, const double *b, const double *r, const double *w,
     return 1;
 }
 
-static double det3(const double m[9])
-{
-    return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6])
-           + m[2] * (m[3] * m[7] - m[4] * m[6]);
-}
-
 /* Newton-Raphson on Shuster's characteristic equation, from lam (= the sum of the weights) */
 static double lambda_max(const double s[9], const double z[3], double sigma, double lam)
 {
@@ -120,7 +114,7 @@ static double lambda_max(const double s[9], const double z[3], double sigma, dou
     rot_mv(s, z, sz);
     const double a = sigma * sigma - adj_trace;
     const double b = sigma * sigma + rot_dot(z, z);
-    const double c = det3(s) + rot_dot(z, sz);
+    const double c = rot_det3(s) + rot_dot(z, sz);
     const double d = rot_dot(sz, sz);
     const double e = a * b + c * sigma - d;
     for (int i = 0; i < NEWTON_MAX_ITER; i++) {

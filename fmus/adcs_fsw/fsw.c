@@ -74,12 +74,6 @@ static double max_abs3(const double v[3])
     return m;
 }
 
-static double det3(const double m[9])
-{
-    return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6])
-           + m[2] * (m[3] * m[7] - m[4] * m[6]);
-}
-
 static int is_01(double x) { return x == 0.0 || x == 1.0; }
 
 /* ------------------------------------------------------------------ inputs */
@@ -536,7 +530,7 @@ int model_init(ModelData *d, double t0, Report *r)
     int sym = 1;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) sym = sym && fabs(J[3 * i + j] - J[3 * j + i]) <= 1e-12 * fabs(J[4 * i]);
-    if (!(sym && J[0] > 0.0 && J[0] * J[4] - py_pow(J[1], 2.0) > 0.0 && det3(J) > 0.0))
+    if (!(sym && J[0] > 0.0 && J[0] * J[4] - py_pow(J[1], 2.0) > 0.0 && rot_det3(J) > 0.0))
         return parameter_error(r, d, V_J_B, "a symmetric positive-definite matrix");
     copy(s->J, J, 9);
     CHECK(n_wheels, 0.0 <= x && x <= FSW_MAX_WHEELS, "0 .. %d", FSW_MAX_WHEELS);

@@ -80,7 +80,7 @@ class Var:
     def flat_start(self) -> list:
         if not self.shape:
             return [self.start]
-        return list(_flatten(self.start))
+        return list(flatten(self.start))
 
     def group(self, flat: list):
         """Flat scalars -> the value a model core sees (scalar, tuple or tuple of rows)."""
@@ -92,10 +92,13 @@ class Var:
         return tuple(tuple(flat[r * cols:(r + 1) * cols]) for r in range(rows))
 
 
-def _flatten(x):
+def flatten(x):
+    """The scalars of a nested tuple, list or numpy array, row by row (a scalar: itself)."""
+    if hasattr(x, "tolist"):   # numpy arrays and scalars, as Python values
+        x = x.tolist()
     if isinstance(x, (tuple, list)):
         for e in x:
-            yield from _flatten(e)
+            yield from flatten(e)
     else:
         yield x
 

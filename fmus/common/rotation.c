@@ -2,10 +2,9 @@
    convention: scalar-last quaternions, C(q) of seed 001 eq. 3, Euler sequence ijk as
    C = R_k(t3) R_j(t2) R_i(t1)).
 
-   Each function does the operations of its twin in fmus/common/rotation.py in the same order
-   (Python's left-to-right grouping written out), so that compiled without contraction
-   (-ffp-contract=off) it gives the same bits. Every result goes through locals first, so an
-   output may be the same array as an input. */
+   Products are grouped left to right, written out, and compiled without contraction
+   (-ffp-contract=off): the same bits on every platform whose libm agrees. Every result goes
+   through locals first, so an output may be the same array as an input. */
 #include <math.h>
 
 #include "rotation.h"
@@ -96,6 +95,12 @@ void rot_transpose(const double m[9], double out[9])
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) c[3 * i + j] = m[3 * j + i];
     for (int k = 0; k < 9; k++) out[k] = c[k];
+}
+
+double rot_det3(const double m[9])
+{
+    return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6])
+           + m[2] * (m[3] * m[7] - m[4] * m[6]);
 }
 
 int rot_inv3(const double m[9], double out[9])

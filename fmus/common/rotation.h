@@ -1,5 +1,5 @@
 /* rotation.h: quaternions, direction-cosine matrices and Euler angles, the project's one
-   rotation convention (the C of fmus/common/rotation.py, the same operations in the same order).
+   rotation convention.
 
    Convention (seed 001, Shuster): q = (e1, e2, e3, eta), scalar LAST, unit norm. q_BA is the
    attitude of frame B relative to frame A; its matrix C_BA = rot_dcm(q_BA) maps components:
@@ -38,7 +38,8 @@ void rot_mv(const double m[9], const double v[3], double out[3]);    /* m v */
 void rot_mtv(const double m[9], const double v[3], double out[3]);   /* m^T v */
 void rot_mm(const double a[9], const double b[9], double out[9]);    /* a b */
 void rot_transpose(const double m[9], double out[9]);
-/* inverse by cofactors; 1 (out unchanged) when the determinant is 0, where the Python raises */
+double rot_det3(const double m[9]);   /* the determinant, by the first row's cofactors */
+/* inverse by cofactors; 1 (out unchanged) when the determinant is 0 */
 int rot_inv3(const double m[9], double out[9]);
 /* C_FA from the rows x, y, z: frame F's axes written in A (v_F = C_FA v_A) */
 void rot_frame_from_rows(const double x[3], const double y[3], const double z[3], double out[9]);

@@ -68,16 +68,10 @@ static double whole_multiple(double x, double unit)
     return n >= 1.0 && fabs(x - n * unit) <= MULTIPLE * x ? n : 0.0;
 }
 
-static double det3(const double M[9])
-{
-    return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6])
-           + M[2] * (M[3] * M[7] - M[4] * M[6]);
-}
-
 /* Sylvester's criterion on a symmetric 3x3 matrix */
 static int positive_definite(const double J[9])
 {
-    const double m1 = J[0], m2 = J[0] * J[4] - J[1] * J[3], m3 = det3(J);
+    const double m1 = J[0], m2 = J[0] * J[4] - J[1] * J[3], m3 = rot_det3(J);
     return m1 > 0.0 && m2 > 0.0 && m3 > 0.0;
 }
 
@@ -135,7 +129,7 @@ static int check_inertia(const ModelData *d, Report *r, double J[9])
         const double minor = M[4 * i] * M[4 * j] - M[3 * i + j] * M[3 * j + i];
         if (k == 0 || minor < min_minor) min_minor = minor;
     }
-    if (min_diag < -tol || min_minor < -tol * tr || det3(M) < -tol * tr * tr)
+    if (min_diag < -tol || min_minor < -tol * tr || rot_det3(M) < -tol * tr * tr)
         return parameter_error(r, d, V_J_B, "a rigid body's inertia: each principal moment <= the sum of the other two");
     return 0;
 }

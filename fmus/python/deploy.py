@@ -13,7 +13,7 @@ import sys
 import zipfile
 from pathlib import Path
 
-from fmus.build import write_zip
+from fmus.archive import write_zip
 
 ENTRY = "resources/python_host.txt"
 

@@ -19,6 +19,7 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
+from fmus.common.interface import flatten
 from orchestration.engine.master import (  # fmpy has one logger per process: route by instance
     _LOGS,
     routed_callbacks,
@@ -79,7 +80,7 @@ class FmuDriver:
         by_type: dict[str, tuple[list, list]] = {}
         for name, value in values.items():
             scalars = self.names(name)
-            flat = list(_flatten(value)) if len(scalars) > 1 or scalars[0] != name else [value]
+            flat = list(flatten(value)) if len(scalars) > 1 or scalars[0] != name else [value]
             if len(flat) != len(scalars):
                 raise ValueError(f"{name} has {len(scalars)} elements; got {len(flat)} value(s)")
             for n, x in zip(scalars, flat):
@@ -160,10 +161,3 @@ class FmuDriver:
     def __exit__(self, *exc):
         self.close()
 
-
-def _flatten(x):
-    if isinstance(x, (list, tuple)) or hasattr(x, "tolist"):
-        for e in (x.tolist() if hasattr(x, "tolist") else x):
-            yield from _flatten(e)
-    else:
-        yield x

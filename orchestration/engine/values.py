@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import re
 
+from fmus.common.interface import flatten
 from orchestration.errors import ScenarioError
 
 _INDEX = re.compile(r"^(?P<base>[^\[]+)\[(?P<idx>[0-9, ]+)\]$")
@@ -50,13 +51,6 @@ def scalar_names(info, var: str) -> list[str]:
 def _a(word: str) -> str:
     return ("an " if word[0] in "aeiou" else "a ") + word
 
-
-def _flatten(x):
-    if isinstance(x, (list, tuple)):
-        for e in x:
-            yield from _flatten(e)
-    else:
-        yield x
 
 
 def coerce(qualified: str, sv, value):
@@ -109,7 +103,7 @@ def resolve(system, qualified: str, value, causalities=("parameter", "input")) -
     else:
         if isinstance(value, str):
             value = [v for v in value.split(",")]
-        values = list(_flatten(value)) if isinstance(value, (list, tuple)) else [value]
+        values = list(flatten(value)) if isinstance(value, (list, tuple)) else [value]
         if len(values) != len(names):
             raise ScenarioError(f"{qualified} has {len(names)} elements; got {len(values)} value(s)")
     out = []

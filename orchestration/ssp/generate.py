@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from lxml import etree
 
 from fmus.adcs_fsw.interface import ADCS_FSW
-from fmus.common.interface import Interface, Var
+from fmus.common.interface import Interface, Var, flatten
 from fmus.common.units import UNITS
 from fmus.plant.interface import PLANT
 from fmus.sensors.interface import SENSORS
@@ -143,7 +143,7 @@ def parameter_owners(set_name: str) -> dict[str, list[Component]]:
         if len(decl) > 1:
             raise ValueError(f"parameter set {set_name}: {name} declared differently: {decl}")
         var = comps[0].interface.by_name[name]
-        flat = list(_flatten(value))
+        flat = list(flatten(value))
         if len(flat) != var.size:
             raise ValueError(f"parameter set {set_name}: {name} has {len(flat)} values, needs {var.size}")
         owners[name] = comps
@@ -159,7 +159,7 @@ def scalar_parameters(set_name: str, component: Component | None = None) -> list
         if component is not None and not any(c is component for c in owners[name]):
             continue
         var = (component or owners[name][0]).interface.by_name[name]
-        rows += list(zip(var.scalar_names(), [var] * var.size, _flatten(value)))
+        rows += list(zip(var.scalar_names(), [var] * var.size, flatten(value)))
     return rows
 
 
@@ -171,13 +171,6 @@ def bound_sets(component: Component) -> list[str]:
     """The sets with a parameter of `component`, CONASAT first (libcosim's default)."""
     return [s for s in PARAMETER_SETS if scalar_parameters(s, component)]
 
-
-def _flatten(x):
-    if isinstance(x, (tuple, list)):
-        for e in x:
-            yield from _flatten(e)
-    else:
-        yield x
 
 
 # ---------------------------------------------------------------------------- XML
