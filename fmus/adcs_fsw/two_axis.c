@@ -2,7 +2,7 @@
    slew planner, the slew tracking law, fine pointing and the magnetic help on z. The method,
    its equations, frames and signs are in two_axis.h.
 
-   Bit-identity with the reference (fmus/adcs_fsw/two_axis.py): the same IEEE operations in
+   Bit-identity with the Python reference it was ported from: the same IEEE operations in
    the same order, Python's left-to-right grouping written out (a * b * c is (a * b) * c),
    compiled with -ffp-contract=off, the libm functions that Python's math module calls (sin,
    cos, sqrt, atan2 through rotation.h). Where Python's own arithmetic is not libm's,

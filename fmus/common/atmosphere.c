@@ -1,6 +1,6 @@
 /* atmosphere.c: atmospheric density, the exponential model of Vallado, Fundamentals of
    Astrodynamics and Applications (4th ed., 2013), Table 8-4 (CIRA-72 below 1000 km, US Standard
-   Atmosphere 1976 at 0-25 km); the C of fmus/common/atmosphere.py, the same bits:
+   Atmosphere 1976 at 0-25 km):
 
        rho(h) = rho0_k exp(-(h - h0_k) / H_k)   for h0_k <= h < h0_k+1
 

@@ -1,5 +1,4 @@
-/* atmosphere.h: exponential atmospheric density (the C of fmus/common/atmosphere.py;
-   atmosphere.c has the model and its table). */
+/* atmosphere.h: exponential atmospheric density (atmosphere.c has the model and its table). */
 #ifndef ADCS_ATMOSPHERE_H
 #define ADCS_ATMOSPHERE_H
 

@@ -1,5 +1,4 @@
-/* frames.c: reference frames (the C of fmus/common/frames.py, the same operations in the same
-   order, so the same bits).
+/* frames.c: reference frames.
 
    Inertial frame I: GCRF, treated as J2000 (the 17-mas frame bias between them is neglected).
    All matrices C_XI are direction-cosine matrices with v_X = C_XI v_I; their rows are the X

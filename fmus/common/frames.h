@@ -1,5 +1,5 @@
-/* frames.h: local orbital frames of the two seed papers, and inertial -> Earth-fixed (the C of
-   fmus/common/frames.py; frames.c has the definitions and the accuracy).
+/* frames.h: local orbital frames of the two papers, and inertial -> Earth-fixed (frames.c has
+   the definitions and the accuracy).
 
    Matrices C_XI are direction-cosine matrices, v_X = C_XI v_I, row-major: their rows are the
    X axes written in I. */

@@ -1,6 +1,5 @@
 /* geomagnetic.c: the geomagnetic field, IGRF-14 spherical-harmonic synthesis and the tilted
-   (centred) dipole (the C of fmus/common/geomagnetic.py, the same operations in the same order,
-   so the same bits).
+   (centred) dipole.
 
    Model (IGRF-14, Alken et al. 2025 / the IAGA V-MOD release, DOI 10.5281/zenodo.14012302;
    coefficients: igrf14_table.h, generated from data/IGRF14.shc, the public table):

@@ -1,5 +1,5 @@
 /* geomagnetic.h: the geomagnetic field, IGRF-14 truncated at degree 1..13 or the tilted dipole
-   (the C of fmus/common/geomagnetic.py; geomagnetic.c has the synthesis, frames and accuracy).
+   (geomagnetic.c has the synthesis, frames and accuracy).
 
    A GeoField is plain data (copy it with memcpy, keep it in a model's state): its kind and
    degree, the recursion factors of its degree and, for the IGRF, the synthesis weights of the

@@ -1,5 +1,4 @@
-/* orbit.c: Keplerian elements <-> inertial state, two-body + J2 gravity, period, J2 nodal rate
-   (the C of fmus/common/orbit.py, the same operations in the same order, so the same bits).
+/* orbit.c: Keplerian elements <-> inertial state, two-body + J2 gravity, period, J2 nodal rate.
 
    Frame: the inertial frame I (GCRF, treated as J2000; frames.h). Units m, m/s, rad.
 

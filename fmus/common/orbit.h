@@ -1,5 +1,5 @@
 /* orbit.h: Keplerian elements <-> inertial state, two-body + J2 gravity, its RK4 step, period
-   and J2 nodal rate (the C of fmus/common/orbit.py; orbit.c has the equations and conventions).
+   and J2 nodal rate (orbit.c has the equations and conventions).
 
    Frame: the inertial frame I (GCRF, treated as J2000). Units m, m/s, rad. Elements are
    (a, e, i, raan, argp, nu); elliptic orbits only (0 <= e < 1). */

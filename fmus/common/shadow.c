@@ -1,5 +1,5 @@
 /* shadow.c: Earth shadow, conical umbra/penumbra, illumination = visible fraction of the solar
-   disc (the C of fmus/common/shadow.py, the same operations in the same order, so the same bits).
+   disc.
 
    Montenbruck & Gill, Satellite Orbits (2000), sec. 3.4.2, eqs. 3.85-3.87. Seen from the
    spacecraft at r (inertial, m), with the sun at r_sun:

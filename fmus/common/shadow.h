@@ -1,4 +1,4 @@
-/* shadow.h: the Earth's conical umbra and penumbra (the C of fmus/common/shadow.py; shadow.c has
+/* shadow.h: the Earth's conical umbra and penumbra (shadow.c has
    the equations and the error budget). */
 #ifndef ADCS_SHADOW_H
 #define ADCS_SHADOW_H

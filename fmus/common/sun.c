@@ -1,5 +1,5 @@
 /* sun.c: sun position, Astronomical Almanac low-precision formulae, precessed to the inertial
-   frame (the C of fmus/common/sun.py, the same operations in the same order, so the same bits).
+   frame.
 
    Astronomical Almanac (e.g. 2013 edition, p. C5; also Vallado 4th ed., Alg. 29), with
    n = JD_TT - 2451545.0 days:

@@ -1,5 +1,5 @@
 /* sun.h: the sun's position, Astronomical Almanac low-precision formulae precessed to the
-   inertial frame (the C of fmus/common/sun.py; sun.c has the equations and the accuracy). */
+   inertial frame (sun.c has the equations and the accuracy). */
 #ifndef ADCS_SUN_H
 #define ADCS_SUN_H
 

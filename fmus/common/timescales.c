@@ -1,5 +1,4 @@
-/* timescales.c: time scales (the C of fmus/common/timescales.py, the same operations in the
-   same order, so the same bits).
+/* timescales.c: time scales.
 
    Julian date: Fliegel & Van Flandern (1968) integer algorithm for the proleptic Gregorian
    calendar (Vallado 4th ed., Alg. 14 is the same result):

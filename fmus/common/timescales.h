@@ -1,5 +1,5 @@
 /* timescales.h: Julian date from an ISO UTC string, decimal year, TT centuries, Greenwich mean
-   sidereal time (the C of fmus/common/timescales.py; timescales.c has the equations).
+   sidereal time (timescales.c has the equations).
 
    Leap seconds are not represented: a UTC day is 86400 s. UT1 is taken equal to UTC. The day
    numbers are held in 64-bit integers: ts_calendar_year and ts_decimal_year are defined for

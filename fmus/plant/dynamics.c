@@ -27,9 +27,8 @@
                                       (= 3 mu / |r|^5 (r_B x J_B r_B))
      aerodynamic   c_p x F_B,         F_B = C f_I,  f_I = -1/2 rho Cd A |v_rel| v_rel
 
-   The operations are those of the reference Python model (fmus/plant/dynamics.py before the
-   port) in its order, so that noise-free runs give its bits; where it shared products (the
-   stage's C(q) from doubled products, exact) or skipped zeros (diagonal inertias), so does this. */
+   Shared products: the stage's C(q) from doubled products (exact); zeros of a diagonal inertia
+   are skipped. */
 #include <math.h>
 
 #include "dynamics.h"
