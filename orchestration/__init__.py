@@ -1,8 +1,8 @@
 """Co-simulation of the CubeSat ADCS FMUs: the `adcs-cosim` command line (`cli`) and its
-Python API (`api.run_scenario`) on top of six sub-packages, one concern each.
+Python API (`api.run_scenario`) on top of seven sub-packages, one concern each.
 
 Layers, top to bottom; a module imports only from its own layer or those below it (checked by
-tests/orchestration/test_layers.py, see ARCHITECTURE.md):
+tests/test_layout.py, see ARCHITECTURE.md):
 
     cli
     validation   the papers' validation report (docs/validation.md)
