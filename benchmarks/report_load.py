@@ -33,7 +33,7 @@ def pages(work: Path) -> dict[str, tuple[Path, str]]:
     from orchestration.campaign.montecarlo import run_campaign
     nominal = run_scenario("conasat-nominal", out_dir=work / "nominal", engine="inprocess").out_dir
     nodump = run_scenario("conasat-nominal", out_dir=work / "nodump", engine="inprocess",
-                          overrides={"fsw.dump_on": False}).out_dir
+                          overrides={"adcs_fsw.dump_on": False}).out_dir
     compare = compare_runs([nominal, nodump], out_dir=work / "compare").page
     table = {"runs": 20, "seed": 3, "stop_time": 40.0, "dispersions": {"attitude": {"kind": "uniform_so3"}}}
     with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, Client(cluster) as c:

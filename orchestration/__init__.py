@@ -12,5 +12,5 @@ tests/orchestration/test_layers.py, see ARCHITECTURE.md):
     scenario     the scenario files and their requirements
     analysis     KPIs, plots, the HTML reports   |   ssp   the system description, the sockets
     engine       stepping the FMUs, recording their outputs
-    errors       the error types every layer raises
+    errors       the error types every layer raises   |   names   the components' names
 """

@@ -1,7 +1,7 @@
 """Python API: run a scenario end to end.
 
     from orchestration.api import run_scenario
-    result = run_scenario("conasat-nominal", stop_time=1800.0, overrides={"fsw.pid_kp": 0.008})
+    result = run_scenario("conasat-nominal", stop_time=1800.0, overrides={"adcs_fsw.pid_kp": 0.008})
     result.signals["plant.w_BI_B[1]"], result.kpis["pointing"], result.out_dir / "report.html"
 
 Every run writes to its output folder: signals.csv (streamed while running), summary.json
@@ -30,6 +30,8 @@ from orchestration.engine.master import Master
 from orchestration.engine.recorder import CsvRecorder, estimate_bytes, read_signals
 from orchestration.engine.values import parse_text, resolve, signal_names
 from orchestration.errors import CosimError, FmuCallError, ScenarioError
+from orchestration.names import Spelling
+from orchestration.names import component as canonical
 from orchestration.paths import ROOT
 from orchestration.scenario import requirements as reqs
 from orchestration.scenario.definition import (
@@ -224,11 +226,13 @@ def run_scenario(scenario, *, stop_time: float | None = None, overrides: dict | 
     check_times(sc.start_time, sc.stop_time, sc.step, stop_label)
     if parameter_set is not None:
         sc.parameter_set = parameter_set
-    overrides = dict(overrides or {})
+    overrides = Spelling("run_scenario(overrides=...)").keys(overrides or {})
+    replace = Spelling("run_scenario(replace=...)").keys(replace or {}, qualified=False)
+    record_sockets = [canonical(c, "run_scenario(record_sockets=...)") for c in record_sockets]
     out = Path(out_dir) if out_dir is not None else OUT_DIR / sc.name
     # everything is checked before the output folder is touched: a bad input leaves no files
     with load_system(ssp, allow_outside_sources=allow_outside_sources) as system:
-        swap.apply(system, {**sc.replace, **(replace or {})})
+        swap.apply(system, {**sc.replace, **replace})
         socket_trace.check_request(system, record_sockets, engine)
         outside = [{"element": owner, "source": ref.uri, "path": str(ref.path)} for owner, ref in system.outside]
         warnings: list[str] = [f"{o['element']}: {o['source']!r} loaded from {o['path']}, outside the SSP "

@@ -8,7 +8,7 @@
     adcs-cosim build
     adcs-cosim inspect FILE.fmu|FILE.ssp [--allow-outside-sources]
     adcs-cosim montecarlo SCENARIO [--runs N] [--workers K | --scheduler ADDRESS] [--out DIR] [--engine inprocess|fmi]
-    adcs-cosim check-contract SOCKET FILE.fmu
+    adcs-cosim check-contract COMPONENT FILE.fmu
     adcs-cosim test-fmu COMPONENT FILE.fmu [--trace TRACE | --scenario NAME] [--closed-loop SCENARIO]
     adcs-cosim traces [SCENARIO ...] [--stop T]
 
@@ -30,6 +30,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from orchestration.analysis.text_table import table_lines  # noqa: E402
 from orchestration.errors import CosimError, ScenarioError  # noqa: E402
+from orchestration.names import component, qualified  # noqa: E402
 from orchestration.ssp import contract  # noqa: E402
 from orchestration.ssp.package import SSP_FILE  # noqa: E402
 
@@ -43,7 +44,7 @@ def _parse_sets(items: list[str]) -> dict[str, str]:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             raise ScenarioError(f"--set {item!r}: expected component.variable=value")
-        out[name.strip()] = value.strip()
+        out[qualified(name.strip(), f"--set {item}")] = value.strip()
     return out
 
 
@@ -53,7 +54,7 @@ def _parse_replace(items: list[str]) -> dict[str, Path]:
         comp, sep, fmu = item.partition("=")
         if not sep or not comp.strip() or not fmu.strip():
             raise ScenarioError(f"--replace {item!r}: expected component=FILE.fmu")
-        out[comp.strip()] = Path(fmu.strip()).expanduser()
+        out[component(comp.strip(), f"--replace {item}")] = Path(fmu.strip()).expanduser()
     return out
 
 
@@ -66,7 +67,8 @@ def cmd_run(args) -> int:
     result = run_scenario(scenario, stop_time=args.stop, overrides={**mc_overrides, **_parse_sets(args.set)},
                           out_dir=args.out, parameter_set=args.parameter_set, ssp=args.ssp,
                           progress=not args.quiet, plots=not args.no_plots, engine=args.engine,
-                          replace=_parse_replace(args.replace), record_sockets=args.record_socket,
+                          replace=_parse_replace(args.replace),
+                          record_sockets=[component(c, f"--record-socket {c}") for c in args.record_socket],
                           disk_check=not args.no_disk_check, allow_outside_sources=args.allow_outside_sources)
     for line in result.summary["warnings"]:
         print(f"{PROG}: warning: {line}", file=sys.stderr)
@@ -267,7 +269,7 @@ def parser() -> argparse.ArgumentParser:
                           "with a warning)")
     run.add_argument("--record-socket", action="append", default=[], metavar="COMPONENT",
                      help="write every step's inputs and outputs of a component (plant, sensors, "
-                          "fsw) to trace_COMPONENT.parquet, for `test-fmu --trace` (repeatable)")
+                          "adcs_fsw) to trace_COMPONENT.parquet, for `test-fmu --trace` (repeatable)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots and the report")
     run.add_argument("--no-disk-check", action="store_true",
                      help="run even if signals.csv, as estimated, would not fit in the output "

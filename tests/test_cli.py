@@ -100,7 +100,7 @@ def test_inspect_ssp(capsys, ssp):
 
 @needs_fmus
 @pytest.mark.parametrize("setting, words", [
-    ("fsw.no_such=1", ["unknown variable fsw.no_such", "AdcsFsw.fmu"]),
+    ("adcs_fsw.no_such=1", ["unknown variable adcs_fsw.no_such", "AdcsFsw.fmu"]),
     ("rocket.x=1", ["unknown component 'rocket'"]),
     ("plant.n_wheels=2.5", ["plant.n_wheels is Integer", "2.5"]),
     ("plant.j2_on=maybe", ["plant.j2_on is Boolean", "maybe"]),
@@ -125,13 +125,13 @@ def test_unknown_parameter_set(capsys, ssp, tmp_path):
 @needs_fmus
 def test_run(capsys, ssp, tmp_path):
     rc, out, err = _run(capsys, "run", "goliat-case1", "--ssp", str(ssp), "--stop", "2",
-                        "--set", "plant.att0_euler_deg=-10,20,5", "--set", "fsw.pid_kp=0.01",
+                        "--set", "plant.att0_euler_deg=-10,20,5", "--set", "adcs_fsw.pid_kp=0.01",
                         "--out", str(tmp_path), "--no-plots", "--quiet")
     assert rc == 0, err
     assert f"results: {tmp_path}" in out and "us/step" in out
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["complete"] and summary["stop_time"] == 2.0 and summary["parameter_set"] == "Goliat"
-    assert summary["overrides"]["fsw.pid_kp"] == 0.01
+    assert summary["overrides"]["adcs_fsw.pid_kp"] == 0.01
     assert [summary["overrides"][f"plant.att0_euler_deg[{k}]"] for k in (1, 2, 3)] == [-10.0, 20.0, 5.0]
     lines = (tmp_path / "signals.csv").read_text().splitlines()
     assert len(lines) == 1 + 20 and lines[0].startswith("time,")
@@ -142,11 +142,11 @@ def test_fmu_failure_mid_run(capsys, ssp, tmp_path):
     scenario = tmp_path / "bad-telecommand.toml"
     scenario.write_text('\n'.join([
         'name = "bad-telecommand"', 'parameter_set = "CONASAT"', "stop_time = 3.0",
-        '[parameters]', '"fsw.mode_initial" = 2',
-        "[[events]]", "time = 1.0", 'set = { "fsw.mode_request" = 7 }']))
+        '[parameters]', '"adcs_fsw.mode_initial" = 2',
+        "[[events]]", "time = 1.0", 'set = { "adcs_fsw.mode_request" = 7 }']))
     out_dir = tmp_path / "out"
     rc, _, err = _run(capsys, "run", str(scenario), "--ssp", str(ssp), "--out", str(out_dir), "--quiet")
-    _one_line_error(rc, err, "fsw failed at t = 1 s", "fmi2DoStep", "mode_request = 7")
+    _one_line_error(rc, err, "adcs_fsw failed at t = 1 s", "fmi2DoStep", "mode_request = 7")
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["complete"] is False and summary["reached_time"] == 1.0
     assert (out_dir / "report.html").exists()      # what was recorded is still reported
@@ -173,3 +173,4 @@ def test_build(monkeypatch, tmp_path, capsys):
     assert built == ["Plant", "Sensors", "AdcsFsw"]
     assert (tmp_path / "ssp" / "CubeSatADCS.ssp").exists()
     assert sorted(p.name for p in (tmp_path / "fmus").iterdir()) == ["AdcsFsw.fmu", "Plant.fmu", "Sensors.fmu"]
+

@@ -29,10 +29,10 @@ def _event_sets():
     fault = st.builds(lambda s, code: {f"sensors.{s}_fault": code},
                       st.sampled_from(SENSORS), st.sampled_from((0, 1, 2, 3, 4, 4, 5)))   # 5: refused
     outage = st.builds(lambda on: {"sensors.gnss_outage": on}, st.booleans())
-    wheel = st.builds(lambda k, on, told: {f"plant.wheel_failed[{k}]": on, **({f"fsw.wheel_failed_tc[{k}]": on}
+    wheel = st.builds(lambda k, on, told: {f"plant.wheel_failed[{k}]": on, **({f"adcs_fsw.wheel_failed_tc[{k}]": on}
                                                                               if told else {})},
                       st.sampled_from(WHEELS), st.booleans(), st.booleans())
-    request = st.builds(lambda m: {"fsw.mode_request": m}, st.sampled_from((-1, -1, 0, 1, 2, 3, 4)))  # 4: refused
+    request = st.builds(lambda m: {"adcs_fsw.mode_request": m}, st.sampled_from((-1, -1, 0, 1, 2, 3, 4)))  # 4: refused
     return st.one_of(fault, outage, wheel, request)
 
 
@@ -40,9 +40,9 @@ CASES = st.fixed_dictionaries({
     "scenario": st.sampled_from(("conasat-nominal", "conasat-acquisition", "conasat-wheel-failure")),
     "stop": st.sampled_from((20.0, 45.0)),
     "overrides": st.fixed_dictionaries({}, optional={
-        "fsw.ref_model_period": st.sampled_from((0.0, 0.3, 1.0)),
-        "fsw.field_model": st.sampled_from((0, 1)),
-        "fsw.mode_initial": st.sampled_from((1, 2)),
+        "adcs_fsw.ref_model_period": st.sampled_from((0.0, 0.3, 1.0)),
+        "adcs_fsw.field_model": st.sampled_from((0, 1)),
+        "adcs_fsw.mode_initial": st.sampled_from((1, 2)),
         "sensors.st_on": st.booleans(),
         "plant.att0_euler_deg": st.lists(st.floats(-40.0, 40.0), min_size=3, max_size=3),
     }),

@@ -3,7 +3,7 @@ runs, loaded as it is by libcosim 0.0.6 through libcosimpy (`CosimExecution.from
 closes the conasat-nominal loop for 600 s.
 
 libcosim applies the SSP's first binding of each component (CONASAT); the scenario's own
-values (conasat-nominal's [parameters], of which only `fsw.mode_initial = 2` differs from the
+values (conasat-nominal's [parameters], of which only `adcs_fsw.mode_initial = 2` differs from the
 FMUs' defaults) are applied through libcosim's API as initial values. libcosim runs in a child
 process (this file run as a script): an error status at fmi2ExitInitializationMode aborts a
 libcosim process, and must not take pytest with it.
@@ -35,7 +35,7 @@ SCENARIO = "conasat-nominal"
 STOP = 600.0            # s
 H_NS = 100_000_000      # the SSP's OSP FixedStepAlgorithm step, 0.1 s
 EVERY = 10              # steps between samples: one per second
-SIGNALS = {"plant": ["q_BI", "w_BI_B", "q_BO"], "fsw": ["mode"]}
+SIGNALS = {"plant": ["q_BI", "w_BI_B", "q_BO"], "adcs_fsw": ["mode"]}
 
 
 # ---------------------------------------------------------------------------- the child
@@ -149,21 +149,21 @@ def pointing_deg(run) -> np.ndarray:
 
 def test_libcosim_loads_our_ssp_without_a_warning(libcosim):
     # per-component parameter bindings: no "No such variable" for names of other components
-    assert sorted(libcosim["slaves"]) == ["fsw", "plant", "sensors"]
+    assert sorted(libcosim["slaves"]) == ["adcs_fsw", "plant", "sensors"]
     assert "warning" not in libcosim["log"].lower() and "error" not in libcosim["log"].lower(), libcosim["log"]
 
 
 def test_libcosim_applies_the_binding_and_the_scenario_values(libcosim):
     # every value of the CONASAT binding and of the scenario, read back through libcosim
-    assert len(libcosim["expected"]) > 50 and libcosim["expected"]["fsw.mode_initial"] == 2
+    assert len(libcosim["expected"]) > 50 and libcosim["expected"]["adcs_fsw.mode_initial"] == 2
     assert libcosim["applied"] == libcosim["expected"]
     assert libcosim["time"][0] == 1.0 and len(libcosim["time"]) == round(STOP) - 1
-    assert set(np.asarray(libcosim["fsw.mode"]).ravel().tolist()) == {2}  # NOMINAL: mode_initial = 2 applied
+    assert set(np.asarray(libcosim["adcs_fsw.mode"]).ravel().tolist()) == {2}  # NOMINAL: mode_initial = 2 applied
 
 
 def test_libcosim_gives_the_bits_of_our_jacobi_master(libcosim, jacobi):
     assert libcosim["time"] == pytest.approx(jacobi["time"], abs=1e-9)
-    for key in ("plant.q_BI", "plant.q_BO", "plant.w_BI_B", "fsw.mode"):
+    for key in ("plant.q_BI", "plant.q_BO", "plant.w_BI_B", "adcs_fsw.mode"):
         assert libcosim[key] == jacobi[key], key
 
 
@@ -174,7 +174,7 @@ def test_jacobi_and_gauss_seidel_both_converge(libcosim, jacobi, gauss_seidel):
     assert e_lc[0] > 60.0 and e_gs[0] > 60.0                  # both start far off (84 deg)
     assert e_lc[steady].max() < 2.0 and e_gs[steady].max() < 2.0
     assert np.abs(e_lc[steady] - e_gs[steady]).max() < 0.02
-    assert set(np.asarray(gauss_seidel["fsw.mode"]).ravel().tolist()) == {2}
+    assert set(np.asarray(gauss_seidel["adcs_fsw.mode"]).ravel().tolist()) == {2}
     # the runs do differ: the two-step delay of the Jacobi loop (same seeds, same noise)
     assert np.abs(_a(libcosim, "plant.q_BI") - _a(gauss_seidel, "plant.q_BI")).max() > 1e-3
     assert gauss_seidel["summary"]["algorithm"] == "gauss-seidel"
@@ -192,7 +192,7 @@ def test_jacobi_is_chosen_in_the_scenario_file_and_checked(tmp_path):
     with load_system(SSP) as system:
         with pytest.raises(ScenarioError, match="multiples must be 1"):
             Master(system, step=0.1, start_time=0.0, stop_time=1.0, order=SWEEP_ORDER, algorithm="jacobi",
-                   multiples={"fsw": 10})
+                   multiples={"adcs_fsw": 10})
         with pytest.raises(ScenarioError, match="unknown algorithm 'newton'"):
             Master(system, step=0.1, start_time=0.0, stop_time=1.0, order=SWEEP_ORDER, algorithm="newton")
 

@@ -98,7 +98,7 @@ def test_mode_segments():
     segs = kpi.mode_segments(t, np.array([0, 0, 1, 1, 1, 2, 2, 2, 3, 3]), t_end=10.0)
     assert [(s["name"], s["start_s"], s["end_s"]) for s in segs] == [
         ("STANDBY", 0.0, 2.0), ("ACQUISITION", 2.0, 5.0), ("NOMINAL", 5.0, 8.0), ("TWO_AXIS", 8.0, 10.0)]
-    m = kpi.modes(_sig(t, fsw__mode=np.array([1, 1, 2, 2, 2, 2, 1, 1, 2, 2])), {}, {"t_end": 10.0})
+    m = kpi.modes(_sig(t, adcs_fsw__mode=np.array([1, 1, 2, 2, 2, 2, 1, 1, 2, 2])), {}, {"t_end": 10.0})
     assert m["time_in_mode_s"] == {"ACQUISITION": 4.0, "NOMINAL": 6.0}
     assert m["switches"] == 3 and m["final"] == "NOMINAL"
 
@@ -117,7 +117,7 @@ def test_pointing_exponential_decay():
     w = kpi.pointing(sig, {"after": 500.0}, {})
     expect = np.degrees(angle[t >= 500.0])
     assert w["mean_deg"] == pytest.approx(np.mean(expect)) and w["samples"] == len(expect)
-    lvlh = kpi.pointing(sig, {}, {"fsw.target_frame": 2})   # Goliat: LVLH target
+    lvlh = kpi.pointing(sig, {}, {"adcs_fsw.target_frame": 2})   # Goliat: LVLH target
     assert lvlh["signal"] == "plant.q_BL" and lvlh["initial_deg"] == pytest.approx(30.0)
 
 
@@ -130,9 +130,9 @@ def test_estimation_error_and_3sigma_fraction():
     dq = Rotation.from_rotvec(dtheta).as_quat()
     q_est = kpi.qmul(dq, q_true)                                   # q_est = dq (x) q_true
     sigma = 0.01 / 3.0
-    sig = _sig(t, plant__q_BI=q_true, fsw__q_BI_est=q_est,
-               fsw__P_att_diag=np.full((100, 3), sigma ** 2),
-               fsw__filter_converged=(t >= 10.0).astype(np.int32))
+    sig = _sig(t, plant__q_BI=q_true, adcs_fsw__q_BI_est=q_est,
+               adcs_fsw__P_att_diag=np.full((100, 3), sigma ** 2),
+               adcs_fsw__filter_converged=(t >= 10.0).astype(np.int32))
     e = kpi.estimation(sig, {}, {})
     assert e["after_s"] == 10.0
     sel = t >= 10.0
@@ -158,11 +158,11 @@ def test_gyro_bias_first_order_convergence():
     tau = 600.0
     est = np.outer(1.0 - np.exp(-t / tau), b)      # 90 % at tau ln 10 = 1381.55 s
     ctx = {f"sensors.gyro_bias_deg_h[{k}]": 50.0 for k in (1, 2, 3)}
-    g = kpi.gyro_bias(_sig(t, fsw__gyro_bias_est=est), {}, ctx)
+    g = kpi.gyro_bias(_sig(t, adcs_fsw__gyro_bias_est=est), {}, ctx)
     assert g["time_to_converge_s"] == 1382.0
     assert g["initial_error_deg_h"] == pytest.approx(50.0 * math.sqrt(3.0))
     with pytest.raises(KeyError):
-        kpi.gyro_bias(_sig(t, fsw__gyro_bias_est=est), {}, {})
+        kpi.gyro_bias(_sig(t, adcs_fsw__gyro_bias_est=est), {}, {})
 
 
 def test_actuator_peaks():
@@ -180,6 +180,6 @@ def test_actuator_peaks():
 
 def test_evaluate_reports_missing_signals():
     t = np.arange(3.0)
-    out = kpi.evaluate(_sig(t, fsw__mode=np.zeros(3, np.int32)), {"modes": {}, "detumble": {}}, {})
+    out = kpi.evaluate(_sig(t, adcs_fsw__mode=np.zeros(3, np.int32)), {"modes": {}, "detumble": {}}, {})
     assert out["modes"]["final"] == "STANDBY"
     assert out["detumble"] == {"error": "signal or parameter plant.w_BI_B not recorded"}

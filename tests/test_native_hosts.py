@@ -228,18 +228,18 @@ def recorded_inputs(seconds: float) -> dict[str, list[tuple[list[tuple[str, int]
     cores = {c.name: Core.load(c.model_identifier) for c in ssp_gen.COMPONENTS}
     links = {c.name: [(e, s, l.start.name) for l in ssp_gen.links() if l.end is c
                       for s, e in l.scalars()] for c in ssp_gen.COMPONENTS}
-    order = ["plant", "sensors", "fsw"]            # initialisation: each with those before it
+    order = ["plant", "sensors", "adcs_fsw"]            # initialisation: each with those before it
     for name in order:
         core = cores[name]
         core.setup(0.0)
         core.enter_init()
-        if name == "fsw":
+        if name == "adcs_fsw":
             core.set({"mode_initial": 2})
         core.set({e: cores[src].get(s) for e, s, src in links[name] if order.index(src) < order.index(name)})
         core.exit_init()
     rows = {name: [] for name in cores}
     for n in range(int(round(seconds / H))):
-        for name in ("sensors", "fsw", "plant"):
+        for name in ("sensors", "adcs_fsw", "plant"):
             values = {e: cores[src].get(s) for e, s, src in links[name]}
             cores[name].set(values)
             rows[name].append([float(values[e]) for e, _, _ in links[name]])
@@ -256,7 +256,7 @@ def test_win64_binaries_under_wine_give_linux64s_outputs(hosts, tmp_path):
     for comp in ssp_gen.COMPONENTS:
         fmu = Fmu(comp.model_identifier)
         names, rows = inputs[comp.name]
-        settings = {"mode_initial": 2} if comp.name == "fsw" else {}
+        settings = {"mode_initial": 2} if comp.name == "adcs_fsw" else {}
         toks = [f"u:{fmu.vars[n].type[0].lower()}:{fmu.vars[n].valueReference}" for n in names] + fmu.tokens(settings)
         stdin = "\n".join(" ".join(repr(x) for x in row) for row in rows) + "\n"
         unzip = fmu.unzipped(tmp_path / comp.name)

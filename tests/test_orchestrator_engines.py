@@ -63,7 +63,7 @@ def test_conasat_nominal_600_s_is_bit_identical(ssp, all_outputs, tmp_path):
     Boolean event on two components (wheel 3 fails at 300 s) and a sensor outage."""
     sc = load_scenario("conasat-nominal")
     sc.record_signals = all_outputs
-    sc.events = [Event(300.0, {"plant.wheel_failed[3]": True, "fsw.wheel_failed_tc[3]": True}),
+    sc.events = [Event(300.0, {"plant.wheel_failed[3]": True, "adcs_fsw.wheel_failed_tc[3]": True}),
                  Event(100.0, {"sensors.gnss_outage": True}, duration=50.0)]
     runs = _both(sc, tmp_path, stop_time=600.0, ssp=ssp)
     _assert_bit_identical(runs)
@@ -88,14 +88,14 @@ def test_goliat_case1_is_bit_identical_at_every_step(ssp, all_outputs, tmp_path)
 def test_multi_rate_run_is_bit_identical(ssp, tmp_path):
     """Flight software every 10th step by 1 s: the in-process binding steps it the same way."""
     sc = dataclasses.replace(load_scenario("conasat-nominal"), record_interval=0.1,
-                             multiples={"sensors": 1, "fsw": 10, "plant": 1},
-                             record_signals=["fsw.tau_w_cmd", "fsw.mode", "plant.w_BI_B"])
-    _assert_bit_identical(_both(sc, tmp_path, stop_time=20.0, ssp=ssp, overrides={"fsw.fsw_period": 1.0}))
+                             multiples={"sensors": 1, "adcs_fsw": 10, "plant": 1},
+                             record_signals=["adcs_fsw.tau_w_cmd", "adcs_fsw.mode", "plant.w_BI_B"])
+    _assert_bit_identical(_both(sc, tmp_path, stop_time=20.0, ssp=ssp, overrides={"adcs_fsw.fsw_period": 1.0}))
 
 
 def test_jacobi_run_is_bit_identical(ssp, tmp_path):
     sc = dataclasses.replace(load_scenario("goliat-case2"), algorithm="jacobi", kpis={},
-                             record_signals=["fsw.tau_w_cmd", "plant.w_BI_B", "sensors.gyro_w_B"])
+                             record_signals=["adcs_fsw.tau_w_cmd", "plant.w_BI_B", "sensors.gyro_w_B"])
     runs = _both(sc, tmp_path, stop_time=20.0, ssp=ssp)
     _assert_bit_identical(runs)
     assert runs["inprocess"].summary["algorithm"] == "jacobi"
@@ -105,8 +105,8 @@ def test_a_failure_mid_run_reads_the_same(ssp, tmp_path):
     """An invalid telecommand at 5 s: same component, time, function, status and cause, and
     the same rows kept."""
     sc = load_scenario("conasat-nominal")
-    sc.record_signals, sc.kpis = ["fsw.mode"], {}
-    sc.events = [Event(5.0, {"fsw.mode_request": 9})]
+    sc.record_signals, sc.kpis = ["adcs_fsw.mode"], {}
+    sc.events = [Event(5.0, {"adcs_fsw.mode_request": 9})]
     errors = {}
     for e in ENGINES:
         with pytest.raises(FmuCallError) as info:

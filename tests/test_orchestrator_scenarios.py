@@ -31,15 +31,15 @@ def test_the_scenarios_of_the_brief():
         assert sc.parameter_set in PARAMETER_SETS and sc.description
         assert set(sc.kpis) <= set(KPIS) and sc.kpis
     nominal = s["conasat-nominal"]
-    assert nominal.stop_time == 18000.0 and nominal.parameters["fsw.mode_initial"] == 2
+    assert nominal.stop_time == 18000.0 and nominal.parameters["adcs_fsw.mode_initial"] == 2
     assert nominal.parameters["plant.att0_euler_deg"] == [60.0, 30.0, 40.0]
     assert nominal.parameters["plant.w0_BI_B_rpm"] == [0.6, 0.3, 0.9]
     acq = s["conasat-acquisition"]
-    assert acq.stop_time >= 8 * 3600.0 and acq.parameters["fsw.mode_initial"] == 1
+    assert acq.stop_time >= 8 * 3600.0 and acq.parameters["adcs_fsw.mode_initial"] == 1
     assert sum(w * w for w in acq.parameters["plant.w0_BI_B_rpm"]) == pytest.approx(25.0)  # 5 rpm
     fail = s["conasat-wheel-failure"]
     assert [(e.time, e.values) for e in fail.events] == [
-        (6000.0, {"plant.wheel_failed[3]": True, "fsw.wheel_failed_tc[3]": True})]
+        (6000.0, {"plant.wheel_failed[3]": True, "adcs_fsw.wheel_failed_tc[3]": True})]
     table1 = {"goliat-case1": [-117.74, 172.71, -82.29], "goliat-case2": [131.62, -96.35, 109.76]}
     for name, angles in table1.items():
         g = s[name]
@@ -58,7 +58,7 @@ def _write(tmp_path, text):
 
 @pytest.mark.parametrize("text, words", [
     ("colour = 3\n", "unknown keys ['colour']"),
-    ("[master]\nmultiples = { fsw = 0 }\n", "multiple of fsw must be a positive integer"),
+    ("[master]\nmultiples = { adcs_fsw = 0 }\n", "multiple of adcs_fsw must be a positive integer"),
     ("start_time = 20.0\n", "stop_time = 10.0: the stop time is not after the start time 20 s"),
     ("[[events]]\ntime = 1.0\n", "events[0]: missing 'set'"),
     ("[master]\nstep = -0.1\n", "step must be positive"),
@@ -117,13 +117,13 @@ def test_scenario_resolves_against_the_system(system, name):
 def test_goliat_set_reaches_both_plant_and_fsw(system):
     sc = load_scenario("goliat-case1")
     values = {(c, n): v for c, n, v in api.start_values(system, sc, {})[0]}
-    for comp in ("plant", "fsw"):
+    for comp in ("plant", "adcs_fsw"):
         assert values[(comp, "J_B[1,1]")] == 1.651e-3 and values[(comp, "n_wheels")] == 2
     assert ("sensors", "J_B[1,1]") not in values
-    assert values[("fsw", "mode_initial")] == 3 and values[("plant", "att0_euler_seq")] == 121
+    assert values[("adcs_fsw", "mode_initial")] == 3 and values[("plant", "att0_euler_seq")] == 121
     # the scenario overrides the set, the command line overrides the scenario
     v2 = {(c, n): v for c, n, v in api.start_values(system, sc, {"plant.J_B[1,1]": 2e-3})[0]}
-    assert v2[("plant", "J_B[1,1]")] == 2e-3 and v2[("fsw", "J_B[1,1]")] == 1.651e-3
+    assert v2[("plant", "J_B[1,1]")] == 2e-3 and v2[("adcs_fsw", "J_B[1,1]")] == 1.651e-3
 
 
 @needs_fmus

@@ -138,7 +138,7 @@ def test_the_prototype_builds_and_validates(bdot):
 
 
 def test_the_prototype_detumbles_in_the_closed_loop(bdot, tmp_path):
-    r = run_scenario("conasat-acquisition", stop_time=1200.0, replace={"fsw": bdot}, plots=False,
+    r = run_scenario("conasat-acquisition", stop_time=1200.0, replace={"adcs_fsw": bdot}, plots=False,
                      out_dir=tmp_path / "run", progress=False)
     assert r.complete
     s = read_signals(r.out_dir / "signals.csv")

@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 STOP = 10.0      # s
 RUNS = 2
-PLACEHOLDERS = {"path/to/Vendor.fmu": "vendor", "vendor/MySensors.fmu": "sensors", "build/MyAdcsFsw.fmu": "fsw",
+PLACEHOLDERS = {"path/to/Vendor.fmu": "vendor", "vendor/MySensors.fmu": "sensors", "build/MyAdcsFsw.fmu": "adcs_fsw",
                 "build/fmus/prototypes/BdotFsw.fmu": "prototype"}
 
 pytestmark = needs_ssp
@@ -97,7 +97,7 @@ def shorten(command: str, tmp: Path, files: dict[str, Path]) -> list[str]:
 def files(tmp_path_factory) -> dict[str, Path]:
     from fmus.python.build import prototype_fmu
     return {"vendor": load_vendor_tool().build_vendor_fmu(tmp_path_factory.mktemp("vendor"), "ideal"),
-            "sensors": ROOT / "build" / "fmus" / "Sensors.fmu", "fsw": ROOT / "build" / "fmus" / "AdcsFsw.fmu",
+            "sensors": ROOT / "build" / "fmus" / "Sensors.fmu", "adcs_fsw": ROOT / "build" / "fmus" / "AdcsFsw.fmu",
             "prototype": prototype_fmu(ROOT / "docs" / "examples" / "bdot_fsw.py", tmp_path_factory.mktemp("proto"))}
 
 

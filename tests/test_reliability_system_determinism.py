@@ -34,4 +34,4 @@ def test_two_processes_write_identical_bytes(tmp_path):
     _, rows2 = read_rows(tmp_path / "seed 2" / "signals.csv")
     col = {name: k for k, name in enumerate(header)}
     assert rows2[0][col["plant.q_BI[1]"]] == rows[0][col["plant.q_BI[1]"]]
-    assert any(r[col["fsw.q_BI_est[1]"]] != r2[col["fsw.q_BI_est[1]"]] for r, r2 in zip(rows, rows2))
+    assert any(r[col["adcs_fsw.q_BI_est[1]"]] != r2[col["adcs_fsw.q_BI_est[1]"]] for r, r2 in zip(rows, rows2))

@@ -30,20 +30,20 @@ RECORD = ["[record]", "interval = 0.1"]
 # id -> (scenario lines, extra arguments, failure time, words of the error line)
 FAULTS = {
     "sensor output overflows (noise increase x 1e307)": (
-        ['[parameters]', '"fsw.mode_initial" = 2', '"sensors.tach_noise" = 1e3',
+        ['[parameters]', '"adcs_fsw.mode_initial" = 2', '"sensors.tach_noise" = 1e3',
          '"sensors.tach_fault_noise_factor" = 1e307',
          '[[events]]', 'time = 5.0', 'set = { "sensors.tach_fault" = 4 }', *RECORD], [], 5.0,
         ["sensors failed at t = 5 s", "fmi2DoStep", "output tach_w_wheel = ", "inf is not finite"]),
     "flight software refuses a GNSS fix 1e12 m away": (
-        ['[parameters]', '"fsw.mode_initial" = 2', '"sensors.gnss_fault_bias" = 1e12',
+        ['[parameters]', '"adcs_fsw.mode_initial" = 2', '"sensors.gnss_fault_bias" = 1e12',
          '[[events]]', 'time = 5.0', 'set = { "sensors.gnss_fault" = 3 }', *RECORD], [], 5.0,
-        ["fsw failed at t = 5 s", "fmi2DoStep", "input gnss_r_I", "within 1e+09 m"]),
+        ["adcs_fsw failed at t = 5 s", "fmi2DoStep", "input gnss_r_I", "within 1e+09 m"]),
     "flight software refuses telecommand 7": (
-        ['[[events]]', 'time = 3.0', 'set = { "fsw.mode_request" = 7 }', *RECORD], [], 3.0,
-        ["fsw failed at t = 3 s", "fmi2DoStep", "mode_request = 7"]),
+        ['[[events]]', 'time = 3.0', 'set = { "adcs_fsw.mode_request" = 7 }', *RECORD], [], 3.0,
+        ["adcs_fsw failed at t = 3 s", "fmi2DoStep", "mode_request = 7"]),
     "plant diverges (RK4 past its stability limit at 1700-5100 rpm)": (
-        ['[parameters]', '"fsw.mode_initial" = 0', '"plant.w0_BI_B_rpm" = [1700.0, 3400.0, 5100.0]',
-         '[inputs]', '"fsw.mode_request" = 0', *RECORD], [], 0.1,
+        ['[parameters]', '"adcs_fsw.mode_initial" = 0', '"plant.w0_BI_B_rpm" = [1700.0, 3400.0, 5100.0]',
+         '[inputs]', '"adcs_fsw.mode_request" = 0', *RECORD], [], 0.1,
         ["plant failed at t = 0.1 s", "fmi2DoStep", "diverged"]),
 }
 
@@ -73,7 +73,7 @@ def test_fmu_failing_mid_run(case, engine, capsys, tmp_path):
 
 def _long_scenario(tmp_path):
     path = tmp_path / "long.toml"
-    path.write_text(scenario_text('[parameters]', '"fsw.mode_initial" = 2', *RECORD, stop_time=3000.0) + "\n")
+    path.write_text(scenario_text('[parameters]', '"adcs_fsw.mode_initial" = 2', *RECORD, stop_time=3000.0) + "\n")
     return path
 
 

@@ -19,17 +19,17 @@ from test_reliability_system_support import (SSP, altered_fmu, altered_ssp, cli,
 
 pytestmark = needs_ssp
 
-GYRO_LINK = '<ssd:Connection startElement="sensors" startConnector="gyro_w_B[1]" endElement="fsw" endConnector="gyro_w_B[1]"/>'
+GYRO_LINK = '<ssd:Connection startElement="sensors" startConnector="gyro_w_B[1]" endElement="adcs_fsw" endConnector="gyro_w_B[1]"/>'
 FIELD_LINK = '<ssd:Connection startElement="plant" startConnector="B_B[1]" endElement="sensors" endConnector="B_B[1]"/>'
 MODE_REQUEST = '<ssd:Connector name="mode_request" kind="input"><ssc:{type}/></ssd:Connector>'
-W_TO_MODE = '<ssd:Connection startElement="plant" startConnector="w_BI_B[1]" endElement="fsw" endConnector="mode_request"/>'
+W_TO_MODE = '<ssd:Connection startElement="plant" startConnector="w_BI_B[1]" endElement="adcs_fsw" endConnector="mode_request"/>'
 
 
 def _rate_to_mode_request(connector_type):
-    """plant.w_BI_B[1] (Real) wired to fsw.mode_request (an Integer in the FMU), the SSD
+    """plant.w_BI_B[1] (Real) wired to adcs_fsw.mode_request (an Integer in the FMU), the SSD
     declaring the fsw connector as `connector_type`."""
     def edit(text):
-        text = in_component(text, "fsw", "<ssd:Connectors>",
+        text = in_component(text, "adcs_fsw", "<ssd:Connectors>",
                             "<ssd:Connectors>" + MODE_REQUEST.format(type=connector_type))
         return replace_once(text, "</ssd:Connections>", W_TO_MODE + "</ssd:Connections>")
     return edit
@@ -54,25 +54,25 @@ SSP_CASES = {
     "connection to an undeclared connector": (
         dict(ssd=lambda t: replace_once(t, GYRO_LINK, GYRO_LINK.replace('endConnector="gyro_w_B[1]"',
                                                                         'endConnector="gyro_w_Bx[1]"'))),
-        ["{ssp}: SystemStructure.ssd", "connection sensors.gyro_w_B[1] -> fsw.gyro_w_Bx[1]",
-         "element fsw declares no connector 'gyro_w_Bx[1]'"]),
+        ["{ssp}: SystemStructure.ssd", "connection sensors.gyro_w_B[1] -> adcs_fsw.gyro_w_Bx[1]",
+         "element adcs_fsw declares no connector 'gyro_w_Bx[1]'"]),
     "connector the FMU does not have": (
         dict(ssd=lambda t: replace_once(
-            in_component(t, "fsw", 'name="gyro_w_B[1]"', 'name="gyro_w_Bx[1]"'), GYRO_LINK,
+            in_component(t, "adcs_fsw", 'name="gyro_w_B[1]"', 'name="gyro_w_Bx[1]"'), GYRO_LINK,
             GYRO_LINK.replace('endConnector="gyro_w_B[1]"', 'endConnector="gyro_w_Bx[1]"'))),
-        ["{ssp}: SystemStructure.ssd", "fsw.gyro_w_Bx[1]", "resources/AdcsFsw.fmu has no variable 'gyro_w_Bx[1]'"]),
+        ["{ssp}: SystemStructure.ssd", "adcs_fsw.gyro_w_Bx[1]", "resources/AdcsFsw.fmu has no variable 'gyro_w_Bx[1]'"]),
     "connector types differ": (dict(ssd=_rate_to_mode_request("Integer")),
-                               ["{ssp}: SystemStructure.ssd", "plant.w_BI_B[1] -> fsw.mode_request",
+                               ["{ssp}: SystemStructure.ssd", "plant.w_BI_B[1] -> adcs_fsw.mode_request",
                                 "connector types differ (Real -> Integer)"]),
     "FMU variable types differ": (dict(ssd=_rate_to_mode_request("Real")),
-                                  ["{ssp}: SystemStructure.ssd", "plant.w_BI_B[1] -> fsw.mode_request",
+                                  ["{ssp}: SystemStructure.ssd", "plant.w_BI_B[1] -> adcs_fsw.mode_request",
                                    "type Real -> Integer"]),
     "connector units differ": (
         dict(ssd=lambda t: replace_once(t, FIELD_LINK, FIELD_LINK.replace('startConnector="B_B[1]"',
                                                                           'startConnector="w_BI_B[1]"'))),
         ["{ssp}: SystemStructure.ssd", "plant.w_BI_B[1] -> sensors.B_B[1]", "connector units differ (rad/s -> T)"]),
     "FMU units differ": (dict(files={"resources/Sensors.fmu": _gyro_in_deg_per_s}),
-                         ["{ssp}: SystemStructure.ssd", "sensors.gyro_w_B[1] -> fsw.gyro_w_B[1]",
+                         ["{ssp}: SystemStructure.ssd", "sensors.gyro_w_B[1] -> adcs_fsw.gyro_w_B[1]",
                           "resources/Sensors.fmu gives deg/s", "resources/AdcsFsw.fmu expects rad/s"]),
     "truncated SSD": (dict(ssd=lambda t: t[:len(t) // 2]),
                       ["{ssp}: cannot read SystemStructure.ssd", "line"]),
@@ -152,8 +152,8 @@ SCENARIO_CASES = {
                                            "resources/Plant.fmu has no variable 'no_such'"]),
     "unknown component in the scenario": (['[parameters]', '"rocket.thrust" = 1.0'], [],
                                           ["{file}: [parameters] rocket.thrust", "unknown component 'rocket'"]),
-    "unknown variable in --set": ([], ["--set", "fsw.no_such=1"],
-                                  ["--set fsw.no_such=1", "unknown variable fsw.no_such", "resources/AdcsFsw.fmu"]),
+    "unknown variable in --set": ([], ["--set", "adcs_fsw.no_such=1"],
+                                  ["--set adcs_fsw.no_such=1", "unknown variable adcs_fsw.no_such", "resources/AdcsFsw.fmu"]),
     "output in --set": ([], ["--set", "plant.w_BI_B[1]=0"], ["--set plant.w_BI_B[1]=0", "is an output"]),
     "wrong vector length": (['[parameters]', '"plant.att0_euler_deg" = [1.0, 2.0]'], [],
                             ["{file}: [parameters] plant.att0_euler_deg", "has 3 elements; got 2"]),
@@ -182,10 +182,10 @@ SCENARIO_CASES = {
                                   ["{file}", "sensors.gyro_period = 0.1 s (the FMU's default)",
                                    "not a whole multiple of the sensors communication step 0.3 s (master step 0.3 s x 1)"]),
     "flight-software period between its steps": (
-        ["[master]", "multiples = { fsw = 3 }"], ["--stop", "3"],
-        ["{file}", "fsw.fsw_period = 0.1 s", "fsw communication step 0.3 s (master step 0.1 s x 3)"]),
-    "period set by --set": ([], ["--set", "fsw.fsw_period=0.25"],
-                            ["{file}", "fsw.fsw_period = 0.25 s (set by the scenario or --set)", "0.1 s"]),
+        ["[master]", "multiples = { adcs_fsw = 3 }"], ["--stop", "3"],
+        ["{file}", "adcs_fsw.fsw_period = 0.1 s", "adcs_fsw communication step 0.3 s (master step 0.1 s x 3)"]),
+    "period set by --set": ([], ["--set", "adcs_fsw.fsw_period=0.25"],
+                            ["{file}", "adcs_fsw.fsw_period = 0.25 s (set by the scenario or --set)", "0.1 s"]),
     "step shorter than the plant's sub-step": (
         ["[master]", "step = 0.025"], [],
         ["{file}", "the plant communication step 0.025 s", "whole multiple of plant.integrator_step = 0.05 s"]),

@@ -35,7 +35,7 @@ ORBIT = 2.0 * math.pi * math.sqrt((6378137.0 + 630e3) ** 3 / MU)   # 5838.7 s, c
 RECORD_INTERVAL = 10.0
 RSS_GROWTH_KIB = 5 * 1024
 QUIET = {"plant.residual_dipole_on": False, "plant.gravity_gradient_on": False, "plant.aero_on": False,
-         "fsw.mode_initial": 0, "plant.wheel_h0": [5e-3, -4e-3, 3e-3, 0.0],
+         "adcs_fsw.mode_initial": 0, "plant.wheel_h0": [5e-3, -4e-3, 3e-3, 0.0],
          "plant.wheel_viscous": [1e-7, 1e-7, 1e-7, 1e-7]}
 QUIET_RECORD = ["plant.q_BI", "plant.H_I", "plant.h_wheel", "plant.tau_dist_B", "plant.m_B"]
 
@@ -47,7 +47,7 @@ def _runs(tmp_path, stop: float, quiet_steps=(0.05,)):
             "rss_at": [0.1, 0.5, 1.0]}
     requests = {"nominal": {**base, "record": ["plant.q_BI"]}}
     for dt in quiet_steps:
-        requests[f"torque-free dt={dt:g}"] = {**base, "record": QUIET_RECORD, "inputs": {"fsw.mode_request": 0},
+        requests[f"torque-free dt={dt:g}"] = {**base, "record": QUIET_RECORD, "inputs": {"adcs_fsw.mode_request": 0},
                                                "parameters": {**QUIET, "plant.integrator_step": dt}}
     for k, (name, r) in enumerate(requests.items()):
         r["out"] = str(tmp_path / f"run{k}")
@@ -82,7 +82,7 @@ def _check(runs: dict, stop: float, dh_max: float) -> dict:
         if name == "nominal":
             continue
         # no external torque, checked rather than assumed: STANDBY all along, no disturbance, no dipole
-        assert np.all(s["fsw.mode"] == 0)
+        assert np.all(s["adcs_fsw.mode"] == 0)
         assert all(np.all(s[f"plant.{v}[{k}]"] == 0.0) for v in ("tau_dist_B", "m_B") for k in (1, 2, 3))
         moved = abs(s["plant.h_wheel[1]"][-1] - s["plant.h_wheel[1]"][0])
         assert moved > 4e-3                  # the friction did move the momentum (5 mN.m.s at the start)

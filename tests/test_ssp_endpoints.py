@@ -33,7 +33,7 @@ def mds():
 def test_archive_layout(ssp):
     names = zipfile.ZipFile(ssp).namelist()
     assert sorted(names) == sorted(["SystemStructure.ssd", "CONASAT_plant.ssv", "CONASAT_sensors.ssv",
-                                    "CONASAT_fsw.ssv", "Goliat_plant.ssv", "Goliat_fsw.ssv",
+                                    "CONASAT_adcs_fsw.ssv", "Goliat_plant.ssv", "Goliat_adcs_fsw.ssv",
                                     "resources/Plant.fmu", "resources/Sensors.fmu",
                                     "resources/AdcsFsw.fmu"])
     with zipfile.ZipFile(ssp) as z:
@@ -82,5 +82,5 @@ def test_parameter_set_names_are_fmu_parameters(ssp, mds):
 
 def test_fmpy_reads_the_archive(ssp):
     s = read_ssd(str(ssp), validate=True)
-    assert [c.name for c in s.system.elements] == ["plant", "sensors", "fsw"]
+    assert [c.name for c in s.system.elements] == ["plant", "sensors", "adcs_fsw"]
     assert [c.source for c in s.system.elements] == [f"resources/{m}.fmu" for m in ("Plant", "Sensors", "AdcsFsw")]

@@ -81,13 +81,13 @@ def test_ssd_shape_libcosim_accepts():
 @pytest.mark.parametrize("name", SSV_FILES)
 def test_parameter_names_are_bare_fmi_names_of_the_bound_component(name):
     # libcosim warns about every name of a binding its component lacks: bind only its own
-    set_name, comp = name[:-len(".ssv")].split("_")
+    set_name, comp = name[:-len(".ssv")].split("_", 1)
     assert _tree(name).getroot().get("name") == set_name
     names = [p.get("name") for p in _tree(name).iterfind(".//ssv:Parameter", NS)]
     declared = {n for n, v, _ in ssp_gen.BY_NAME[comp].interface.scalars if v.causality == "parameter"}
     assert names and set(names) <= declared
     assert len(names) == len(set(names))
-    assert not any(re.match(r"^(plant|sensors|fsw)\.", n) for n in names)
+    assert not any(re.match(r"^(plant|sensors|adcs_fsw)\.", n) for n in names)
 
 
 def test_fmpy_reads_the_ssd_connections():
@@ -119,7 +119,7 @@ def test_scenario_driven_inputs_are_exactly_the_documented_ones():
     got = {(c, v.name) for c, vs in ssp_gen.scenario_inputs().items() for v in vs}
     assert got == {("plant", "wheel_failed"), ("sensors", "gnss_outage"),
                    *(("sensors", f"{s}_fault") for s in ("gyro", "mag", "css", "gnss", "tach", "st")),
-                   ("fsw", "mode_request"), ("fsw", "wheel_failed_tc")}
+                   ("adcs_fsw", "mode_request"), ("adcs_fsw", "wheel_failed_tc")}
 
 
 def test_connector_units_match_the_interface_tables():

@@ -9,7 +9,7 @@ from orchestration.testbench.acceptance import check_requirements, scenario_requ
 from orchestration.cli import main
 from orchestration.scenario.definition import load_scenario
 
-OURS = {"plant": "Plant", "sensors": "Sensors", "fsw": "AdcsFsw"}
+OURS = {"plant": "Plant", "sensors": "Sensors", "adcs_fsw": "AdcsFsw"}
 
 
 @pytest.mark.parametrize("component", list(OURS))
@@ -60,7 +60,7 @@ def test_a_misfit_stops_at_the_contract(ideal_sensors, tmp_path, capsys):
 def test_a_trace_of_another_component_is_refused(nominal_traces, tmp_path, capsys):
     assert main(["test-fmu", "adcs_fsw", str(fmu_path("AdcsFsw")), "--trace", str(nominal_traces["plant"]),
                  "--out", str(tmp_path)]) == 1
-    assert "is a trace of plant, not of fsw" in capsys.readouterr().err
+    assert "is a trace of plant, not of adcs_fsw" in capsys.readouterr().err
 
 
 def test_requirements_are_the_scenarios_kpi_thresholds():

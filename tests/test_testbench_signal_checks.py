@@ -86,7 +86,7 @@ def test_deterministic_outputs_are_tight(nominal_traces):
 
 
 def test_modes_and_flags_are_exact(nominal_traces):
-    tr = Trace.read(nominal_traces["fsw"])
+    tr = Trace.read(nominal_traces["adcs_fsw"])
     out = {n: c.astype(float) for n, c in tr.outputs.items()}
     out["mode"] = np.where(tr.time >= 20.0, 1.0, out["mode"])
     check = _verdicts(compare("adcs_fsw", tr, out, signals={"mode"}))[("mode", "exact")]

@@ -16,7 +16,7 @@ from orchestration.testbench.reference_traces import reference_trace, trace_path
 from orchestration.engine.socket_trace import Trace, read_meta
 from fmus.sensors.interface import SENSORS
 
-OURS = {"plant": "Plant", "sensors": "Sensors", "fsw": "AdcsFsw"}
+OURS = {"plant": "Plant", "sensors": "Sensors", "adcs_fsw": "AdcsFsw"}
 
 
 def test_a_trace_holds_every_step_with_units_and_parameters(nominal_traces):
@@ -36,7 +36,7 @@ def test_a_trace_holds_every_step_with_units_and_parameters(nominal_traces):
 def test_the_traces_agree_with_the_recorded_signals(nominal_traces, tmp_path):
     """The sensors saw the plant's outputs of the step before (Gauss-Seidel sweep), the plant
     the flight software's commands of the same step."""
-    plant, sensors, fsw = (Trace.read(nominal_traces[c]) for c in ("plant", "sensors", "fsw"))
+    plant, sensors, fsw = (Trace.read(nominal_traces[c]) for c in ("plant", "sensors", "adcs_fsw"))
     for name in ("w_BI_B[2]", "q_BI[4]", "B_B[1]", "illumination"):
         assert np.array_equal(sensors.inputs[name][2:], plant.outputs[name][1:-1])
     assert np.array_equal(plant.inputs["tau_w_cmd[1]"][1:], fsw.outputs["tau_w_cmd[1]"][1:])
@@ -72,15 +72,15 @@ def test_command_line_records_the_socket_with_the_values_set(tmp_path, capsys):
 
 
 def test_reference_traces_are_made_when_missing_or_made_from_another_ssp(tmp_path, monkeypatch):
-    path = reference_trace("goliat-case2", "fsw", root=tmp_path)
-    assert path == trace_path("goliat-case2", "fsw", tmp_path) and path.exists()
+    path = reference_trace("goliat-case2", "adcs_fsw", root=tmp_path)
+    assert path == trace_path("goliat-case2", "adcs_fsw", tmp_path) and path.exists()
     assert read_meta(path)["stop_time"] == 100.0           # the whole scenario: shorter than 300 s
     calls = []
     monkeypatch.setattr(reference_traces, "make_traces", lambda *args, **kwargs: calls.append(args[0]))
-    reference_trace("goliat-case2", "fsw", root=tmp_path)
+    reference_trace("goliat-case2", "adcs_fsw", root=tmp_path)
     assert calls == []
     monkeypatch.setattr(reference_traces, "sha256", lambda ssp: "another SSP")
-    reference_trace("goliat-case2", "fsw", root=tmp_path)
+    reference_trace("goliat-case2", "adcs_fsw", root=tmp_path)
     assert calls == [["goliat-case2"]]
 
 
@@ -108,5 +108,5 @@ def test_a_convertible_unit_is_converted(tmp_path):
 def test_a_new_run_leaves_no_trace_of_an_earlier_one(tmp_path):
     run_scenario("goliat-case1", stop_time=0.5, out_dir=tmp_path, plots=False, record_sockets=["plant"])
     assert (tmp_path / "trace_plant.parquet").exists()
-    run_scenario("goliat-case1", stop_time=0.5, out_dir=tmp_path, plots=False, record_sockets=["fsw"])
-    assert sorted(p.name for p in tmp_path.glob("trace_*")) == ["trace_fsw.parquet"]
+    run_scenario("goliat-case1", stop_time=0.5, out_dir=tmp_path, plots=False, record_sockets=["adcs_fsw"])
+    assert sorted(p.name for p in tmp_path.glob("trace_*")) == ["trace_adcs_fsw.parquet"]

@@ -38,5 +38,5 @@ def test_reaches_the_target_within_100_s_with_the_torque_limit(case):
     assert m["final_rate_deg_s"] < 0.01, name
     assert m["peak_torque_Nm"] <= GOLIAT_TORQUE_MAX * (1.0 + 1e-9)
     assert np.all(kpi.vec(r.signals, "plant.tau_wheel")[:, 2:] == 0.0)    # x and y wheels only
-    assert set(np.asarray(r.signals["fsw.mode"]).astype(int)) == {3}       # TWO_AXIS throughout
+    assert set(np.asarray(r.signals["adcs_fsw.mode"]).astype(int)) == {3}       # TWO_AXIS throughout
     assert m["t_within_0.5deg_s"] is not None and m["t_within_0.5deg_s"] < 100.0

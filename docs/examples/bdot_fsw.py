@@ -2,7 +2,7 @@
 socket (the same inputs and outputs as the AdcsFsw FMU), exported with pythonfmu.
 
     python -m fmus.python.build docs/examples/bdot_fsw.py          # -> build/fmus/prototypes/BdotFsw.fmu
-    adcs-cosim run conasat-acquisition --stop 3000 --replace fsw=build/fmus/prototypes/BdotFsw.fmu
+    adcs-cosim run conasat-acquisition --stop 3000 --replace adcs_fsw=build/fmus/prototypes/BdotFsw.fmu
 
 The law (Carrara et al., eqs. 31-32, with the magnetometer's finite difference over the step):
 m = -k dB/dt / |B|, each axis clipped to +-m_max; the wheels are left alone. Every output this

@@ -1,4 +1,4 @@
-"""Unit tests of a flight-software FMU for the `fsw` socket, written with the adcs-cosim
+"""Unit tests of a flight-software FMU for the `adcs_fsw` socket, written with the adcs-cosim
 pytest plugin (installed with the package). Put the FMU's path in FMU and run
 `pytest test_flight_software.py`; the reference trace is recorded on first use."""
 import pytest
@@ -10,8 +10,8 @@ from orchestration.testbench.fmu_asserts import (assert_fits_socket, assert_matc
 FMU = "build/MyAdcsFsw.fmu"
 
 
-def test_fits_the_fsw_socket():
-    assert_fits_socket("fsw", FMU)
+def test_fits_the_adcs_fsw_socket():
+    assert_fits_socket("adcs_fsw", FMU)
 
 
 def test_standby_commands_nothing(adcs_fmu):
@@ -31,7 +31,7 @@ def test_sun_vector_from_the_cells(adcs_fmu):
 
 def test_follows_our_reference_trace(adcs_trace):
     # commands and estimates within 1e-9 relative of ours, modes and flags exactly
-    assert_matches_trace("fsw", FMU, adcs_trace("fsw", "conasat-nominal"))
+    assert_matches_trace("adcs_fsw", FMU, adcs_trace("adcs_fsw", "conasat-nominal"))
 
 
 def test_nan_inputs_give_fmi2error():
@@ -43,4 +43,4 @@ def test_calls_in_the_wrong_order_are_refused():
 
 
 def test_goliat_manoeuvre_meets_its_requirements(tmp_path):
-    assert_requirements_met("fsw", FMU, "goliat-case1", out_dir=tmp_path)
+    assert_requirements_met("adcs_fsw", FMU, "goliat-case1", out_dir=tmp_path)

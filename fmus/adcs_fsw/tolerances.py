@@ -1,5 +1,5 @@
 """How a flight-software FMU's outputs are compared with a recorded trace of ours
-(`adcs-cosim test-fmu fsw`, orchestration/testbench/signal_checks.py): one entry per output of
+(`adcs-cosim test-fmu adcs_fsw`, orchestration/testbench/signal_checks.py): one entry per output of
 interface.py. The kinds are those of fmus/plant/tolerances.py.
 
 The flight software is deterministic: fed the same measurements and telecommands it gives the

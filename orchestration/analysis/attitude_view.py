@@ -30,7 +30,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 def attitude_view(sig, ctx: dict, plots) -> dict | None:
     """The view's description for the page, its arrays added to `plots` (time_panels.Plots);
     None when the target frame's attitude was not recorded."""
-    qname, frame, axes = FRAMES[int(ctx.get("fsw.target_frame", 0)) == 2]
+    qname, frame, axes = FRAMES[int(ctx.get("adcs_fsw.target_frame", 0)) == 2]
     names = sig.dtype.names
     if f"{qname}[1]" not in names:
         return None
@@ -56,8 +56,8 @@ def attitude_view(sig, ctx: dict, plots) -> dict | None:
         every = max(1, len(c) // _TRAIL_POINTS)
         path = np.einsum("nij,j->ni", to_frame[::every], axis / np.linalg.norm(axis))
         out["trail"] = {"name": "path of the nadir-pointing body axis", "key": plots.array("att_trail", path.ravel())}
-    if "fsw.mode" in names:
-        out["mode"] = plots.array("att_mode", np.asarray(sig["fsw.mode"], float))
+    if "adcs_fsw.mode" in names:
+        out["mode"] = plots.array("att_mode", np.asarray(sig["adcs_fsw.mode"], float))
     if "plant.illumination" in names:
         out["illumination"] = plots.array("att_illum", sig["plant.illumination"])
     return out

@@ -3,13 +3,13 @@
 Quaternions are scalar-last, q_BA (README conventions); the product is Shuster's, ordered
 like DCMs, as fmus/common/rotation.qmul. Definitions:
 - attitude (pointing) error: the rotation angle of q_BO (seed 001's orbit frame target) or
-  q_BL (seed 000's LVLH target, when fsw.target_frame = 2): 2 atan2(|e|, |eta|);
+  q_BL (seed 000's LVLH target, when adcs_fsw.target_frame = 2): 2 atan2(|e|, |eta|);
 - estimation error: the rotation vector of dq = q_BI_est (x) q_BI^-1 (from the true to the
-  estimated body frame, body axes), compared with +-3 sqrt(fsw.P_att_diag);
+  estimated body frame, body axes), compared with +-3 sqrt(adcs_fsw.P_att_diag);
 - "settles at" t_k: the first sample after which the quantity stays below the threshold to the
   end of the run (None if it ends above);
 - time to detumble: when every body-rate component settles below the threshold (seed 001:
-  each rate below 1 rpm, fsw.acq_rate_threshold_rpm);
+  each rate below 1 rpm, adcs_fsw.acq_rate_threshold_rpm);
 - gyro-bias convergence: when |b_est - b_true| settles below (1 - fraction) of its initial
   value (fraction 0.9: seed 001's "90 % converged"); b_true is the sensors' constant bias.
 Statistics over a window: mean, rms, 95th percentile, max.
@@ -155,7 +155,7 @@ def _window(t, after):
 
 # ---------------------------------------------------------------------------- KPIs
 def pointing(sig, opts, ctx) -> dict:
-    lvlh = int(ctx.get("fsw.target_frame", 0)) == 2
+    lvlh = int(ctx.get("adcs_fsw.target_frame", 0)) == 2
     name = opts.get("signal", "plant.q_BL" if lvlh else "plant.q_BO")
     t = sig["time"]
     err = np.degrees(quat_angle(vec(sig, name)))
@@ -173,16 +173,16 @@ def pointing(sig, opts, ctx) -> dict:
 
 def estimation(sig, opts, ctx) -> dict:
     t = sig["time"]
-    dq = qmul(vec(sig, "fsw.q_BI_est"), qconj(vec(sig, "plant.q_BI")))
+    dq = qmul(vec(sig, "adcs_fsw.q_BI_est"), qconj(vec(sig, "plant.q_BI")))
     dtheta = rotation_vector(dq)
     angle = np.degrees(np.linalg.norm(dtheta, axis=1))
     after = opts.get("after")
-    if after is None and "fsw.filter_converged" in sig.dtype.names:
-        after = first_time(t, np.asarray(sig["fsw.filter_converged"]) != 0)
+    if after is None and "adcs_fsw.filter_converged" in sig.dtype.names:
+        after = first_time(t, np.asarray(sig["adcs_fsw.filter_converged"]) != 0)
     sel = _window(t, after) if after is not None else np.zeros(len(t), bool)
     out = {"after_s": after, **_scaled(stats(angle[sel]), 1.0, "deg"), "final_deg": float(angle[-1])}
-    if "fsw.P_att_diag[1]" in sig.dtype.names:
-        sigma3 = 3.0 * np.sqrt(np.maximum(vec(sig, "fsw.P_att_diag"), 0.0))
+    if "adcs_fsw.P_att_diag[1]" in sig.dtype.names:
+        sigma3 = 3.0 * np.sqrt(np.maximum(vec(sig, "adcs_fsw.P_att_diag"), 0.0))
         inside = np.abs(dtheta) <= sigma3
         out["within_3sigma"] = [float(np.mean(inside[sel, k])) if sel.any() else None for k in range(3)]
     return out
@@ -190,7 +190,7 @@ def estimation(sig, opts, ctx) -> dict:
 
 def modes(sig, opts, ctx) -> dict:
     t = sig["time"]
-    segs = mode_segments(t, sig["fsw.mode"], opts.get("end", ctx.get("t_end")))
+    segs = mode_segments(t, sig["adcs_fsw.mode"], opts.get("end", ctx.get("t_end")))
     time_in, entered = {}, {}
     for s in segs:
         time_in[s["name"]] = time_in.get(s["name"], 0.0) + s["end_s"] - s["start_s"]
@@ -201,7 +201,7 @@ def modes(sig, opts, ctx) -> dict:
 
 def detumble(sig, opts, ctx) -> dict:
     t = sig["time"]
-    thr_rpm = float(opts.get("threshold_rpm", ctx.get("fsw.acq_rate_threshold_rpm", 1.0)))
+    thr_rpm = float(opts.get("threshold_rpm", ctx.get("adcs_fsw.acq_rate_threshold_rpm", 1.0)))
     wmax = np.max(np.abs(vec(sig, "plant.w_BI_B")), axis=1)
     thr = thr_rpm * RPM
     return {"threshold_rpm": thr_rpm, "first_below_s": first_time(t, wmax < thr),
@@ -218,7 +218,7 @@ def gyro_bias(sig, opts, ctx) -> dict:
         b_true = np.array([ctx[k] for k in keys], float) * DEG_H
     else:
         raise KeyError("sensors.gyro_bias_deg_h")
-    err = np.linalg.norm(vec(sig, "fsw.gyro_bias_est") - b_true, axis=1)
+    err = np.linalg.norm(vec(sig, "adcs_fsw.gyro_bias_est") - b_true, axis=1)
     fraction = float(opts.get("fraction", 0.9))
     level = (1.0 - fraction) * err[0]
     return {"fraction": fraction, "time_to_converge_s": settle_time(t, err, level),
@@ -256,16 +256,16 @@ class Kpi:
 
 KPIS = {
     "pointing": Kpi(pointing, ["plant.q_BO", "plant.q_BL", "plant.w_BO_B"]),
-    "estimation": Kpi(estimation, ["plant.q_BI", "fsw.q_BI_est", "fsw.P_att_diag", "fsw.filter_converged"]),
-    "modes": Kpi(modes, ["fsw.mode"]),
+    "estimation": Kpi(estimation, ["plant.q_BI", "adcs_fsw.q_BI_est", "adcs_fsw.P_att_diag", "adcs_fsw.filter_converged"]),
+    "modes": Kpi(modes, ["adcs_fsw.mode"]),
     "detumble": Kpi(detumble, ["plant.w_BI_B"]),
-    "gyro_bias": Kpi(gyro_bias, ["fsw.gyro_bias_est"]),
+    "gyro_bias": Kpi(gyro_bias, ["adcs_fsw.gyro_bias_est"]),
     "actuators": Kpi(actuators, ["plant.h_wheel", "plant.tau_wheel", "plant.m_B", "plant.tau_mtq_B"]),
     "eclipses": Kpi(eclipses, ["plant.illumination"]),
 }
 
 # Parameters the KPIs read from the initialised FMUs.
-CONTEXT = ["fsw.target_frame", "fsw.acq_rate_threshold_rpm", "plant.n_wheels",
+CONTEXT = ["adcs_fsw.target_frame", "adcs_fsw.acq_rate_threshold_rpm", "plant.n_wheels",
            *[f"sensors.gyro_bias_deg_h[{k}]" for k in (1, 2, 3)],
            *[f"plant.wheel_h_max[{k}]" for k in range(1, 5)],
            *[f"plant.mtq_dipole_max[{k}]" for k in (1, 2, 3)]]

@@ -30,8 +30,8 @@ def pyplot():
 
 PLOT_SIGNALS = ["plant.q_BO", "plant.q_BL", "plant.euler123_BO", "plant.euler121_BL",
                 "plant.q_BI", "plant.w_BI_B", "plant.w_wheel", "plant.h_wheel", "plant.m_B",
-                "plant.illumination", "fsw.mode", "fsw.q_BI_est", "fsw.P_att_diag",
-                "fsw.w_BI_B_est", "fsw.m_cmd_B", "fsw.filter_converged"]
+                "plant.illumination", "adcs_fsw.mode", "adcs_fsw.q_BI_est", "adcs_fsw.P_att_diag",
+                "adcs_fsw.w_BI_B_est", "adcs_fsw.m_cmd_B", "adcs_fsw.filter_converged"]
 
 
 def _time_axis(t):
@@ -56,7 +56,7 @@ def _shade_eclipses(ax, sig, x):
 
 
 def attitude(sig, out, ctx):
-    lvlh = int(ctx.get("fsw.target_frame", 0)) == 2
+    lvlh = int(ctx.get("adcs_fsw.target_frame", 0)) == 2
     qname, ename, seq = (("plant.q_BL", "plant.euler121_BL", "x-y-x vs LVLH") if lvlh
                          else ("plant.q_BO", "plant.euler123_BO", "1-2-3 vs orbit frame"))
     if not _has(sig, qname):
@@ -95,8 +95,8 @@ def rates(sig, out, ctx):
     w = np.degrees(vec(sig, "plant.w_BI_B"))
     for k in range(3):
         ax.plot(x, w[:, k], lw=1, label=f"w{k + 1} truth")
-    if _has(sig, "fsw.w_BI_B_est"):
-        we = np.degrees(vec(sig, "fsw.w_BI_B_est"))
+    if _has(sig, "adcs_fsw.w_BI_B_est"):
+        we = np.degrees(vec(sig, "adcs_fsw.w_BI_B_est"))
         for k in range(3):
             ax.plot(x, we[:, k], lw=0.6, ls="--", color=f"C{k}")
     ax.set_ylabel("body rate w_BI_B (deg/s); dashed: estimate")
@@ -149,17 +149,17 @@ def dipoles(sig, out, ctx):
 
 
 def modes(sig, out, ctx):
-    if not _has(sig, "fsw.mode"):
+    if not _has(sig, "adcs_fsw.mode"):
         return None
     x, xl = _time_axis(sig["time"])
     fig, ax = pyplot().subplots(figsize=(9, 3))
     _shade_eclipses(ax, sig, x)
-    mode = np.asarray(sig["fsw.mode"], int)
+    mode = np.asarray(sig["adcs_fsw.mode"], int)
     ax.step(x, mode, where="post", color="k", lw=1.2)
     ax.set_yticks(sorted(MODE_NAMES), [MODE_NAMES[k] for k in sorted(MODE_NAMES)])
     ax.set_ylim(-0.5, max(MODE_NAMES) + 0.5)
-    if _has(sig, "fsw.filter_converged"):
-        ax.plot(x, np.asarray(sig["fsw.filter_converged"], float) * 0.3 - 0.4, color="C2", lw=1,
+    if _has(sig, "adcs_fsw.filter_converged"):
+        ax.plot(x, np.asarray(sig["adcs_fsw.filter_converged"], float) * 0.3 - 0.4, color="C2", lw=1,
                 label="filter converged")
         ax.legend(loc="upper right")
     ax.set_xlabel(xl)
@@ -169,13 +169,13 @@ def modes(sig, out, ctx):
 
 
 def estimation(sig, out, ctx):
-    if not _has(sig, "plant.q_BI", "fsw.q_BI_est"):
+    if not _has(sig, "plant.q_BI", "adcs_fsw.q_BI_est"):
         return None
     x, xl = _time_axis(sig["time"])
-    dtheta = np.degrees(rotation_vector(qmul(vec(sig, "fsw.q_BI_est"), qconj(vec(sig, "plant.q_BI")))))
+    dtheta = np.degrees(rotation_vector(qmul(vec(sig, "adcs_fsw.q_BI_est"), qconj(vec(sig, "plant.q_BI")))))
     fig, axes = pyplot().subplots(4, 1, figsize=(9, 9), sharex=True)
-    sigma3 = (3.0 * np.degrees(np.sqrt(np.maximum(vec(sig, "fsw.P_att_diag"), 0.0)))
-              if _has(sig, "fsw.P_att_diag") else None)
+    sigma3 = (3.0 * np.degrees(np.sqrt(np.maximum(vec(sig, "adcs_fsw.P_att_diag"), 0.0)))
+              if _has(sig, "adcs_fsw.P_att_diag") else None)
     for k in range(3):
         axes[k].plot(x, dtheta[:, k], lw=0.8, color=f"C{k}")
         if sigma3 is not None:

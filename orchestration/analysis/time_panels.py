@@ -29,9 +29,9 @@ COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728"]
 LIMIT = "#cc3311"
 SIGNALS = ["plant.q_BO", "plant.q_BL", "plant.euler123_BO", "plant.euler121_BL", "plant.nadir_angle",
            "plant.q_BI", "plant.w_BI_B", "plant.w_BO_B", "plant.w_wheel", "plant.h_wheel",
-           "plant.tau_wheel", "plant.m_B", "plant.tau_dist_B", "plant.illumination", "fsw.mode",
-           "fsw.q_BI_est", "fsw.P_att_diag", "fsw.w_BI_B_est", "fsw.gyro_bias_est",
-           "fsw.filter_converged", "fsw.eclipse", "fsw.sun_valid"]
+           "plant.tau_wheel", "plant.m_B", "plant.tau_dist_B", "plant.illumination", "adcs_fsw.mode",
+           "adcs_fsw.q_BI_est", "adcs_fsw.P_att_diag", "adcs_fsw.w_BI_B_est", "adcs_fsw.gyro_bias_est",
+           "adcs_fsw.filter_converged", "adcs_fsw.eclipse", "adcs_fsw.sun_valid"]
 
 
 def has(sig, *bases) -> bool:
@@ -71,10 +71,10 @@ def bands(t: np.ndarray, sig, divisor: float, events: list[dict]) -> dict:
             a = iv["start_s"] if iv["start_s"] is not None else t[0]
             b = iv["end_s"] if iv["end_s"] is not None else t[-1]
             out["eclipses"].append([a / divisor, b / divisor])
-    if "fsw.mode" in sig.dtype.names:
+    if "adcs_fsw.mode" in sig.dtype.names:
         out["modes"] = [{"x0": s["start_s"] / divisor, "x1": s["end_s"] / divisor, "name": s["name"],
                          "color": MODE_COLORS.get(s["name"], "#999999")}
-                        for s in mode_segments(t, sig["fsw.mode"])]
+                        for s in mode_segments(t, sig["adcs_fsw.mode"])]
     out["events"] = [{"x": e["applied_at"] / divisor, "label": e["label"]} for e in events]
     return out
 
@@ -95,7 +95,7 @@ def run_plots(sig, ctx: dict, requirements: list[dict], events: list[dict], p: P
     t = np.asarray(sig["time"], float)
     divisor, xlabel = time_axis(t)
     x = p.array("t", t / divisor, "f8")
-    lvlh = int(ctx.get("fsw.target_frame", 0)) == 2
+    lvlh = int(ctx.get("adcs_fsw.target_frame", 0)) == 2
     qname, ename, seq = (("plant.q_BL", "plant.euler121_BL", "x-y-x Euler angles to LVLH") if lvlh
                          else ("plant.q_BO", "plant.euler123_BO", "1-2-3 Euler angles to the orbit frame"))
     if has(sig, qname):
@@ -111,14 +111,14 @@ def run_plots(sig, ctx: dict, requirements: list[dict], events: list[dict], p: P
         e = np.degrees(vec(sig, ename))
         p.panel("euler", seq[0].upper() + seq[1:], "deg",
                 [p.trace(f"euler{k}", f"angle {k + 1}", x, e[:, k], color=COLORS[k]) for k in range(3)])
-    if has(sig, "plant.q_BI", "fsw.q_BI_est"):
-        dtheta = np.degrees(rotation_vector(qmul(vec(sig, "fsw.q_BI_est"), qconj(vec(sig, "plant.q_BI")))))
+    if has(sig, "plant.q_BI", "adcs_fsw.q_BI_est"):
+        dtheta = np.degrees(rotation_vector(qmul(vec(sig, "adcs_fsw.q_BI_est"), qconj(vec(sig, "plant.q_BI")))))
         p.panel("estimation", "Estimation error (estimate against truth)", "deg",
                 [p.trace("est_angle", "estimation error", x, np.linalg.norm(dtheta, axis=1), color="#000000")],
                 log_default=True, hlines=_limits(requirements, "estimation.", "deg"))
         traces = [p.trace(f"dtheta{k}", f"axis {k + 1}", x, dtheta[:, k], color=COLORS[k]) for k in range(3)]
-        if has(sig, "fsw.P_att_diag"):
-            sigma3 = 3.0 * np.degrees(np.sqrt(np.maximum(vec(sig, "fsw.P_att_diag"), 0.0)))
+        if has(sig, "adcs_fsw.P_att_diag"):
+            sigma3 = 3.0 * np.degrees(np.sqrt(np.maximum(vec(sig, "adcs_fsw.P_att_diag"), 0.0)))
             traces += [p.trace(f"sigma{k}{'pm'[j]}", f"±3σ axis {k + 1}", x, sign * sigma3[:, k],
                                color=COLORS[k], dash="dot", width=0.8, legend=j == 0)
                        for k in range(3) for j, sign in enumerate((1.0, -1.0))]
@@ -127,8 +127,8 @@ def run_plots(sig, ctx: dict, requirements: list[dict], events: list[dict], p: P
     if has(sig, "plant.w_BI_B"):
         w = np.degrees(vec(sig, "plant.w_BI_B"))
         traces = [p.trace(f"w{k}", f"w{k + 1} truth", x, w[:, k], color=COLORS[k]) for k in range(3)]
-        if has(sig, "fsw.w_BI_B_est"):
-            we = np.degrees(vec(sig, "fsw.w_BI_B_est"))
+        if has(sig, "adcs_fsw.w_BI_B_est"):
+            we = np.degrees(vec(sig, "adcs_fsw.w_BI_B_est"))
             traces += [p.trace(f"west{k}", f"w{k + 1} estimate", x, we[:, k], color=COLORS[k], dash="dash",
                                width=0.8) for k in range(3)]
         p.panel("rates", "Body rate relative to inertial", "deg/s", traces)
@@ -138,8 +138,8 @@ def run_plots(sig, ctx: dict, requirements: list[dict], events: list[dict], p: P
                 [p.trace("wnorm", "|w_BO|", x, np.linalg.norm(w, axis=1), color="#000000")],
                 log_default=True, hlines=_limits(requirements, "pointing.", "deg/s"))
     bias_keys = [f"sensors.gyro_bias_deg_h[{k}]" for k in (1, 2, 3)]
-    if has(sig, "fsw.gyro_bias_est") and all(k in ctx for k in bias_keys):
-        err = np.linalg.norm(vec(sig, "fsw.gyro_bias_est") - np.array([ctx[k] for k in bias_keys]) * DEG_H,
+    if has(sig, "adcs_fsw.gyro_bias_est") and all(k in ctx for k in bias_keys):
+        err = np.linalg.norm(vec(sig, "adcs_fsw.gyro_bias_est") - np.array([ctx[k] for k in bias_keys]) * DEG_H,
                              axis=1) / DEG_H
         p.panel("gyro_bias", "Gyro-bias estimation error", "deg/h",
                 [p.trace("bias_err", "|b_est - b_true|", x, err, color="#000000")], log_default=True)
@@ -170,12 +170,12 @@ def run_plots(sig, ctx: dict, requirements: list[dict], events: list[dict], p: P
         d = vec(sig, "plant.tau_dist_B") * 1e6
         p.panel("disturbance", "Disturbance torque", "µN.m",
                 [p.trace(f"d{k}", f"axis {k + 1}", x, d[:, k], color=COLORS[k]) for k in range(3)])
-    if has(sig, "fsw.mode"):
-        traces = [p.trace("mode", "mode", x, np.asarray(sig["fsw.mode"], float), color="#000000", shape="hv",
+    if has(sig, "adcs_fsw.mode"):
+        traces = [p.trace("mode", "mode", x, np.asarray(sig["adcs_fsw.mode"], float), color="#000000", shape="hv",
                           width=1.6)]
-        for key, label, offset in (("fsw.filter_converged", "filter converged", -0.45),
-                                   ("fsw.eclipse", "eclipse flag (FSW)", -0.3),
-                                   ("fsw.sun_valid", "sun valid (FSW)", -0.15)):
+        for key, label, offset in (("adcs_fsw.filter_converged", "filter converged", -0.45),
+                                   ("adcs_fsw.eclipse", "eclipse flag (FSW)", -0.3),
+                                   ("adcs_fsw.sun_valid", "sun valid (FSW)", -0.15)):
             if key in sig.dtype.names:
                 traces.append(p.trace(key, label, x, np.asarray(sig[key], float) * 0.1 + offset, shape="hv",
                                       width=1.0, color=COLORS[len(traces) % 4]))

@@ -35,6 +35,7 @@ import numpy as np
 
 from orchestration.analysis.kpi import quat_angle
 from orchestration.errors import ScenarioError
+from orchestration.names import Spelling
 
 SEED_MAX = 2**31 - 1
 _DEFAULT_TARGET = {"uniform_so3": "plant.q0", "rate": "plant.w0_BI_B_rpm", "seed": "sensors.seed"}
@@ -84,6 +85,7 @@ def run_generator(campaign_seed: int, run_index: int, name: str) -> np.random.Ge
 def parse_dispersions(table: dict, where: str, n_events: int = 0) -> list[Dispersion]:
     if not isinstance(table, dict):
         raise ScenarioError(f"{where}: [montecarlo.dispersions] must be a table of tables")
+    names = Spelling(where)
     out = []
     for name, spec in table.items():
         w = f"{where}: montecarlo.dispersions.{name}"
@@ -96,7 +98,7 @@ def parse_dispersions(table: dict, where: str, n_events: int = 0) -> list[Disper
         unknown = set(options) - _OPTIONS[kind]
         if unknown:
             raise ScenarioError(f"{w}: unknown keys {sorted(unknown)} for kind {kind!r}")
-        target = spec.get("target", _DEFAULT_TARGET.get(kind))
+        target = names.qualified(spec.get("target", _DEFAULT_TARGET.get(kind)))
         if kind == "event_time":
             if "target" in spec:
                 raise ScenarioError(f"{w}: an event_time names its `event`, not a target")

@@ -1,10 +1,10 @@
 """The co-simulation master: fixed communication step, per-component step multiples, one
 Gauss-Seidel sweep per step.
 
-Sweep at t_n = t0 + n h (order `sensors, fsw, plant`):
+Sweep at t_n = t0 + n h (order `sensors, adcs_fsw, plant`):
   1. timed events due at t_n set their inputs;
   2. sensors.doStep(t_n, m_s h) with the plant's outputs at t_n (its samples in [t_n, t_n + h));
-  3. fsw.doStep(t_n, m_f h) with those measurements: commands for t_n;
+  3. adcs_fsw.doStep(t_n, m_f h) with those measurements: commands for t_n;
   4. the recorded row for t_n is taken here: plant truth, measurements and estimates all at t_n;
   5. plant.doStep(t_n, m_p h) integrating t_n -> t_n + h with the commands held.
 So the measurement-to-command delay inside a step is zero, a command acts over the following
@@ -29,7 +29,7 @@ the row for t_n is recorded before the step. The measurement then reaches the fl
 one step later and its command the plant one step after that: truth -> torque is delayed by
 2 h compared with the Gauss-Seidel sweep. Every component steps every step (multiples 1).
 
-Initialisation runs in the order plant, sensors, fsw: each FMU is initialised with the outputs
+Initialisation runs in the order plant, sensors, adcs_fsw: each FMU is initialised with the outputs
 of those initialised before it (the plant's inputs keep their start values, zero commands).
 
 Engines: "fmi" loads each FMU's binary with fmpy; "inprocess" (orchestration.engine.inprocess) calls
@@ -64,6 +64,7 @@ from fmpy.logging import addLoggerProxy
 from orchestration.engine.inprocess import InProcessSlave
 from orchestration.engine.loop import CLoop
 from orchestration.errors import FmuCallError, ScenarioError
+from orchestration.names import Spelling
 
 ENGINES = ("fmi", "inprocess")
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -212,6 +213,7 @@ class Master:
             raise ScenarioError(f"stop time {self.stop_time:g} s - start time {self.start_time:g} s "
                                 f"is not a whole number of {self.step:g} s steps")
         self.order = list(order)
+        self._names = Spelling("Master.value")
         self.engine = engine
         self.instances = {name: _Instance(system.components[name], int(multiples.get(name, 1)), engine)
                           for name in order}
@@ -501,7 +503,11 @@ class Master:
                                3, [*inst.messages, (3, str(err))]) from None
 
     def value(self, comp: str, name: str):
-        """A variable's current value (e.g. a parameter, for the KPI context)."""
+        """A variable's current value (e.g. a parameter, for the KPI context). `comp` may be an
+        old spelling of the component's name (orchestration.names), as a user's stop_when
+        callback may still type it."""
+        if comp not in self.instances:
+            comp = self._names.component(comp)
         return self.instances[comp].get_value(name)
 
     def timing(self) -> dict:

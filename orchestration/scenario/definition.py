@@ -8,14 +8,14 @@
 
     [master]                           # optional
     step = 0.1                         # communication step h, s
-    multiples = { sensors = 1, fsw = 1, plant = 1 }   # each component steps every m-th step, by m h
+    multiples = { sensors = 1, adcs_fsw = 1, plant = 1 }   # each component steps every m-th step, by m h
     algorithm = "gauss-seidel"         # or "jacobi", libcosim's scheme (orchestration.engine.master)
 
     [replace]                          # optional: another FMU in a component's socket
     sensors = "vendor/IdealSensors.fmu"  # relative to this file; contract-checked before the run
 
     [parameters]                       # overrides of the parameter set, applied at initialisation
-    "fsw.mode_initial" = 2
+    "adcs_fsw.mode_initial" = 2
     "plant.att0_euler_deg" = [60.0, 30.0, 40.0]       # a whole vector (a matrix: list of rows)
 
     [inputs]                           # initial values of scenario-driven (unconnected) inputs
@@ -24,12 +24,12 @@
     [[events]]                         # applied at the first communication point >= time
     time = 6000.0
     label = "wheel 3 fails"
-    set = { "plant.wheel_failed[3]" = true, "fsw.wheel_failed_tc[3]" = true }
+    set = { "plant.wheel_failed[3]" = true, "adcs_fsw.wheel_failed_tc[3]" = true }
     duration = 600.0                   # optional: the inputs return to their earlier values
 
     [record]
     interval = 1.0                     # s, a multiple of the step
-    signals = ["plant.q_BO", "fsw.mode"]
+    signals = ["plant.q_BO", "adcs_fsw.mode"]
 
     [kpis.pointing]                    # the KPIs to evaluate, each with its options (kpi.py)
     after = 1000.0
@@ -40,6 +40,9 @@
     kpi = "pointing.max_deg"
     max = 5.0
     paper = "5 deg from nadir (seed 001)"
+
+Components are named plant, sensors and adcs_fsw; a file that still says `fsw` is read with a
+warning (orchestration.names).
 """
 from __future__ import annotations
 
@@ -49,12 +52,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from orchestration.errors import ScenarioError
+from orchestration.names import Spelling
 from orchestration.paths import ROOT
 from orchestration.scenario import requirements as req
 
 SCENARIO_DIR = ROOT / "scenarios"
 DEFAULT_STEP = 0.1
-SWEEP_ORDER = ("sensors", "fsw", "plant")
+SWEEP_ORDER = ("sensors", "adcs_fsw", "plant")
 # beyond 2^53 steps t0 + n h no longer gives distinct doubles: consecutive communication
 # times would coincide
 MAX_STEPS = 2**53
@@ -131,6 +135,7 @@ def _need(data, key, types, where):
 
 def _parse(data: dict, path: Path) -> Scenario:
     where = str(path)
+    names = Spelling(where)   # a user's file may still say `fsw` (orchestration.names)
     unknown = set(data) - _TOP_KEYS
     if unknown:
         raise ScenarioError(f"{where}: unknown keys {sorted(unknown)}")
@@ -144,28 +149,28 @@ def _parse(data: dict, path: Path) -> Scenario:
     )
     master = data.get("master", {})
     sc.step = float(master.get("step", DEFAULT_STEP))
-    sc.multiples.update(master.get("multiples", {}))
+    sc.multiples.update(names.keys(master.get("multiples", {}), qualified=False))
     sc.algorithm = master.get("algorithm", sc.algorithm)
     if not isinstance(sc.algorithm, str):
         raise ScenarioError(f"{where}: master.algorithm = {sc.algorithm!r} is not a name")
     for comp, fmu in data.get("replace", {}).items():
         if not isinstance(fmu, str):
             raise ScenarioError(f"{where}: replace.{comp} = {fmu!r} is not a path to an FMU")
-        sc.replace[comp] = path.parent / Path(fmu).expanduser()
+        sc.replace[names.component(comp)] = path.parent / Path(fmu).expanduser()
     for comp, m in sc.multiples.items():
         if isinstance(m, bool) or not isinstance(m, int) or m < 1:
             raise ScenarioError(f"{where}: multiple of {comp} must be a positive integer, got {m!r}")
-    sc.parameters = dict(data.get("parameters", {}))
-    sc.inputs = dict(data.get("inputs", {}))
+    sc.parameters = names.keys(data.get("parameters", {}))
+    sc.inputs = names.keys(data.get("inputs", {}))
     for i, ev in enumerate(data.get("events", [])):
         w = f"{where}: events[{i}]"
         values = _need(ev, "set", dict, w)
         duration = ev.get("duration")
-        sc.events.append(Event(float(_need(ev, "time", (int, float), w)), dict(values),
+        sc.events.append(Event(float(_need(ev, "time", (int, float), w)), names.keys(values),
                                float(duration) if duration is not None else None, ev.get("label", "")))
     record = data.get("record", {})
     sc.record_interval = float(record.get("interval", 1.0))
-    sc.record_signals = list(record.get("signals", []))
+    sc.record_signals = [names.qualified(s) for s in record.get("signals", [])]
     sc.kpis = {k: dict(v) for k, v in data.get("kpis", {}).items()}
     sc.requirements = req.parse(data.get("requirements", []), where, sc.kpis)
     if not (math.isfinite(sc.step) and sc.step > 0.0):

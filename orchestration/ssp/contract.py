@@ -29,8 +29,8 @@ from pathlib import Path
 
 from orchestration.engine.child import Crash, run_cases
 from orchestration.engine.values import variable_unit
-
-COMPONENTS = ("plant", "sensors", "adcs_fsw")
+from orchestration.names import COMPONENTS
+from orchestration.names import component as canonical
 _BASES = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 SMOKE_STEPS = 10
 SMOKE_STEP_SIZE = 0.1  # s
@@ -207,6 +207,7 @@ def check_contract(component: str, fmu_path, smoke: bool = True) -> ContractRepo
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
 
+    component = canonical(component, "check_contract")
     itf = socket(component)
     report = ContractReport(component, str(fmu_path))
     try:
@@ -318,7 +319,7 @@ def _smoke_child(job: dict, workdir) -> dict:
 # ---------------------------------------------------------------------------- command line
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     """The arguments of `adcs-cosim check-contract COMPONENT FILE.fmu`."""
-    ap.add_argument("component", choices=COMPONENTS)
+    ap.add_argument("component", type=lambda name: canonical(name, "check-contract"), choices=COMPONENTS)
     ap.add_argument("fmu", type=Path)
     ap.add_argument("--no-smoke", action="store_true", help="skip the short run of the FMU alone")
     ap.add_argument("--json", action="store_true", help="print the report as JSON")

@@ -62,7 +62,7 @@ class Component:
 COMPONENTS = (
     Component("plant", PLANT, "Plant"),
     Component("sensors", SENSORS, "Sensors"),
-    Component("fsw", ADCS_FSW, "AdcsFsw"),
+    Component("adcs_fsw", ADCS_FSW, "AdcsFsw"),
 )
 BY_NAME = {c.name: c for c in COMPONENTS}
 
@@ -199,8 +199,8 @@ def _units(parent, prefix: str, names):
                                       for k in _BASE_ATTRS if k in base})
 
 
-# Diagram: the loop sensors -> fsw -> plant -> sensors, left to right (SSD coordinates).
-_GEOMETRY = {"sensors": (0.0, 0.0, 60.0, 120.0), "fsw": (120.0, 0.0, 180.0, 120.0),
+# Diagram: the loop sensors -> adcs_fsw -> plant -> sensors, left to right (SSD coordinates).
+_GEOMETRY = {"sensors": (0.0, 0.0, 60.0, 120.0), "adcs_fsw": (120.0, 0.0, 180.0, 120.0),
              "plant": (240.0, 0.0, 300.0, 120.0)}
 
 

@@ -5,7 +5,7 @@ libcosim requires); the SSP generator writes it as one file per component holdin
 that component declares (libcosim warns about any other). A name declared by several components (the plant's truth inertia J_B and the flight
 software's onboard J_B, the wheel data, the epoch) means the same physical quantity there, so
 one number serves both; a scenario that wants onboard knowledge to differ from the truth
-overrides `fsw.J_B[1,1]`, say. Values are base names -> scalar / tuple / tuple of rows.
+overrides `adcs_fsw.J_B[1,1]`, say. Values are base names -> scalar / tuple / tuple of rows.
 """
 from __future__ import annotations
 

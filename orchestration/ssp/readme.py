@@ -20,7 +20,7 @@ API_EXAMPLE = '''\
 from orchestration.api import run_scenario
 
 result = run_scenario("conasat-nominal", stop_time=1800.0, out_dir="out/kp008",
-                      overrides={"fsw.pid_kp": 0.008, "plant.att0_euler_deg": [10, 20, 30]})
+                      overrides={"adcs_fsw.pid_kp": 0.008, "plant.att0_euler_deg": [10, 20, 30]})
 p = result.kpis["pointing"]            # pointing error: settling time, statistics after 1000 s
 print(result.complete, p["settles_at_s"], p["p95_deg"])
 s = result.signals                     # structured numpy array, one field per recorded column
@@ -36,7 +36,7 @@ a list) to values and wins over the scenario's own. The output folder (default
 `out/<scenario>`) receives signals.csv, summary.json, the PNG plots and report.html. An FMU
 failure raises `orchestration.errors.FmuCallError` (component, time, the FMU's message) after
 those files are written, with summary.json marked incomplete. The command line mirrors the API:
-`adcs-cosim run conasat-nominal --stop 1800 --set fsw.pid_kp=0.008 --set
+`adcs-cosim run conasat-nominal --stop 1800 --set adcs_fsw.pid_kp=0.008 --set
 plant.att0_euler_deg=10,20,30 --out out/kp008`.
 '''
 
@@ -135,13 +135,13 @@ def render() -> str:
         "--replace sensors=Vendor.fmu` checks the contract and swaps it in, see "
         "`docs/interoperability.md`). The orchestrator "
         "(`orchestration/engine/master.py`) runs a Gauss-Seidel sweep per communication step at t_n: "
-        "`sensors.doStep(t_n)` with the plant's truth at t_n, then `fsw.doStep(t_n)` with those "
+        "`sensors.doStep(t_n)` with the plant's truth at t_n, then `adcs_fsw.doStep(t_n)` with those "
         "measurements, then `plant.doStep(t_n -> t_n + h)` with the flight software's commands "
         "held. So there is no delay from measurement to command inside a step, a command acts "
         "over the following plant step (zero-order hold), and there is no algebraic loop "
         "(each component only sees values already computed in the sweep). A Jacobi master "
         "(libcosim) steps every component with the others' outputs at t_n: the links sensors "
-        "-> fsw and fsw -> plant then take one communication step each.",
+        "-> adcs_fsw and adcs_fsw -> plant then take one communication step each.",
         "",
         "## Connectors",
         "",
@@ -157,7 +157,7 @@ def render() -> str:
         "named after the set, so a tool selects the set by name for all components at once. A "
         "name declared by several components (e.g. `J_B` of the plant, the truth, and of the "
         "flight software, its onboard knowledge) is the same physical quantity, so one value "
-        "serves both; override `fsw.J_B[1,1]` in a scenario to study a knowledge error. "
+        "serves both; override `adcs_fsw.J_B[1,1]` in a scenario to study a knowledge error. "
         "Parameters not listed keep the FMU's default (the CONASAT value).",
         "",
         *_sets_section(),
@@ -174,7 +174,7 @@ def render() -> str:
         "- libcosim 0.0.6 loads this SSP as it is (`cosim_ssp_fixed_step_execution_create`, "
         "libcosimpy `CosimExecution.from_ssp_file`) and runs the closed loop with CONASAT, the "
         "first binding of each component; its C API and libcosimpy select no other set, so "
-        "Goliat (or a scenario's overrides, e.g. conasat-nominal's `fsw.mode_initial = 2`) is "
+        "Goliat (or a scenario's overrides, e.g. conasat-nominal's `adcs_fsw.mode_initial = 2`) is "
         "applied there as initial values (`cosim_execution_set_*_initial_value`, libcosimpy "
         "`CosimExecution.integer_initial_value`), which win over the binding. Our orchestrator "
         "selects the set by name (`parameter_set = \"Goliat\"` in a scenario). A tool that "

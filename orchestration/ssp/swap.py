@@ -25,9 +25,6 @@ from orchestration.errors import SspError
 from orchestration.ssp import contract
 from orchestration.ssp.system import ComponentInfo
 
-# SSP component name -> contract socket (fmus/<socket>/interface.py)
-SOCKETS = {"plant": "plant", "sensors": "sensors", "fsw": "adcs_fsw"}
-
 
 class ContractRefused(SspError):
     """A replacement that does not fit its socket; `report` is the contract checker's."""
@@ -39,13 +36,13 @@ class ContractRefused(SspError):
 
 def swap_component(system, component: str, fmu) -> contract.ContractReport:
     """Replace `component`'s FMU in `system` by the file `fmu`; returns the contract report."""
-    if component not in system.components or component not in SOCKETS:
+    if component not in system.components or component not in contract.COMPONENTS:
         raise SspError(f"--replace {component}=...: no component {component!r} to replace "
                        f"(components: {', '.join(system.components)})")
     path = Path(fmu)
     if not path.is_file():
         raise SspError(f"replacement for {component}: {path} is not a file")
-    report = contract.check_contract(SOCKETS[component], path)
+    report = contract.check_contract(component, path)
     if not report.ok:
         raise ContractRefused(f"{path} does not fit the {component} socket, not swapped in:\n"
                               f"{report.format()}", report)

@@ -13,13 +13,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestration.ssp.swap import SOCKETS
+from orchestration.names import component as _component
 
 
 def assert_fits_socket(component: str, fmu):
     """The contract check (check-contract) passes; returns its report."""
     from orchestration.ssp.contract import check_contract
-    report = check_contract(SOCKETS[component], fmu)
+    report = check_contract(_component(component, "assert_fits_socket"), fmu)
     if not report.ok:
         raise AssertionError(report.format())
     return report
@@ -39,7 +39,8 @@ def assert_matches_trace(component: str, candidate, trace, signals=None):
     outputs, rows = (candidate.outputs, candidate.rows_done) if isinstance(candidate, Replay) \
         else (candidate, None)
     stopped = [f"the replay stopped: {candidate.error}"] if isinstance(candidate, Replay) and candidate.error else []
-    comparisons = compare(SOCKETS[component], trace, outputs, rows, signals) if rows != 0 else []
+    component = _component(component, "assert_matches_trace")
+    comparisons = compare(component, trace, outputs, rows, signals) if rows != 0 else []
     bad = stopped + [f"{c.signal} {c.kind}: {c.reason} [measured {c.measured}; tolerance {c.tolerance}]"
                      for c in failures(comparisons)]
     if bad:
@@ -71,6 +72,7 @@ def assert_requirements_met(component: str, fmu, scenario, *, stop_time=None, ou
     """The scenario, run with the FMU swapped in, meets its requirements (acceptance.py);
     returns the closed-loop result."""
     from orchestration.testbench.acceptance import closed_loop
+    component = _component(component, "assert_requirements_met")
     res = closed_loop(component, fmu, scenario, stop_time=stop_time, out_dir=out_dir,
                       requirements=requirements)
     if not res.ok:

@@ -35,9 +35,10 @@ def adcs_trace():
     """adcs_trace(component, scenario="conasat-nominal") -> our reference socket trace of the
     component in that scenario (socket_trace.Trace), recorded into build/traces when missing."""
     from orchestration.engine.socket_trace import Trace
+    from orchestration.names import component as canonical
     from orchestration.testbench.reference_traces import reference_trace
     from orchestration.testbench.runner import DEFAULT_SCENARIO
 
     def get(component: str, scenario: str = DEFAULT_SCENARIO):
-        return Trace.read(reference_trace(scenario, component))
+        return Trace.read(reference_trace(scenario, canonical(component, "adcs_trace")))
     return get

@@ -3,7 +3,7 @@
 
     adcs-cosim traces [SCENARIO ...] [--stop T]      (make traces)
 
-records build/traces/<scenario>/trace_<component>.parquet for plant, sensors and fsw in one
+records build/traces/<scenario>/trace_<component>.parquet for plant, sensors and adcs_fsw in one
 run through FMI per scenario (every scenario in scenarios/ by default), over the first
 TRACE_STOP s of each (the whole run when it is shorter), next to that run's signals.csv and
 summary.json. A trace is recorded again when it is missing or was made from another SSP
@@ -20,7 +20,7 @@ from orchestration.ssp.package import SSP_FILE
 
 TRACE_DIR = ROOT / "build" / "traces"
 TRACE_STOP = 300.0   # s: enough samples for the noise statistics (300 GNSS fixes), seconds to make
-COMPONENTS = ("plant", "sensors", "fsw")
+COMPONENTS = ("plant", "sensors", "adcs_fsw")
 
 
 def trace_path(scenario: str, component: str, root: Path = TRACE_DIR) -> Path:

@@ -20,15 +20,16 @@ from pathlib import Path
 
 from orchestration.analysis.text_table import table_lines
 from orchestration.errors import ScenarioError
+from orchestration.names import component as canonical
 from orchestration.paths import ROOT
 from orchestration.testbench.reference_traces import COMPONENTS, reference_trace
 
 DEFAULT_SCENARIO = "conasat-nominal"
-_ALIASES = {"adcs_fsw": "fsw"}   # the socket's name, as check-contract spells it
 
 
 def add_arguments(ap) -> None:
-    ap.add_argument("component", choices=[*COMPONENTS, *_ALIASES], help="the socket the FMU is for")
+    ap.add_argument("component", type=lambda name: canonical(name, "test-fmu"), choices=COMPONENTS,
+                    help="the socket the FMU is for")
     ap.add_argument("fmu", type=Path)
     source = ap.add_mutually_exclusive_group()
     source.add_argument("--trace", type=Path, help="a socket trace (adcs-cosim run --record-socket)")
@@ -42,7 +43,7 @@ def add_arguments(ap) -> None:
 
 
 def run(args, echo=print) -> int:
-    component = _ALIASES.get(args.component, args.component)
+    component = canonical(args.component, "test-fmu")   # a caller of run() without the parser
     fmu = Path(args.fmu)
     if not fmu.is_file():
         raise ScenarioError(f"{fmu} is not a file")
@@ -62,9 +63,8 @@ def run(args, echo=print) -> int:
 
 def contract_level(component: str, fmu: Path, echo):
     from orchestration.ssp.contract import check_contract
-    from orchestration.ssp.swap import SOCKETS
     t0 = _time.perf_counter()
-    report = check_contract(SOCKETS[component], fmu)
+    report = check_contract(component, fmu)
     echo(f"== 1. contract: {'PASS' if report.ok else 'FAIL'} ({_time.perf_counter() - t0:.1f} s)")
     echo(report.format())
     return report
@@ -73,17 +73,16 @@ def contract_level(component: str, fmu: Path, echo):
 def open_loop_level(component: str, fmu: Path, trace_path, scenario: str, out: Path, echo,
                     plots: bool = True) -> bool:
     from orchestration.engine.socket_trace import Trace
-    from orchestration.ssp.swap import SOCKETS
     from orchestration.testbench import signal_report
     from orchestration.testbench.open_loop import replay_in_child
     from orchestration.testbench.signal_checks import compare
     t0 = _time.perf_counter()
     path = Path(trace_path) if trace_path else reference_trace(scenario, component)
     trace = Trace.read(path)
-    if trace.component != component:
+    if canonical(trace.component, str(path)) != component:
         raise ScenarioError(f"{path} is a trace of {trace.component}, not of {component}")
     rep = replay_in_child(fmu, path)
-    comparisons = compare(SOCKETS[component], trace, rep.outputs, rep.rows_done) if rep.rows_done else []
+    comparisons = compare(component, trace, rep.outputs, rep.rows_done) if rep.rows_done else []
     checks = [c for cmp in comparisons for c in cmp.checks]
     counts = {v: sum(c.verdict == v for c in checks) for v in ("pass", "fail", "n/a")}
     ok = rep.error is None and counts["fail"] == 0
