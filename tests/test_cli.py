@@ -174,3 +174,101 @@ def test_build(monkeypatch, tmp_path, capsys):
     assert (tmp_path / "ssp" / "CubeSatADCS.ssp").exists()
     assert sorted(p.name for p in (tmp_path / "fmus").iterdir()) == ["AdcsFsw.fmu", "Plant.fmu", "Sensors.fmu"]
 
+
+# ---------------------------------------------------------------------------- component names
+# The flight software is `adcs_fsw` everywhere; its old name `fsw` is accepted for one release,
+# each place it is typed warned about in one line (orchestration/names.py).
+def _deprecated(err: str) -> list[str]:
+    return [line for line in err.splitlines() if "deprecated" in line]
+
+
+def _warned(err: str, *places: str) -> None:
+    lines = _deprecated(err)
+    assert len(lines) == len(places), err
+    for line, place in zip(lines, places):
+        assert line == f"adcs-cosim: warning: {place}: component name 'fsw' is deprecated, use 'adcs_fsw'"
+
+
+@needs_fmus
+def test_the_old_name_on_the_run_command_line_works_and_warns(capsys, ssp, tmp_path):
+    rc, _, err = _run(capsys, "run", "goliat-case1", "--ssp", str(ssp), "--stop", "0.5",
+                      "--set", "fsw.pid_kp=0.01", "--replace", f"fsw={FMU_DIR / 'AdcsFsw.fmu'}",
+                      "--record-socket", "fsw", "--out", str(tmp_path), "--no-plots", "--quiet")
+    assert rc == 0, err
+    _warned(err, "--set fsw.pid_kp=0.01", f"--replace fsw={FMU_DIR / 'AdcsFsw.fmu'}", "--record-socket fsw")
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["overrides"]["adcs_fsw.pid_kp"] == 0.01 and list(summary["replaced"]) == ["adcs_fsw"]
+    assert "trace_adcs_fsw.parquet" in summary["files"] and (tmp_path / "trace_adcs_fsw.parquet").exists()
+
+
+@needs_fmus
+def test_the_new_name_does_not_warn(capsys, ssp, tmp_path):
+    rc, _, err = _run(capsys, "run", "goliat-case1", "--ssp", str(ssp), "--stop", "0.5",
+                      "--set", "adcs_fsw.pid_kp=0.01", "--record-socket", "adcs_fsw",
+                      "--out", str(tmp_path), "--no-plots", "--quiet")
+    assert rc == 0 and _deprecated(err) == [], err
+    rc, out, err = _run(capsys, "check-contract", "adcs_fsw", str(FMU_DIR / "AdcsFsw.fmu"), "--no-smoke")
+    assert rc == 0 and _deprecated(err) == [] and "adcs_fsw socket" in out, err
+
+
+@needs_fmus
+def test_a_scenario_file_with_the_old_name_works_and_warns_once(capsys, ssp, tmp_path):
+    scenario = tmp_path / "old-names.toml"
+    scenario.write_text('\n'.join([
+        'name = "old-names"', 'parameter_set = "Goliat"', "stop_time = 0.5",
+        "[master]", "multiples = { sensors = 1, fsw = 1, plant = 1 }",
+        "[parameters]", '"fsw.pid_kp" = 0.01',
+        "[inputs]", '"fsw.mode_request" = -1',
+        "[[events]]", "time = 0.2", 'set = { "fsw.wheel_failed_tc[1]" = true }',
+        "[record]", 'signals = ["fsw.mode"]']))
+    rc, _, err = _run(capsys, "run", str(scenario), "--ssp", str(ssp), "--out", str(tmp_path / "out"),
+                      "--no-plots", "--quiet")
+    assert rc == 0, err
+    _warned(err, str(scenario))
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["overrides"]["adcs_fsw.pid_kp"] == 0.01 and summary["multiples"]["adcs_fsw"] == 1
+    assert "fsw" not in summary["multiples"] and "adcs_fsw.mode" in [c["name"] for c in summary["columns"]]
+
+
+@needs_fmus
+def test_check_contract_and_test_fmu_take_the_old_name_with_a_warning(capsys, tmp_path):
+    rc, out, err = _run(capsys, "check-contract", "fsw", str(FMU_DIR / "AdcsFsw.fmu"), "--no-smoke")
+    assert rc == 0 and "adcs_fsw socket" in out, err
+    _warned(err, "check-contract")
+    rc, _, err = _run(capsys, "test-fmu", "fsw", str(tmp_path / "missing.fmu"))
+    _warned(err, "test-fmu")
+    assert rc == 1 and f"{tmp_path / 'missing.fmu'} is not a file" in err
+
+
+@needs_fmus
+@pytest.mark.parametrize("argv, words", [
+    (["--set", "rocket.x=1"], ["unknown component 'rocket'", "plant, sensors, adcs_fsw"]),
+    (["--replace", "rocket=x.fmu"], ["no component 'rocket' to replace", "plant, sensors, adcs_fsw"]),
+    (["--record-socket", "rocket"], ["--record-socket rocket: no such component", "plant, sensors, adcs_fsw"]),
+])
+def test_an_unknown_component_is_still_a_clear_error(capsys, ssp, tmp_path, argv, words):
+    rc, _, err = _run(capsys, "run", "goliat-case1", "--ssp", str(ssp), "--out", str(tmp_path), "--quiet", *argv)
+    _one_line_error(rc, err, *words)
+
+
+@pytest.mark.parametrize("command", ["check-contract", "test-fmu"])
+def test_an_unknown_component_is_refused_by_the_parser(capsys, command):
+    with pytest.raises(SystemExit) as exc:
+        cli.main([command, "rocket", "x.fmu"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "invalid choice: 'rocket'" in err and "'adcs_fsw'" in err
+    assert _deprecated(err) == []
+
+
+@needs_fmus
+def test_the_python_api_and_the_testbench_take_the_old_name_with_a_warning(capsys, ssp, tmp_path):
+    from orchestration.api import run_scenario
+    from orchestration.testbench.fmu_asserts import assert_fits_socket
+    r = run_scenario("goliat-case1", stop_time=0.2, ssp=ssp, out_dir=tmp_path, plots=False,
+                     overrides={"fsw.pid_kp": 0.01})
+    assert r.summary["overrides"]["adcs_fsw.pid_kp"] == 0.01
+    _warned(capsys.readouterr().err, "run_scenario(overrides=...)")
+    assert assert_fits_socket("fsw", FMU_DIR / "AdcsFsw.fmu").component == "adcs_fsw"
+    _warned(capsys.readouterr().err, "assert_fits_socket")
+    assert assert_fits_socket("adcs_fsw", FMU_DIR / "AdcsFsw.fmu").ok
+    assert _deprecated(capsys.readouterr().err) == []
