@@ -1,6 +1,7 @@
-"""The variable table of each model's README, written from its interface table between the
-`<!-- variables -->` markers: `python -m fmus.readme_tables` (tests/test_readme_tables.py
-checks that each README is current)."""
+"""The variable table of every model's README (fmus/<model>/README.md), written from its
+interface table between the `<!-- variables -->` markers: `python -m fmus.readme_tables`
+(test_readme_tables.py checks that each README is current). No model documents its variables
+by hand: a README without the markers is an error."""
 from __future__ import annotations
 
 import sys
@@ -29,6 +30,9 @@ def table(model: Model) -> str:
 
 
 def render(model: Model, text: str) -> str:
+    if BEGIN not in text or END not in text.split(BEGIN, 1)[1]:
+        raise ValueError(f"{model.folder / 'README.md'} has no {BEGIN} ... {END} section for its "
+                         "variable table")
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
     return f"{head}{BEGIN}\n{table(model)}\n{END}{tail}"
@@ -37,8 +41,7 @@ def render(model: Model, text: str) -> str:
 def main() -> int:
     for model in MODELS.values():
         readme = model.folder / "README.md"
-        if BEGIN in readme.read_text():
-            readme.write_text(render(model, readme.read_text()))
+        readme.write_text(render(model, readme.read_text()))
     return 0
 
 
