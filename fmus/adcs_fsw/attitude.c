@@ -1,5 +1,5 @@
-/* attitude.c: single-frame attitude from vector pairs, TRIAD and QUEST (seed 001 sec. 3.3 and
-   eq. 26).
+/* attitude.c: single-frame attitude from vector pairs, TRIAD and QUEST (Carrara et al., CONASAT,
+   sec. 3.3 and eq. 26).
 
    b_i are unit vectors measured in body axes B, r_i the same directions computed in a
    reference frame R (inertial from the onboard models, or the orbit frame); the attitude C_BR
@@ -10,7 +10,7 @@
    s3 in the frame F of the vectors. With C_SB from the body pair and C_SR from the reference
    pair,
 
-       C_BR = C_SB^T C_SR                       (seed eq. 26: C_bo = C_BSb^T C_BSi C_io)
+       C_BR = C_SB^T C_SR                       (Carrara et al., eq. 26: C_bo = C_BSb^T C_BSi C_io)
 
    The first pair is reproduced exactly (C_BR r1 = b1): give it the more accurate vector.
 

@@ -1,29 +1,29 @@
-/* control.c: the control laws of the flight software (seed 001 sec. 4 and sec. 6) and the
-   wheel-torque allocation.
+/* control.c: the control laws of the flight software (Carrara et al., CONASAT, sec. 4 and 6) and
+   the wheel-torque allocation.
 
    Conventions: the body torque u_B is the torque the controller wants on the spacecraft body;
    a wheel's motor torque tau_k (dh_k/dt = tau_k) acts on the body as -tau_k a_k, so the body
    torque of the wheel set is -A tau with A = [a_1 ... a_n] (3 x n). The magnetorquer torque on
    the body is m x B.
 
-   Laws (equation numbers of seed 001):
+   Laws (equation numbers of Carrara et al., CONASAT):
    - B-dot, eqs. 31-32: Bdot ~ (B(t) - B(t - dt)) / dt, m = -kd Bdot / |B|. Bdot/|B| has the
-     unit 1/s, so kd is in A.m2.s (seed value 5).
+     unit 1/s, so kd is in A.m2.s (the paper's value: 5).
    - Magnetic PD, eq. 30 with the PD of eq. 25: u = -kp theta - kd w, then the dipole whose
      torque m x B is the part of u perpendicular to B, m = B x u / |B|^2 ((B x u) x B =
-     |B|^2 u - (u.B) B). The seed prints m = B x u / |B| (its torque is |B| u_perp): kept as an
-     option. Off inside a dead zone on the principal error angle (seed: 5 deg).
-   - Safe-mode pointing (not in the seed): the same eq. 30 dipole on the quaternion error
+     |B|^2 u - (u.B) B). The paper prints m = B x u / |B| (its torque is |B| u_perp): kept as an
+     option. Off inside a dead zone on the principal error angle (the paper: 5 deg).
+   - Safe-mode pointing (not in the paper): the same eq. 30 dipole on the quaternion error
      theta = 2 sign(eta) eps (fsw_attitude_error) with small gains (wn below the orbit rate,
      README), and the residual dipole estimated from the gyro (FswMres) and cancelled.
    - Wheel PID, eq. 25: u_k = -kp theta_k - ki sum_{i<=k} theta_i dt - kd w_k, with
      conditional-integration anti-windup and a clamped integral.
-   - Momentum dumping (not in the seed): m = k (h x B) / |B|^2 gives m x B = -k h_perp, a
+   - Momentum dumping (not in the paper): m = k (h x B) / |B|^2 gives m x B = -k h_perp, a
      torque that removes the stored wheel momentum h while the PID holds the attitude (the
      wheels take up the magnetic torque, dh/dt = -k h_perp). The order h x B matters: B x h
      would pump momentum in.
    Every dipole is limited per axis by scaling the whole vector (its direction is kept); B-dot
-   and the magnetic PD may instead clip each axis on its own (seed 001: -m_max < m_i < m_max),
+   and the magnetic PD may instead clip each axis on its own (Carrara et al.: -m_max < m_i < m_max),
    which keeps every component's sign, so -m.Bdot (the rate of kinetic-energy loss of B-dot) is
    larger: saturated, it is the bang-bang B-dot, the largest loss the per-axis limits allow.
 
@@ -88,7 +88,7 @@ void fsw_bdot_dipole(const double B[3], const double B_prev[3], double dt, doubl
 }
 
 /* the dipole producing the part of u perpendicular to B: B x u / |B|^2 (projection 0) or the
-   seed's B x u / |B| (projection 1), clipped */
+   paper's B x u / |B| (projection 1), clipped */
 void fsw_torque_to_dipole(const double u[3], const double B[3], int projection, const double m_max[3],
                           int per_axis, double m[3])
 {
@@ -162,7 +162,7 @@ void fsw_wheel_momentum(const double axes[][3], const double wheel_J[], const do
 
 /* ------------------------------------------------------------------ residual-dipole estimator */
 /* Least squares of the spacecraft's residual dipole m_res (constant in body axes) from the
-   gyro. Over a block of n cycles Euler's equation (seed eq. 7, wheels not driven in
+   gyro. Over a block of n cycles Euler's equation (Carrara et al., eq. 7, wheels not driven in
    ACQUISITION) integrates to
        J (w_end - w_start) - sum_i (m_i x B_i - w_i x (J w_i + h_i)) P = m_res x S,  S = sum_i B_i P
    (m_i, B_i, h_i: dipole commanded, field measured and wheel momentum on cycle i, held to the

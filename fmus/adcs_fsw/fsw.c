@@ -24,9 +24,9 @@
        (eq. 25) with momentum dumping; TWO_AXIS the wheels on x and y with magnetic help on z,
        or, without magnetorquers, the slew planner (two_axis.c).
 
-   Frames: I inertial (GCRF ~ J2000), O seed 001's orbit frame (x zenith, z orbit normal),
-   L seed 000's LVLH (z nadir, y anti-normal), T the target frame (O or L), B body. Every
-   check and message is the reference's (fmus/adcs_fsw/README.md, "Errors"). */
+   Frames: I inertial (GCRF ~ J2000), O the orbit frame of Carrara et al. (x zenith, z orbit
+   normal), L the LVLH of Dumitriu and Secara (z nadir, y anti-normal), T the target frame (O or
+   L), B body. Every check and message is the reference's (fmus/adcs_fsw/README.md, "Errors"). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>

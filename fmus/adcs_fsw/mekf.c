@@ -1,5 +1,5 @@
-/* mekf.c: quaternion and gyro-bias Kalman filter with a reduced 6x6 covariance (seed 001
-   sec. 3, eqs. 8-20, after Lefferts, Markley & Shuster 1982).
+/* mekf.c: quaternion and gyro-bias Kalman filter with a reduced 6x6 covariance (Carrara et al.,
+   CONASAT, sec. 3, eqs. 8-20, after Lefferts, Markley & Shuster 1982).
 
    State x = (q, b): q = q_BI (scalar last), b the gyro bias (rad/s); the gyro reads
    w~ = w + b + v (eq. 6) and the rate estimate is w^ = w~ - b^ (eq. 13).
@@ -11,18 +11,18 @@
    Reduced covariance (eqs. 14-16). The 7x7 covariance is replaced by P^r = S^T P S with
    S = blockdiag(Xi(q), I3) and
        Xi(q) = [[eta I3 + [e x]], [-e^T]]          (4x3; the last row is (-e1, -e2, -e3)),
-   the standard form. The seed prints the last row as (e1, -e2, -e3), a sign misprint: only the
+   the standard form. The paper prints the last row as (e1, -e2, -e3), a sign misprint: only the
    standard form satisfies Xi^T q = 0 and Xi^T Xi = I3, which eqs. 14-20 rely on.
    Xi(q) a = (a, 0) (x) q, so the reduced attitude state is the vector part de of the body-frame
    error quaternion dq = q_true (x) q^-1 (small-angle error dtheta = 2 de). P^r is kept in the
-   seed's units (quaternion components) as three 3x3 blocks
+   paper's units (quaternion components) as three 3x3 blocks
        P^r = [[A, B], [B^T, D]],  A = cov(de), B = cov(de, db), D = cov(db).
 
    Covariance propagation (eqs. 17-19). For unit quaternions Lambda = Xi^T(q-) Phi_q Xi(q^) is
    the rotation C(phi) = exp(-[w x] dt), and
        K* = -1/2 int_0^dt Lambda = -1/2 [dt I - (1 - cos th)/|w|^2 [w x] + (th - sin th)/|w|^3 [w x]^2],
    th = |w| dt (closed form; series for small th). These follow from the error dynamics
-   de_dot = -[w^ x] de - db/2 - v/2. The seed's Q is a spectral density (per second), diagonal
+   de_dot = -[w^ x] de - db/2 - v/2. The paper's Q is a spectral density (per second), diagonal
    Q_q on the four quaternion components and Q_b on the bias; reduced, Q^r = S^T Q S =
    blockdiag(Q_q I3, Q_b I3), and the integral of eq. 17 is (to first order in th for the tiny
    bias-noise cross terms)
@@ -39,7 +39,7 @@
    attitude: the sign giving a non-negative scalar part of q~ (x) q-^-1 is used.
 
    Units: a quaternion-component variance s maps to an attitude-angle variance 4 s
-   (dtheta = 2 de): seed P0 = 0.0025 is a 1-sigma error of 0.1 rad (5.7 deg) per axis,
+   (dtheta = 2 de): the paper's P0 = 0.0025 is a 1-sigma error of 0.1 rad (5.7 deg) per axis,
    R = 1e-4 one of 0.02 rad (1.15 deg), Q_q = 1e-4 /s an angle random walk of 0.02 rad/sqrt(s).
    A gyro with white noise sigma_v per sample at period T corresponds to Q_q = sigma_v^2 T / 4.
 
@@ -56,7 +56,7 @@ static void diag3(double x, double m[9])
     m[0] = m[4] = m[8] = x;
 }
 
-/* q0 (normalised here), b0 and the seed's variances: P0_q, Q_q and R of a quaternion
+/* q0 (normalised here), b0 and the paper's variances: P0_q, Q_q and R of a quaternion
    component (Q_q per second), P0_b (rad/s)^2, Q_b (rad/s)^2/s */
 void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0_q, double P0_b,
                    double Q_q, double Q_b, double R)

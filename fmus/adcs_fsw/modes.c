@@ -1,4 +1,5 @@
-/* modes.c: the operating-mode state machine (seed 001 sec. 1 and sec. 6), counted in cycles.
+/* modes.c: the operating-mode state machine (Carrara et al., CONASAT, sec. 1 and 6), counted
+   in cycles.
 
    Modes: 0 STANDBY (no control), 1 ACQUISITION = SAFE (magnetic only), 2 NOMINAL (MEKF, wheel
    PID, momentum dumping), 3 TWO_AXIS (wheels on body x and y only).

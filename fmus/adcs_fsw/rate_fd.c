@@ -1,10 +1,10 @@
 /* rate_fd.c: the safe mode's body rate without gyros, from the finite difference of the
-   attitude matrix (seed 001 sec. 6, eqs. 27-29).
+   attitude matrix (Carrara et al., CONASAT, sec. 6, eqs. 27-29).
 
    For C = C_bo (body relative to the orbit frame, from TRIAD, eq. 26) the kinematics are
    [w x] = -C_dot C^T (eq. 27), w the rate of b relative to o in body axes. Over an interval
    dt with w constant, C_k = exp(-[w x] dt) C_(k-1), so the rotation vector of
-   dC = C_k C_(k-1)^T is exactly w dt. That is what is used here; the seed's difference
+   dC = C_k C_(k-1)^T is exactly w dt. That is what is used here; the paper's difference
    quotient (eq. 28), -(C_k - C_(k-1)) C_k^T / dt, agrees with it to first order (its skew part
    is sin(th)/th w, 2e-5 low at th = 0.6 deg) but is not exact.
 

@@ -1,10 +1,10 @@
-/* sun_sensing.c: sun vector and eclipse from the six coarse-sun-sensor currents (seed 001
-   sec. 3.3).
+/* sun_sensing.c: sun vector and eclipse from the six coarse-sun-sensor currents (Carrara et al.,
+   CONASAT, sec. 3.3).
 
    Each sensor k with outward unit normal n_k (body axes) gives a normalised current
    I_k = max(0, n_k . s) (cosine law, 1 at normal incidence), s the unit sun vector. Over the
    lit sensors (I_k > 0) this is linear, N_lit s = I_lit, and s is its least-squares solution,
-   normalised (seed eq. 22 normalises the same way):
+   normalised (Carrara et al., eq. 22 normalises the same way):
 
        s = (N_lit^T N_lit)^-1 N_lit^T I_lit / |...|.
 

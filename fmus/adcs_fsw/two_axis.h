@@ -1,15 +1,15 @@
 /* two_axis.h: attitude control of a spacecraft with reaction wheels on body x and y only
-   (seed 000's Goliat; CONASAT after a z-wheel failure): large manoeuvres by principal-axis
-   slews, then fine pointing. Mode TWO_AXIS of the flight software.
+   (Goliat, Dumitriu and Secara; CONASAT after a z-wheel failure): large manoeuvres by
+   principal-axis slews, then fine pointing. Mode TWO_AXIS of the flight software.
 
    Frames: T is the target frame (LVLH for Goliat), possibly rotating; q_BT, w_BT_B are the
    body attitude and rate relative to it. Output: the torque wanted ON THE BODY about body x
    and y, (Tx, Ty), each within +-torque_max (the assembler commands tau_w = -T).
 
-   Method. Seed 000 eq. 2 writes the attitude as C_BT = R1(gamma) R2(beta) R1(alpha) (x-y-x,
-   sequence 121). Left-multiplying by a rotation about a BODY axis peels one factor off:
-   R1(-gamma) C_BT = R2(beta) R1(alpha), then R2(-beta), then R1(-alpha) gives C_BT = 1. So
-   three rest-to-rest slews, x by -gamma, y by -beta, x by -alpha, take any attitude to the
+   Method. Dumitriu and Secara (eq. 2) write the attitude as C_BT = R1(gamma) R2(beta)
+   R1(alpha) (x-y-x, sequence 121). Left-multiplying by a rotation about a BODY axis peels one
+   factor off: R1(-gamma) C_BT = R2(beta) R1(alpha), then R2(-beta), then R1(-alpha) gives
+   C_BT = 1. So three rest-to-rest slews, x by -gamma, y by -beta, x by -alpha, take any attitude to the
    target. The y-x-y decomposition C_BT = R2(c) R1(b) R2(a) works the same way with the axes
    swapped, and each proper-Euler sequence has two branches, (t1, t2, t3) and
    (t1 + pi, -t2, t3 + pi). A small error mostly about z (which no single actuated axis
@@ -38,8 +38,8 @@
    3.4 deg excursions). A slew whose tracking error exceeds abort_deg (an unmodelled
    disturbance) falls back to rate damping and a new plan. Time budget (Goliat,
    accel_fraction 0.8): a slew of pi about x takes 2 sqrt(pi Jx / (0.8 Tmax)) = 14.7 s
-   (14.8 s in whole periods), so no plan exceeds 45 s; the seed-000 Table 1 cases take 24.5
-   and 27.1 s.
+   (14.8 s in whole periods), so no plan exceeds 45 s; the Table 1 cases of Dumitriu
+   and Secara take 24.5 and 27.1 s.
 
    What the wheels cannot do: remove a total momentum component along the target z axis
    (it forces a body z rate at the target). That needs an external torque;

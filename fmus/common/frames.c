@@ -5,10 +5,11 @@
    All matrices C_XI are direction-cosine matrices with v_X = C_XI v_I; their rows are the X
    axes written in I (project convention, README).
 
-   Seed 001 local orbital frame O: x_O = r/|r| (zenith), z_O = h/|h| (orbit normal, h = r x v),
-   y_O = z_O x x_O (along-track on a circular orbit).
-   Seed 000 LVLH frame L: z_L = -r/|r| (nadir), y_L = -h/|h|, x_L = y_L x z_L (along-track on a
-   circular orbit). On any orbit L relabels O: x_L = y_O, y_L = -z_O, z_L = -x_O.
+   Local orbital frame O of Carrara et al. (CONASAT): x_O = r/|r| (zenith), z_O = h/|h| (orbit
+   normal, h = r x v), y_O = z_O x x_O (along-track on a circular orbit).
+   LVLH frame L of Dumitriu and Secara (Goliat): z_L = -r/|r| (nadir), y_L = -h/|h|,
+   x_L = y_L x z_L (along-track on a circular orbit). On any orbit L relabels O:
+   x_L = y_O, y_L = -z_O, z_L = -x_O.
 
    Inertial -> Earth-fixed (Vallado 4th ed., sec. 3.7, IAU-76/FK5 reduction without nutation and
    polar motion):

@@ -1,4 +1,4 @@
-/* frames.h: local orbital frames of the two seed papers, and inertial -> Earth-fixed (the C of
+/* frames.h: local orbital frames of the two source papers, and inertial -> Earth-fixed (the C of
    fmus/common/frames.py; frames.c has the definitions and the accuracy).
 
    Matrices C_XI are direction-cosine matrices, v_X = C_XI v_I, row-major: their rows are the
@@ -8,9 +8,10 @@
 
 #define FRAMES_ARCSEC (3.141592653589793 / (180.0 * 3600.0))
 
-/* C_OI of seed 001's local orbital frame (x zenith, z orbit normal, y = z x x) */
+/* C_OI of the local orbital frame of Carrara et al., CONASAT (x zenith, z orbit normal,
+   y = z x x) */
 void frames_orbit_frame(const double r[3], const double v[3], double c[9]);
-/* C_LI of seed 000's LVLH frame (z nadir, y = -h/|h|, x = y x z) */
+/* C_LI of the LVLH frame of Dumitriu and Secara, Goliat (z nadir, y = -h/|h|, x = y x z) */
 void frames_lvlh_frame(const double r[3], const double v[3], double c[9]);
 /* IAU 1976 precession angles (zeta, theta, z) in rad at a UTC Julian date */
 void frames_precession_angles(double jd_utc, double angles[3]);

@@ -1,6 +1,6 @@
 /* rotation.c: quaternions, direction-cosine matrices and Euler angles (rotation.h has the
-   convention: scalar-last quaternions, C(q) of seed 001 eq. 3, Euler sequence ijk as
-   C = R_k(t3) R_j(t2) R_i(t1)).
+   convention: scalar-last quaternions, C(q) of Carrara et al. (CONASAT), eq. 3, Euler sequence ijk
+   as C = R_k(t3) R_j(t2) R_i(t1)).
 
    Each function does the operations of its twin in fmus/common/rotation.py in the same order
    (Python's left-to-right grouping written out), so that compiled without contraction

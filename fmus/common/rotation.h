@@ -1,21 +1,22 @@
 /* rotation.h: quaternions, direction-cosine matrices and Euler angles, the project's one
    rotation convention (the C of fmus/common/rotation.py, the same operations in the same order).
 
-   Convention (seed 001, Shuster): q = (e1, e2, e3, eta), scalar LAST, unit norm. q_BA is the
-   attitude of frame B relative to frame A; its matrix C_BA = rot_dcm(q_BA) maps components:
-   v_B = C_BA v_A (a passive, frame rotation). Seed 001 eq. 3:
+   Convention (Carrara et al., CONASAT; Shuster): q = (e1, e2, e3, eta), scalar LAST, unit
+   norm. q_BA is the attitude of frame B relative to frame A; its matrix C_BA = rot_dcm(q_BA)
+   maps components:
+   v_B = C_BA v_A (a passive, frame rotation). Carrara et al., eq. 3:
 
        C(q) = (eta^2 - e.e) I + 2 e e^T - 2 eta [e x]
 
    Composition follows the order of matrices: C(rot_qmul(q, p)) = C(q) C(p), so
-   q_CA = rot_qmul(q_CB, q_BA). Kinematics (seed 001 eq. 5): q_dot = 1/2 Omega(w) q with w the
-   rate of B relative to A in B axes.
+   q_CA = rot_qmul(q_CB, q_BA). Kinematics (Carrara et al., eq. 5): q_dot = 1/2 Omega(w) q with w
+   the rate of B relative to A in B axes.
 
    Euler angles: a sequence ijk (an int: 123 is 1-2-3) means C = R_k(t3) R_j(t2) R_i(t1), with
-   R_n(t) the elementary frame rotation about axis n. Seed 001's "1-2-3" is 123; seed 000's x-y-x
-   (A = Rx(alpha) Ry(beta) Rx(gamma), v_LVLH = A v_sat) is C_sat,LVLH = R1(gamma) R2(beta)
-   R1(alpha), i.e. 121 with angles (alpha, beta, gamma). The 12 valid sequences: 123, 132, 213,
-   231, 312, 321, 121, 131, 212, 232, 313, 323.
+   R_n(t) the elementary frame rotation about axis n. The "1-2-3" of Carrara et al. is 123;
+   the x-y-x of Dumitriu and Secara (A = Rx(alpha) Ry(beta) Rx(gamma), v_LVLH = A v_sat) is
+   C_sat,LVLH = R1(gamma) R2(beta) R1(alpha), i.e. 121 with angles (alpha, beta, gamma). The 12
+   valid sequences: 123, 132, 213, 231, 312, 321, 121, 131, 212, 232, 313, 323.
 
    Arrays: vectors double[3], matrices double[9] row-major, quaternions double[4]; outputs
    last, and an output may be the same array as an input. */
@@ -49,14 +50,14 @@ void rot_qnormalize(const double q[4], double out[4]);
 void rot_qconj(const double q[4], double out[4]);                    /* q_AB from q_BA */
 void rot_qmul(const double q[4], const double p[4], double out[4]);  /* C(out) = C(q) C(p) */
 void rot_qpositive(const double q[4], double out[4]);                /* the same rotation, eta >= 0 */
-void rot_dcm(const double q[4], double out[9]);                      /* C(q), seed 001 eq. 3 */
+void rot_dcm(const double q[4], double out[9]);                      /* C(q), Carrara et al. eq. 3 */
 void rot_rotate(const double q[4], const double v[3], double out[3]); /* C(q) v */
 /* inverse of rot_dcm by Shepperd's method: normalised, eta >= 0 */
 void rot_quat_from_dcm(const double c[9], double out[4]);
 /* frame rotation by angle (rad) about the axis (normalised here): (a sin(angle/2), cos(angle/2)) */
 void rot_quat_from_axis_angle(const double axis[3], double angle, double out[4]);
 double rot_rotation_angle(const double q[4]);                        /* principal angle, [0, pi] */
-/* q_dot = 1/2 Omega(w) q, Omega = [[-[w x], w], [-w^T, 0]] (seed 001 eq. 5) */
+/* q_dot = 1/2 Omega(w) q, Omega = [[-[w x], w], [-w^T, 0]] (Carrara et al., eq. 5) */
 void rot_qdot(const double q[4], const double w[3], double out[4]);
 
 /* ---------------------------------------------------------------- Euler angles */

@@ -7,17 +7,17 @@
 
    Momentum bookkeeping (README, "Euler's equation with wheels"):
      J_B    total inertia of the spacecraft with the wheel rotors as if locked (the parameter);
-     J_p    = J_B - sum_i Jw_i a_i a_i^T, seed 001's J "excluding the flywheel inertias around
-            their axes";
+     J_p    = J_B - sum_i Jw_i a_i a_i^T, the J of Carrara et al. "excluding the flywheel
+            inertias around their axes";
      h_i    = Jw_i (Omega_i + a_i . w), the wheel's ABSOLUTE spin momentum (Omega_i relative);
      H_B    = J_p w + sum_i a_i h_i, the total angular momentum.
-   Equations (seed 001 eq. 7 with the conserving sign, J_p w_dot = g - w x H_B - sum a_i tau_i,
-   written for H_B, of which it is the time derivative in body axes):
+   Equations (Carrara et al., eq. 7 with the conserving sign, J_p w_dot = g - w x H_B - sum a_i
+   tau_i, written for H_B, of which it is the time derivative in body axes):
      H_B_dot = g - w x H_B,    w = J_p^-1 (H_B - sum a_i h_i),    h_i_dot = tau_i,
    where tau_i is the total axial torque on rotor i from the body (motor + friction), internal
    to H_B, and g the external torque. Then d/dt (C_IB H_B) = C_IB (H_B_dot + w x H_B) = C_IB g
-   exactly. Kinematics: q_dot = 1/2 Omega(w) q (seed 001 eq. 5). Viscous friction -c Omega_i is
-   part of tau_i inside the derivative; the motor torque and Coulomb friction are held over the
+   exactly. Kinematics: q_dot = 1/2 Omega(w) q (Carrara et al., eq. 5). Viscous friction -c Omega_i
+   is part of tau_i inside the derivative; the motor torque and Coulomb friction are held over the
    sub-step (wheels.c).
 
    External torque g (body axes), at every RK4 stage with the stage's attitude C = C(q) and the
@@ -150,7 +150,7 @@ void plant_rk4(const PlantConfig *p, double y[PLANT_NY], double dt, const double
                 sh[i] += wt * tau;
             }
         }
-        /* C(a), seed 001 eq. 3, from shared products; the doubled ones (xy2 = 2 a1 a2 ...) are
+        /* C(a), Carrara et al. eq. 3, from shared products; the doubled ones (xy2 = 2 a1 a2 ...) are
            exact, so c1 = xy2 + zw2 has the bits of 2 (xy + zw) */
         const double xx = a1 * a1, yy = a2 * a2, zz = a3 * a3, ww = a4 * a4;
         const double t1 = 2.0 * a1, t2 = 2.0 * a2, t3 = 2.0 * a3;

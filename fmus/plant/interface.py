@@ -1,4 +1,4 @@
-"""The plant FMU's connectors and parameters (defaults: CONASAT 8U, seed 001)."""
+"""The plant FMU's connectors and parameters (defaults: CONASAT 8U, Carrara et al.)."""
 from ..common.interface import Interface, inp, out, param
 
 R_EARTH = 6378137.0
@@ -28,7 +28,7 @@ PLANT = Interface(
         param("orbit_a", R_EARTH + 630e3, "m", "Semi-major axis"),
         param("orbit_e", 0.0, "", "Eccentricity, 0 <= e < 1"),
         param("orbit_i_deg", 25.0, "deg", "Inclination"),
-        param("orbit_raan_deg", 0.71, "deg", "Right ascension of the ascending node (0.71 with the default epoch: eclipses begin near 2240, 8065 and 13890 s as in seed 001)"),
+        param("orbit_raan_deg", 0.71, "deg", "Right ascension of the ascending node (0.71 with the default epoch: eclipses begin near 2240, 8065 and 13890 s as in Carrara et al. (CONASAT))"),
         param("orbit_argp_deg", 0.0, "deg", "Argument of perigee"),
         param("orbit_nu_deg", 0.0, "deg", "True anomaly at the epoch"),
         param("j2_on", True, "", "Include the J2 perturbation in the orbit", "Boolean"),
@@ -46,8 +46,8 @@ PLANT = Interface(
         param("aero_corotating", True, "", "Drag on the velocity relative to the atmosphere co-rotating "
               "with the Earth (False: relative to inertial)", "Boolean"),
         # ---- initial attitude and rate
-        param("att0_frame", 0, "", "Initial attitude relative to: 0 = orbit frame (seed 001: x zenith, "
-              "z orbit normal), 1 = inertial, 2 = LVLH (seed 000: z nadir, y anti-normal)", "Integer"),
+        param("att0_frame", 0, "", "Initial attitude relative to: 0 = orbit frame (Carrara et al.: x zenith, "
+              "z orbit normal), 1 = inertial, 2 = LVLH (Dumitriu and Secara: z nadir, y anti-normal)", "Integer"),
         param("att0_euler_seq", 123, "", "Euler sequence of att0_euler_deg (e.g. 123, 121, 313); "
               "0 = use q0 instead", "Integer"),
         param("att0_euler_deg", (60.0, 30.0, 40.0), "deg", "Initial Euler angles (t1, t2, t3)"),
@@ -85,11 +85,11 @@ PLANT = Interface(
         out("H_I", (0.0,) * 3, "N.m.s", "Total angular momentum (body + wheels), inertial"),
         out("E_kin", 0.0, "J", "Rotational kinetic energy of body and wheels"),
         # ---- evaluation outputs
-        out("q_BO", (0.0, 0.0, 0.0, 1.0), "", "Attitude relative to the orbit frame of seed 001"),
+        out("q_BO", (0.0, 0.0, 0.0, 1.0), "", "Attitude relative to the orbit frame of Carrara et al. (CONASAT)"),
         out("euler123_BO", (0.0,) * 3, "rad", "1-2-3 Euler angles of q_BO"),
         out("w_BO_B", (0.0,) * 3, "rad/s", "Body rate relative to the orbit frame, body axes"),
-        out("q_BL", (0.0, 0.0, 0.0, 1.0), "", "Attitude relative to the LVLH frame of seed 000"),
-        out("euler121_BL", (0.0,) * 3, "rad", "x-y-x Euler angles (alpha, beta, gamma) of q_BL, seed 000 eq. 2"),
+        out("q_BL", (0.0, 0.0, 0.0, 1.0), "", "Attitude relative to the LVLH frame of Dumitriu and Secara (Goliat)"),
+        out("euler121_BL", (0.0,) * 3, "rad", "x-y-x Euler angles (alpha, beta, gamma) of q_BL, Dumitriu and Secara, eq. 2"),
         out("nadir_angle", 0.0, "rad", "Angle between nadir_axis_B and the nadir direction"),
     ],
 )

@@ -2,7 +2,7 @@
    (model_step) and the outputs. Equations: dynamics.c (attitude, wheels, torques, RK4),
    wheels.c (wheel torque laws), grid.c (orbit, field, sun, shadow and density on a fixed grid,
    interpolated); the frames, orbit, field and sun models are fmus/common's. README.md has the
-   full statement with the seed papers' equation numbers.
+   full statement with the papers' equation numbers.
 
    Time. The state is at t = t0 + N dt + rem, dt = integrator_step, N whole sub-steps. A
    communication step h of n whole sub-steps (|h - n dt| <= 1e-9 h, which absorbs rounding such
@@ -81,7 +81,7 @@ static int positive_definite(const double J[9])
     return m1 > 0.0 && m2 > 0.0 && m3 > 0.0;
 }
 
-/* w_OI_O, the rate of seed 001's orbit frame C_OI = (x, y, z) (x = r/|r|, z = h/|h|) in O
+/* w_OI_O, the rate of the orbit frame (Carrara et al.) C_OI = (x, y, z) (x = r/|r|, z = h/|h|) in O
    axes: (|r| (a . z) / |h|, 0, |h| / |r|^2), a the gravitational acceleration (J2 tilts the
    orbit plane about x); from the frame, |h| = |r| (v . y) (y = z x x = (h x r) / (|h| |r|)) */
 void plant_orbit_frame_rate(const double r[3], const double v[3], const double C_OI[9], int j2_on, double w[3])

@@ -1,15 +1,15 @@
-/* gyro.c: the three-axis rate gyro, seed 001 eqs. 6 and 24 (w~ = w + b + v) extended with the
-   usual MEMS errors.
+/* gyro.c: the three-axis rate gyro, Carrara et al. (CONASAT) eqs. 6 and 24 (w~ = w + b + v)
+   extended with the usual MEMS errors.
 
        w~_k = Q( sat( M w_BI_B(t_k) + b_k + sigma_w n_k ) ),   n_k ~ N(0, I3)
        sigma_w^2 = sigma_v^2 + N^2 / T            (white noise per sample + angle random walk)
        b_k = b_0 + sum_{j<k} K sqrt(T) m_j,   m_j ~ N(0, I3)     (rate random walk of the bias)
 
-   b_0 = `gyro_bias_deg_h` (seed: 50 deg/h per axis), sigma_v = `gyro_noise_deg_h` (seed:
-   5 deg/h), N = `gyro_arw` (rad/sqrt(s)), K = `gyro_rrw` (rad/s/sqrt(s)), T = `gyro_period`.
-   The ARW density N is the white rate noise of a gyro that averages the rate over T, hence
-   N / sqrt(T) per sample. M = diag(1 + s) C_SB(delta) (sensor_errors.c), sat clips each axis
-   to +-`gyro_range` (the analogue value, before the ADC), Q rounds to `gyro_quantum`. Body
+   b_0 = `gyro_bias_deg_h` (Carrara et al.: 50 deg/h per axis), sigma_v = `gyro_noise_deg_h`
+   (Carrara et al.: 5 deg/h), N = `gyro_arw` (rad/sqrt(s)), K = `gyro_rrw` (rad/s/sqrt(s)),
+   T = `gyro_period`. The ARW density N is the white rate noise of a gyro that averages the rate over
+   T, hence N / sqrt(T) per sample. M = diag(1 + s) C_SB(delta) (sensor_errors.c), sat clips each
+   axis to +-`gyro_range` (the analogue value, before the ADC), Q rounds to `gyro_quantum`. Body
    axes; the errors act in the sensor axes, which are the body axes by default. n_k is row k of
    noise stream NOISE_GYRO_WHITE, m_j row j of NOISE_GYRO_RRW (noise.c). */
 #include <math.h>

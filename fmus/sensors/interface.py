@@ -1,4 +1,4 @@
-"""The sensor-suite FMU's connectors and parameters (defaults: seed 001).
+"""The sensor-suite FMU's connectors and parameters (defaults: CONASAT, Carrara et al.).
 
 Inputs carry the plant's truth outputs under the same names; outputs feed the flight
 software under the names its inputs use. Fault codes (Integer inputs `*_fault`):
@@ -18,7 +18,7 @@ SENSORS = Interface(
     "rate with seeded noise and fault injection",
     [
         param("seed", 1, "", "Seed of all noise streams (same seed, same outputs)", "Integer"),
-        # ---- gyro, seed 001 eqs. 6, 24
+        # ---- gyro, Carrara et al., eqs. 6, 24
         param("gyro_period", 0.1, "s", "Gyro sample period"),
         param("gyro_bias_deg_h", (50.0, 50.0, 50.0), "deg/h", "Gyro constant bias b, body axes"),
         param("gyro_noise_deg_h", 5.0, "deg/h", "Gyro white-noise sigma per sample (v in eq. 24)"),

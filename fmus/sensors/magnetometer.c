@@ -1,9 +1,11 @@
-/* magnetometer.c: the three-axis magnetometer, seed 001 eq. 23 (m = B + b_m + v_m) extended with
-   scale factor, misalignment, quantisation and the magnetorquers' interference.
+/* magnetometer.c: the three-axis magnetometer, Carrara et al. (CONASAT) eq. 23
+   (m = B + b_m + v_m) extended with scale factor, misalignment, quantisation and the
+   magnetorquers' interference.
 
        m_k = Q( M B_B(t_k) + K m_cmd_B(t_k) + b_m + sigma_m n_k ),   n_k ~ N(0, I3)
 
-   b_m = `mag_bias_nT` (seed: (400, -300, 200) nT), sigma_m = `mag_noise_nT` (seed: 100 nT),
+   b_m = `mag_bias_nT` (Carrara et al.: (400, -300, 200) nT), sigma_m = `mag_noise_nT`
+   (Carrara et al.: 100 nT),
    K = `mag_mtq_coupling` (T per A.m2, rows in sensor axes; default zero), M = diag(1 + s)
    C_SB(delta) (sensor_errors.c), Q rounds to `mag_quantum` (T). Body axes (the sensor axes by
    default); m_cmd_B is the flight software's last dipole command. n_k is row k of noise stream

@@ -4,7 +4,7 @@
    Sensor frame. M = diag(1 + s) C_SB(delta): the sensor axes S are the body axes turned by the
    rotation vector delta (`*_misalignment`, rad, |delta| <= pi; an exact rotation, C_SB =
    I - [delta x] to first order), and each sensor axis reads (1 + s_i) times the true component
-   (s = `*_scale_factor`, each > -1). C_SB = C(q) of seed 001 eq. 3 with q the frame rotation
+   (s = `*_scale_factor`, each > -1). C_SB = C(q) of Carrara et al. eq. 3, q the frame rotation
    by |delta| about delta / |delta| (fmus/common/rotation.h). The sensor then reads M x for the
    true body-axes vector x. */
 #include <math.h>

@@ -1,5 +1,5 @@
-/* sun_sensors.c: six coarse sun sensors (photocells), one per face, with seed 001 eq. 21's
-   multiplicative noise (s_i = u_i (1 + tau_i)) applied to each cell's current:
+/* sun_sensors.c: six coarse sun sensors (photocells), one per face, with the multiplicative
+   noise of Carrara et al. (CONASAT) eq. 21 (s_i = u_i (1 + tau_i)) applied to each cell's current:
 
        c_j = n_j . s_B(t_k)                           (cosine of the sun's incidence angle)
        I_j = c_j a (1 + tau_j)   if c_j > 0 and c_j >= cos(fov),   else 0
@@ -9,10 +9,10 @@
    `illumination` (1 sunlight, 0 umbra, the visible fraction of the solar disc in penumbra),
    fov = `css_fov_deg` (the half angle beyond which the housing shades the cell; above 90 deg
    the cosine law's own zero is the limit), tau_j = sigma_tau n_k[j] with n_k row k of noise
-   stream NOISE_CSS, sigma_tau = `css_noise`. I_j = 1 means the full sun on the normal. Seed 001
-   prints sigma_tau as "0.5 deg/h", which is no unit for a relative noise: sigma_tau = 0.01 is
+   stream NOISE_CSS, sigma_tau = `css_noise`. I_j = 1 means the full sun on the normal.
+   Carrara et al. print sigma_tau as "0.5 deg/h", which is no unit for a relative noise: sigma_tau = 0.01 is
    used instead (README: it gives at most 0.47 deg RMS error in the sun vector of eq. 22, the
-   seed's "0.5 deg"). Turning the currents into a sun vector (eq. 22) is the flight software's
+   paper's "0.5 deg"). Turning the currents into a sun vector (eq. 22) is the flight software's
    job. */
 #include <math.h>
 

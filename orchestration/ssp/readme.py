@@ -163,8 +163,8 @@ def render() -> str:
         *_sets_section(),
         "",
         "CONASAT's epoch and RAAN are fitted (`python -m orchestration.validation.eclipse_fit`) so that the "
-        "nominal run's eclipses fall where seed 001 reports them (begin near 2240, 8065, 13890 s; "
-        "about 2130 s long). Measured with the project's orbit, sun and shadow models "
+        "nominal run's eclipses fall where Carrara et al. (CONASAT) report them (begin near 2240, "
+        "8065, 13890 s; about 2130 s long). Measured with the project's orbit, sun and shadow models "
         "(illumination below 0.5): "
         + "; ".join(f"{s:.1f} s for {d:.1f} s" for s, d in CONASAT_ECLIPSES)
         + ". 2124 s is the longest eclipse of this orbit (sun in the orbit plane).",

@@ -1,4 +1,5 @@
-"""Reference result of the AdcsFsw core: seed 001 sec. 5's nominal-mode start in closed loop.
+"""Reference result of the AdcsFsw core: the nominal-mode start of Carrara et al. (CONASAT), §5, in
+closed loop.
 
     .venv/bin/python fmus/adcs_fsw/reference/make_reference.py
 
@@ -60,7 +61,7 @@ def main():
     ax[2].set_ylabel("mN.m.s")
     ax[2].set_xlabel("t (s)")
     ax[2].legend()
-    fig.suptitle("AdcsFsw NOMINAL, seed 001 initial condition, ideal plant and sensors")
+    fig.suptitle("AdcsFsw NOMINAL, Carrara et al. (CONASAT) initial condition, ideal plant and sensors")
     fig.tight_layout()
     fig.savefig(PNG, dpi=90)
     print(f"wrote {CSV} and {PNG}")

@@ -1,7 +1,7 @@
-"""Reference result of the plant: the default tumbling case (seed 001 initial state, all inputs
-zero, default disturbances: residual dipole and gravity gradient) over 600 s, run through the
-plant's C core (fmus.core.Core, the same binary as the FMUs) at a 1 s communication step.
-Writes tumbling.csv and tumbling.png beside this file.
+"""Reference result of the plant: the default tumbling case (the initial state of Carrara et al.,
+CONASAT, all inputs zero, default disturbances: residual dipole and gravity gradient) over 600 s,
+run through the plant's C core (fmus.core.Core, the same binary as the FMUs) at a 1 s communication
+step. Writes tumbling.csv and tumbling.png beside this file.
 
     .venv/bin/python fmus/plant/reference/make_reference.py
 """
