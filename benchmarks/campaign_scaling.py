@@ -4,11 +4,11 @@
 
 Fake: every run burns a fixed CPU cost (a pure-Python loop calibrated to --cost seconds), so
 the ideal speed-up is exactly the number of workers. Real (--real): goliat-case1 with the
-seed-000 dispersions of docs/montecarlo.md, stopped at --real-stop s. Each configuration gets
-its LocalCluster, whose workers import the orchestrator before the clock starts (the one-off
-import, ~2 s per worker, is not throughput); the time is run_campaign's wall time, client-side
-draws, ledger and table included, report excluded. 1 and 2 workers alternate --repeat times
-and the medians are compared, so a load from elsewhere on the machine hits both alike.
+Goliat dispersions (Dumitriu and Secară) of docs/montecarlo.md, stopped at --real-stop s. Each
+configuration gets its LocalCluster, whose workers import the orchestrator before the clock starts
+(the one-off import, ~2 s per worker, is not throughput); the time is run_campaign's wall time,
+client-side draws, ledger and table included, report excluded. 1 and 2 workers alternate --repeat
+times and the medians are compared, so a load from elsewhere on the machine hits both alike.
 --cost 0 measures the engine's own overhead per run.
 """
 from __future__ import annotations

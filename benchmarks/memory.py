@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT))
 
 from orchestration.ssp.package import SSP_FILE  # noqa: E402
 
-MU, R_E, ALTITUDE = 3.986004418e14, 6378137.0, 630e3   # CONASAT set (seed 001)
+MU, R_E, ALTITUDE = 3.986004418e14, 6378137.0, 630e3   # the CONASAT set (Carrara et al.)
 PERIOD = 2.0 * math.pi * math.sqrt((R_E + ALTITUDE) ** 3 / MU)
 _PAGE = os.sysconf("SC_PAGE_SIZE")
 

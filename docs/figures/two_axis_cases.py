@@ -1,8 +1,8 @@
-"""Seed 000 Table 1 manoeuvres with the two-axis controller (fmus/adcs_fsw/two_axis.c),
-as the paper's Figs. 3-4: x-y-x Euler angles of the body w.r.t. LVLH and the wheel torques
-on the body vs time, plus the principal error angle. The closed loop is the test suite's
-rigid-body simulation (tests/test_fsw_two_axis.py: full Euler equation with wheel momenta,
-RK4, 10 Hz zero-order hold, LVLH turning at the orbit rate).
+"""The Table 1 manoeuvres of Dumitriu and Secară (Goliat) with the two-axis controller
+(fmus/adcs_fsw/two_axis.c), as the paper's Figs. 3-4: x-y-x Euler angles of the body w.r.t. LVLH
+and the wheel torques on the body vs time, plus the principal error angle. The closed loop is the
+test suite's rigid-body simulation (tests/test_fsw_two_axis.py: full Euler equation with wheel
+momenta, RK4, 10 Hz zero-order hold, LVLH turning at the orbit rate).
 
     .venv/bin/python docs/figures/two_axis_cases.py   ->  docs/figures/two_axis_case{1,2}.png
 """
@@ -47,7 +47,7 @@ def main(t_end: float = 100.0) -> list[Path]:
     for i, name in enumerate(names):
         t = res["t"]
         eul = np.degrees([euler121(q) for q in res["q_BT"][:, i]])
-        # near beta = 0 only alpha + gamma is defined (seed 000 sec. 3): draw alpha and
+        # near beta = 0 only alpha + gamma is defined (Dumitriu and Secară, §3): draw alpha and
         # gamma while beta > 1 deg, and alpha + gamma (wrapped) throughout
         both = (eul[:, 0] + eul[:, 2] + 180.0) % 360.0 - 180.0
         eul[eul[:, 1] < 1.0, 0] = np.nan
@@ -65,7 +65,7 @@ def main(t_end: float = 100.0) -> list[Path]:
         ax[0].legend(loc="upper right")
         slews = ", ".join(f"{'xy'[slew.axis]} {math.degrees(slew.angle):+.1f}" for slew in plan)
         a0, b0, g0 = sim.TABLE1[name]
-        ax[0].set_title(f"Seed 000 Table 1 {name.replace('case', 'case ')}: "
+        ax[0].set_title(f"Dumitriu and Secară (Goliat), Table 1 {name.replace('case', 'case ')}: "
                         f"($\\alpha, \\beta, \\gamma$) = ({a0}, {b0}, {g0}) deg\nslews (deg): {slews}")
         ax[1].plot(t[:-1], 1e3 * res["T"][:-1, i, 0], label="$T_x$")
         ax[1].plot(t[:-1], 1e3 * res["T"][:-1, i, 1], label="$T_y$")

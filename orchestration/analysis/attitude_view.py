@@ -1,6 +1,7 @@
 """The report's attitude view: the body axes, the sun direction, nadir and the field direction
-at each recorded time, as unit vectors in the target frame (seed 001's orbit frame O, or seed
-000's LVLH L when the flight software points at LVLH), from the plant's truth signals:
+at each recorded time, as unit vectors in the target frame (the orbit frame O of Carrara et al.,
+or the LVLH frame L of Dumitriu and Secară when the flight software points at LVLH), from the
+plant's truth signals:
 
     body axis k:  row k of C(q_BF)            (v_B = C(q_BF) v_F)
     sun, field:   C(q_BF)^T sun_B, C(q_BF)^T B_B / |B_B|

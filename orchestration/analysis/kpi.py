@@ -2,16 +2,18 @@
 
 Quaternions are scalar-last, q_BA (README conventions); the product is Shuster's, ordered
 like DCMs, as fmus/common/rotation.qmul. Definitions:
-- attitude (pointing) error: the rotation angle of q_BO (seed 001's orbit frame target) or
-  q_BL (seed 000's LVLH target, when adcs_fsw.target_frame = 2): 2 atan2(|e|, |eta|);
+- attitude (pointing) error: the rotation angle of q_BO (the orbit-frame target of Carrara et al.)
+  or q_BL (the LVLH target of Dumitriu and Secară, when adcs_fsw.target_frame = 2):
+  2 atan2(|e|, |eta|);
 - estimation error: the rotation vector of dq = q_BI_est (x) q_BI^-1 (from the true to the
   estimated body frame, body axes), compared with +-3 sqrt(adcs_fsw.P_att_diag);
 - "settles at" t_k: the first sample after which the quantity stays below the threshold to the
   end of the run (None if it ends above);
-- time to detumble: when every body-rate component settles below the threshold (seed 001:
+- time to detumble: when every body-rate component settles below the threshold (Carrara et al.:
   each rate below 1 rpm, adcs_fsw.acq_rate_threshold_rpm);
 - gyro-bias convergence: when |b_est - b_true| settles below (1 - fraction) of its initial
-  value (fraction 0.9: seed 001's "90 % converged"); b_true is the sensors' constant bias.
+  value (fraction 0.9: the "90 % converged" of Carrara et al.); b_true is the sensors' constant
+  bias.
 Statistics over a window: mean, rms, 95th percentile, max.
 """
 from __future__ import annotations
@@ -55,7 +57,7 @@ def qconj(q: np.ndarray) -> np.ndarray:
 
 
 def dcm(q: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) direction cosine matrices C(q), v_B = C(q_BA) v_A (seed 001 eq. 3)."""
+    """(..., 3, 3) direction cosine matrices C(q), v_B = C(q_BA) v_A (Carrara et al., eq. 3)."""
     q = np.asarray(q, float)
     e, eta = q[..., :3], q[..., 3]
     ex = np.zeros(q.shape[:-1] + (3, 3))

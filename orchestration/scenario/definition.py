@@ -39,7 +39,7 @@
     text = "Pointing error after the slew"
     kpi = "pointing.max_deg"
     max = 5.0
-    paper = "5 deg from nadir (seed 001)"
+    paper = "5 deg from nadir (Carrara et al., CONASAT)"
 
 Components are named plant, sensors and adcs_fsw; a file that still says `fsw` is read with a
 warning (orchestration.names).

@@ -5,7 +5,7 @@
     text = "Pointing error after the initial slew"      # what a person reads
     kpi = "pointing.max_deg"                            # a KPI value, flattened with dots (kpi.flatten)
     max = 2.0                                           # and/or min, in the KPI's unit (kpi_labels)
-    paper = "below 2 deg in steady state (seed 001)"    # optional: the source's figure
+    paper = "below 2 deg in steady state (Carrara et al.)"    # optional: the source's figure
 
 A vector KPI (`actuators.peak_wheel_torque_Nm`) is judged by its worst element. The margin is
 the distance to the nearest limit, positive when the requirement is met; a value the run did

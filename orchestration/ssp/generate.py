@@ -36,7 +36,7 @@ SSP_DIR = ROOT / "ssp"
 SYSTEM_NAME = "CubeSatADCS"
 GENERATION_TOOL = "cubesat-adcs-fmus orchestration.ssp.generate"
 BASE_STEP = 0.1            # s, the communication step the FMUs are designed for
-DEFAULT_STOP = 18000.0     # s, the CONASAT nominal run of seed 001
+DEFAULT_STOP = 18000.0     # s, the CONASAT nominal run of Carrara et al.
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

@@ -14,15 +14,15 @@ _AXES4 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.5773502691896257
 
 # Epoch and RAAN of the CONASAT orbit, fitted by orchestration/validation/eclipse_fit.py so that the
 # eclipses of the 18000 s nominal run begin near 2240, 8065 and 13890 s and last about 2130 s,
-# as seed 001 reports. Measured with the project's orbit, sun and shadow models (illumination
-# crossing 0.5): (start s, duration s) below; 2124 s is the longest eclipse this orbit has
-# (sun in the orbit plane), and the J2 period (5826.2 s) fixes the spacing.
+# as Carrara et al. (CONASAT) report. Measured with the project's orbit, sun and shadow models
+# (illumination crossing 0.5): (start s, duration s) below; 2124 s is the longest eclipse this
+# orbit has (sun in the orbit plane), and the J2 period (5826.2 s) fixes the spacing.
 CONASAT_EPOCH_UTC = "2026-04-15T00:00:00Z"
 CONASAT_RAAN_DEG = 0.71
 CONASAT_ECLIPSES = ((2238.8, 2124.0), (8064.9, 2124.0), (13891.1, 2123.9))
 
 PARAMETER_SETS: dict[str, dict[str, object]] = {
-    # seed 001 (Carrara et al.): CONASAT 8U
+    # Carrara et al.: CONASAT 8U
     "CONASAT": {
         "J_B": ((0.0547, 0.0, 0.0), (0.0, 0.0519, 0.0), (0.0, 0.0, 0.0574)),
         "n_wheels": 3,
@@ -43,7 +43,7 @@ PARAMETER_SETS: dict[str, dict[str, object]] = {
         "mag_bias_nT": (400.0, -300.0, 200.0),
         "mag_noise_nT": 100.0,
     },
-    # seed 000 (Dumitriu & Secara): Goliat 1U, two wheels on body x and y, LVLH pointing
+    # Dumitriu and Secară: Goliat 1U, two wheels on body x and y, LVLH pointing
     "Goliat": {
         "J_B": ((1.651e-3, 0.0, 0.0), (0.0, 1.651e-3, 0.0), (0.0, 0.0, 1.680e-3)),
         "n_wheels": 2,
