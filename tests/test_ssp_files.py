@@ -12,7 +12,7 @@ from lxml import etree
 
 from fmus.common.interface import flatten
 
-from orchestration.ssp import folder
+from orchestration.ssp import folder as ssp_folder
 from orchestration.ssp import generate as ssp_gen
 from orchestration.validation.eclipse_fit import eclipse_intervals, illumination_history
 from orchestration.ssp.parameter_sets import CONASAT_ECLIPSES, PARAMETER_SETS
@@ -29,7 +29,7 @@ def _tree(name):
 
 
 def test_committed_files_are_the_generator_output():
-    assert folder.stale_files(SSP) == [], "run `python -m orchestration.ssp.folder`"
+    assert ssp_folder.stale_files(SSP) == [], "run `python -m orchestration.ssp.folder`"
 
 
 @pytest.mark.parametrize("name, xsd", [("SystemStructure.ssd", "SystemStructureDescription.xsd"),
@@ -84,13 +84,13 @@ def test_ssd_shape_libcosim_accepts():
 @pytest.mark.parametrize("name", SSV_FILES)
 def test_parameter_names_are_bare_fmi_names_of_the_bound_component(name):
     # libcosim warns about every name of a binding its component lacks: bind only its own
-    set_name, comp = name[:-len(".ssv")].split("_")
+    set_name, comp = name[:-len(".ssv")].split("_", 1)
     assert _tree(name).getroot().get("name") == set_name
     names = [p.get("name") for p in _tree(name).iterfind(".//ssv:Parameter", NS)]
     declared = {n for n, v, _ in ssp_gen.BY_NAME[comp].interface.scalars if v.causality == "parameter"}
     assert names and set(names) <= declared
     assert len(names) == len(set(names))
-    assert not any(re.match(r"^(plant|sensors|fsw)\.", n) for n in names)
+    assert not any(re.match(r"^(plant|sensors|adcs_fsw)\.", n) for n in names)
 
 
 def test_fmpy_reads_the_ssd_connections():
@@ -122,7 +122,7 @@ def test_scenario_driven_inputs_are_exactly_the_documented_ones():
     got = {(c, v.name) for c, vs in ssp_gen.scenario_inputs().items() for v in vs}
     assert got == {("plant", "wheel_failed"), ("sensors", "gnss_outage"),
                    *(("sensors", f"{s}_fault") for s in ("gyro", "mag", "css", "gnss", "tach", "st")),
-                   ("fsw", "mode_request"), ("fsw", "wheel_failed_tc")}
+                   ("adcs_fsw", "mode_request"), ("adcs_fsw", "wheel_failed_tc")}
 
 
 def test_connector_units_match_the_interface_tables():

@@ -57,11 +57,11 @@ def test_metrics_report_the_first_dip_below_10_deg_and_the_worst_error_after_it(
     """A 40 deg error dipping to 8 deg at t = 2, back to 30 deg, settling at 6 deg from t = 5:
     first below 10 deg at 2, max 30 deg after that, within 10 deg (for good) from 5."""
     err_deg = [40.0, 20.0, 8.0, 30.0, 12.0, 6.0, 6.0]
-    names = ["time", "fsw.mode"] + [f"plant.w_BI_B[{k}]" for k in (1, 2, 3)] + \
+    names = ["time", "adcs_fsw.mode"] + [f"plant.w_BI_B[{k}]" for k in (1, 2, 3)] + \
         [f"plant.q_BO[{k}]" for k in (1, 2, 3, 4)]
     sig = np.zeros(len(err_deg), dtype=[(n, float) for n in names])
     sig["time"] = np.arange(len(err_deg))
-    sig["fsw.mode"] = 1
+    sig["adcs_fsw.mode"] = 1
     half = np.radians(err_deg) / 2.0
     sig["plant.q_BO[1]"], sig["plant.q_BO[4]"] = np.sin(half), np.cos(half)
     m = acquisition_metrics(sig)

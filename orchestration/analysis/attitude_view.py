@@ -1,6 +1,7 @@
 """The report's attitude view: the body axes, the sun direction, nadir and the field direction
-at each recorded time, as unit vectors in the target frame (seed 001's orbit frame O, or seed
-000's LVLH L when the flight software points at LVLH), from the plant's truth signals:
+at each recorded time, as unit vectors in the target frame (the orbit frame O of Carrara et al.,
+or the LVLH frame L of Dumitriu and Secară when the flight software points at LVLH), from the
+plant's truth signals:
 
     body axis k:  row k of C(q_BF)            (v_B = C(q_BF) v_F)
     sun, field:   C(q_BF)^T sun_B, C(q_BF)^T B_B / |B_B|
@@ -30,7 +31,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 def attitude_view(sig, ctx: dict, plots) -> dict | None:
     """The view's description for the page, its arrays added to `plots` (time_panels.Plots);
     None when the target frame's attitude was not recorded."""
-    qname, frame, axes = FRAMES[int(ctx.get("fsw.target_frame", 0)) == 2]
+    qname, frame, axes = FRAMES[int(ctx.get("adcs_fsw.target_frame", 0)) == 2]
     names = sig.dtype.names
     if f"{qname}[1]" not in names:
         return None
@@ -56,8 +57,8 @@ def attitude_view(sig, ctx: dict, plots) -> dict | None:
         every = max(1, len(c) // _TRAIL_POINTS)
         path = np.einsum("nij,j->ni", to_frame[::every], axis / np.linalg.norm(axis))
         out["trail"] = {"name": "path of the nadir-pointing body axis", "key": plots.array("att_trail", path.ravel())}
-    if "fsw.mode" in names:
-        out["mode"] = plots.array("att_mode", np.asarray(sig["fsw.mode"], float))
+    if "adcs_fsw.mode" in names:
+        out["mode"] = plots.array("att_mode", np.asarray(sig["adcs_fsw.mode"], float))
     if "plant.illumination" in names:
         out["illumination"] = plots.array("att_illum", sig["plant.illumination"])
     return out

@@ -5,7 +5,7 @@ libcosim requires); the SSP generator writes it as one file per component holdin
 that component declares (libcosim warns about any other). A name declared by several components (the plant's truth inertia J_B and the flight
 software's onboard J_B, the wheel data, the epoch) means the same physical quantity there, so
 one number serves both; a scenario that wants onboard knowledge to differ from the truth
-overrides `fsw.J_B[1,1]`, say. Values are base names -> scalar / tuple / tuple of rows.
+overrides `adcs_fsw.J_B[1,1]`, say. Values are base names -> scalar / tuple / tuple of rows.
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ CONASAT_ECLIPSES = ((2238.8, 2124.0), (8064.9, 2124.0), (13891.1, 2123.9))
 PARAMETER_SETS: dict[str, dict[str, object]] = {
     # Carrara et al.: CONASAT 8U, every value the interface tables' default
     "CONASAT": dict(CONASAT),
-    # seed 000 (Dumitriu & Secara): Goliat 1U, two wheels on body x and y, LVLH pointing
+    # Dumitriu and Secară: Goliat 1U, two wheels on body x and y, LVLH pointing
     "Goliat": {
         "J_B": ((1.651e-3, 0.0, 0.0), (0.0, 1.651e-3, 0.0), (0.0, 0.0, 1.680e-3)),
         "n_wheels": 2,

@@ -34,7 +34,7 @@ class AcquisitionStop:
 
     def __call__(self, master) -> bool:
         q = [master.value("plant", f"q_BO[{k}]") for k in (1, 2, 3, 4)]
-        ok = master.value("fsw", "mode") == 2 and math.degrees(float(kpi.quat_angle(q))) < self.threshold
+        ok = master.value("adcs_fsw", "mode") == 2 and math.degrees(float(kpi.quat_angle(q))) < self.threshold
         t = master.time
         self.since = (self.since if self.since is not None else t) if ok else None
         return self.since is not None and t - self.since >= self.hold
@@ -43,7 +43,7 @@ class AcquisitionStop:
 def acquisition_metrics(sig) -> dict:
     t = sig["time"]
     w = np.max(np.abs(kpi.vec(sig, "plant.w_BI_B")), axis=1) / RPM
-    mode = np.asarray(sig["fsw.mode"]).astype(int)
+    mode = np.asarray(sig["adcs_fsw.mode"]).astype(int)
     err = pointing_deg(sig)
     t_nom = kpi.first_time(t, mode == 2)
     after = t >= (t_nom if t_nom is not None else math.inf)
@@ -96,7 +96,7 @@ def acquisition_campaign(runs: int, workers: int):
 
 def validate(reuse=False, runs=50, workers=2):
     auto = run("conasat-acquisition", "conasat-acquisition", reuse=reuse, stop_when=AcquisitionStop())
-    held = run("conasat-acquisition", "conasat-acquisition-held", overrides={"fsw.mode_request": 1},
+    held = run("conasat-acquisition", "conasat-acquisition-held", overrides={"adcs_fsw.mode_request": 1},
                reuse=reuse)
     a, h = acquisition_metrics(auto.sig), acquisition_metrics(held.sig)
     hours = lambda x: x / 3600.0 if x is not None else None  # noqa: E731
@@ -157,7 +157,7 @@ def _acq_figure(auto, held):
         x = s["time"] / 3600.0
         ax[0].plot(x, np.max(np.abs(kpi.vec(s, "plant.w_BI_B")), axis=1) / RPM, style, lw=0.8, label=label)
         ax[1].plot(x, pointing_deg(s), style, lw=0.6, label=label)
-        ax[2].plot(x, s["fsw.mode"], style, lw=0.8, label=label)
+        ax[2].plot(x, s["adcs_fsw.mode"], style, lw=0.8, label=label)
     _shade(ax[0], held.sig, held.sig["time"] / 3600.0)
     ax[0].axhline(1.0, color="r", ls=":", lw=0.8)
     ax[0].axvline(2.0, color="r", ls="--", lw=0.8, label="Carrara et al.: ~2 h")

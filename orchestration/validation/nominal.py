@@ -29,7 +29,7 @@ WHEEL_H_MAX = CONASAT["wheel_h_max"][0]             # N.m.s
 
 def validate(reuse=False):
     on = run("conasat-nominal", "conasat-nominal", reuse=reuse)
-    off = run("conasat-nominal", "conasat-nominal-nodump", overrides={"fsw.dump_on": False}, reuse=reuse)
+    off = run("conasat-nominal", "conasat-nominal-nodump", overrides={"adcs_fsw.dump_on": False}, reuse=reuse)
     s, t = on.sig, on.sig["time"]
     rows, figs = [], []
     ecl = eclipses(s)
@@ -96,7 +96,7 @@ def validate(reuse=False):
     ax[0].set_ylabel("deg")
     ax[0].legend(fontsize=8, loc="upper right")
     ax[0].set_ylim(1e-2, 100)
-    bias = np.linalg.norm(kpi.vec(s, "fsw.gyro_bias_est") - np.radians(50.0) / 3600.0, axis=1)
+    bias = np.linalg.norm(kpi.vec(s, "adcs_fsw.gyro_bias_est") - np.radians(50.0) / 3600.0, axis=1)
     _shade(ax[1], s, x)
     ax[1].semilogy(x, np.degrees(bias) * 3600.0, lw=0.8, label="|b_est - b_true|")
     ax[1].axhline(0.1 * 50.0 * math.sqrt(3.0), color="0.4", ls=":", lw=0.8, label="10 % of the initial error")

@@ -78,7 +78,7 @@ def pointing_deg(sig, lvlh=False):
 
 
 def estimation_deg(sig):
-    dq = kpi.qmul(kpi.vec(sig, "fsw.q_BI_est"), kpi.qconj(kpi.vec(sig, "plant.q_BI")))
+    dq = kpi.qmul(kpi.vec(sig, "adcs_fsw.q_BI_est"), kpi.qconj(kpi.vec(sig, "plant.q_BI")))
     return np.degrees(np.linalg.norm(kpi.rotation_vector(dq), axis=1))
 
 

@@ -45,7 +45,7 @@ def validate(reuse=False):
         ax[1].plot(x, kpi.vec(s, "plant.h_wheel")[:, k] * 1e3, lw=0.8, label=f"wheel {k + 1}")
     ax[1].set_ylabel("wheel momentum (mN.m.s)")
     ax[1].legend(fontsize=7)
-    ax[2].plot(x, s["fsw.mode"], lw=0.8)
+    ax[2].plot(x, s["adcs_fsw.mode"], lw=0.8)
     ax[2].set_yticks([1, 2, 3], ["ACQ", "NOMINAL", "TWO_AXIS"])
     ax[2].set_xlabel("time (h)")
     return rows, [("z-wheel failure at 6000 s: errors, wheel momentum, mode", _save(fig, "wheel_failure.png"))]
@@ -53,7 +53,7 @@ def validate(reuse=False):
 
 def wheel_failure_metrics(sig, t_fail: float) -> dict:
     t = sig["time"]
-    mode = np.asarray(sig["fsw.mode"]).astype(int)
+    mode = np.asarray(sig["adcs_fsw.mode"]).astype(int)
     segs = kpi.mode_segments(t, mode)
     nadir = np.degrees(sig["plant.nadir_angle"])
     err = pointing_deg(sig)
