@@ -72,7 +72,7 @@ def test_fmu_failing_mid_run(case, engine, capsys, tmp_path):
 
 
 def _long_scenario(tmp_path):
-    # long enough (about 15 s at full speed) that the interrupt comes mid-run on a loaded machine
+    # long enough (about 15 s alone) that the interrupt still comes mid-run on a loaded machine
     path = tmp_path / "long.toml"
     path.write_text(scenario_text('[parameters]', '"adcs_fsw.mode_initial" = 2', *RECORD, stop_time=200000.0) + "\n")
     return path

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -98,10 +99,13 @@ def scenario_text(*extra: str, stop_time: float = 2.0) -> str:
 
 
 def start_cli(*argv, env=None) -> subprocess.Popen:
-    """`adcs-cosim ARGV` as a child process (its own process group, stdout/stderr piped)."""
+    """`adcs-cosim ARGV` as a child process (stdout/stderr piped), with Ctrl-C's default
+    disposition: a test run started in the background (nohup, `&`) inherits SIGINT ignored, and
+    the command rightly keeps an ignored SIGINT ignored."""
     return subprocess.Popen([PYTHON, "-m", "orchestration.cli", *map(str, argv)], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, **(env or {})})
+                            env={**os.environ, **(env or {})},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def wait_for_rows(path: Path, rows: int, proc: subprocess.Popen, timeout: float = 120.0) -> None:
