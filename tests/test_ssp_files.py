@@ -10,6 +10,7 @@ import fmpy.ssp.ssd as fmpy_ssd
 import pytest
 from lxml import etree
 
+from orchestration.ssp import folder as ssp_folder
 from orchestration.ssp import generate as ssp_gen
 from orchestration.validation.eclipse_fit import eclipse_intervals, illumination_history
 from orchestration.ssp.parameter_sets import CONASAT_ECLIPSES, PARAMETER_SETS
@@ -26,7 +27,7 @@ def _tree(name):
 
 
 def test_committed_files_are_the_generator_output():
-    assert ssp_gen.stale_files(SSP) == [], "run `python -m orchestration.ssp.folder`"
+    assert ssp_folder.stale_files(SSP) == [], "run `python -m orchestration.ssp.folder`"
 
 
 @pytest.mark.parametrize("name, xsd", [("SystemStructure.ssd", "SystemStructureDescription.xsd"),
