@@ -3,7 +3,7 @@
 
 Writes a 5-hour run at 1 s (conasat-nominal, 18000 s, 18001 samples of ~80 signals), the
 same with dumping off, their comparison and a small campaign, then opens each page --loads
-times in a fresh tab (tests/browser.py) and prints the medians of:
+times in a fresh tab (tests/support/browser.py) and prints the medians of:
   load        navigation start to the load event: HTML, plotly.min.js and the data parsed
               (the first row, a page with plotly.min.js alone, is Plotly's own share)
   first plots ... to every plot on the first screen drawn, the page opened at its plots
@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-import browser  # noqa: E402
+from support import browser  # noqa: E402
 
 
 def pages(work: Path) -> dict[str, tuple[Path, str]]:

@@ -1,6 +1,6 @@
-"""Shared test configuration: the tests import their helpers (fmu_harness, clib, fmi_builds) as
-top-level modules from this folder; the fixtures of the vendor FMU and the socket traces
-(tests/test_testbench_*.py)."""
+"""Shared test configuration: the fixtures of the vendor FMU and the socket traces
+(tests/test_testbench_*.py). The tests' helpers are in support/ (`from support.fmu_harness
+import FmuRunner`: pyproject's pytest `pythonpath` puts this folder on sys.path)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,7 +11,7 @@ import pytest
 @pytest.fixture(scope="session")
 def ideal_sensors(tmp_path_factory) -> Path:
     """The vendor-style IdealSensors FMU (tools/build_vendor_fmu.py), built once per session."""
-    from test_interop_vendor import load_vendor_tool
+    from support.vendor_fmu import load_vendor_tool
     return load_vendor_tool().build_vendor_fmu(tmp_path_factory.mktemp("vendor"), "ideal")
 
 

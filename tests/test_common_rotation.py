@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from test_common_support import C
+from support.common import C
 
 SEQUENCES = (123, 132, 213, 231, 312, 321, 121, 131, 212, 232, 313, 323)
 rng = np.random.default_rng(2024)

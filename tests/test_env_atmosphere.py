@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from test_common_support import C as atm
+from support.common import C as atm
 
 # the table's base altitudes (km), Vallado Table 8-4
 BASES_KM = (0, 25, 30, 40, 50, 60, 70, 80, 90, 100, 110, 120, 130, 140, 150, 180, 200, 250, 300, 350, 400,

@@ -10,7 +10,7 @@ import pytest
 
 ppigrf = pytest.importorskip("ppigrf")
 
-from test_common_support import C  # noqa: E402
+from support.common import C  # noqa: E402
 
 frames = ts = C
 SHC = Path(__file__).resolve().parent.parent / "fmus" / "common" / "data" / "IGRF14.shc"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from test_common_support import C as orbit
+from support.common import C as orbit
 
 DEG = math.pi / 180.0
 SEED000 = dict(a=7153.14e3, e=0.0594, i=71.0 * DEG)            # Goliat

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from test_common_support import C
+from support.common import C
 
 orbit = shadow = sun = C
 

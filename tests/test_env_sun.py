@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from test_common_support import C
+from support.common import C
 
 sun = ts = C
 

@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from test_common_support import C as ts
+from support.common import C as ts
 
 astropy_time = pytest.importorskip("astropy.time")
 from astropy.utils import iers  # noqa: E402

@@ -1,4 +1,4 @@
-"""The FMI wrapper (fmus/fmi) on the test model (tests/fmi_model), as FMI 2.0, FMI 3.0 and the
+"""The FMI wrapper (fmus/fmi) on the test model (tests/support/fmi_model), as FMI 2.0, FMI 3.0 and the
 Python flavour: what every FMU of the project must do whatever its model. The project's own
 FMUs go through the same checks in tests/test_fmi_compliance.py."""
 from __future__ import annotations
@@ -17,9 +17,9 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-import fmi_builds
 from fmus import build
 from fmus.python.build import python_fmu
+from support import fmi_builds
 
 HERE = Path(__file__).resolve().parent
 KINDS = ("fmi2", "fmi3", "python")
@@ -32,7 +32,7 @@ def fmus():
 
 
 def child(fmu: Path, *args) -> dict:
-    r = subprocess.run([sys.executable, str(HERE / "fmi_child.py"), str(fmu), *args],
+    r = subprocess.run([sys.executable, str(HERE / "support" / "fmi_child.py"), str(fmu), *args],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, f"the child died (code {r.returncode}): {r.stderr[-2000:]}"
     return json.loads(r.stdout)

@@ -13,9 +13,9 @@ from fmus.adcs_fsw.interface import ADCS_FSW
 from fmus.core import Core
 from fmus.plant.interface import PLANT
 from fmus.sensors.interface import SENSORS
-from fmu_harness import flat
 from orchestration.ssp.parameter_sets import PARAMETER_SETS, core_values
-from test_fsw_support import rotation_angle
+from support.adcs_fsw import rotation_angle
+from support.fmu_harness import flat
 
 H = 0.1
 RPM = 2.0 * math.pi / 60.0

@@ -1,5 +1,5 @@
 """Closed-loop tests of the AdcsFsw core (fmus.core.Core) with the simple ideal plant of
-test_fsw_support (rigid body + three wheels, ideal sensors from truth).
+support.adcs_fsw (rigid body + three wheels, ideal sensors from truth).
 
 Co-simulation order as the orchestrator's: sensors sample truth at t_n, the FSW steps from t_n
 (its commands computed at t_n), the plant integrates t_n -> t_n + h with the commands held.
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from test_fsw_support import CLOSED_LOOP_COLUMNS, RPM, closed_loop, quat_from_euler123
+from support.adcs_fsw import CLOSED_LOOP_COLUMNS, RPM, closed_loop, quat_from_euler123
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "fmus" / "adcs_fsw" / "reference"))

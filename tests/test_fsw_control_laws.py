@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from test_fsw_support import (DipoleIntegralLaw, MomentumDumping, PidLaw, allocate, allocator, bdot_dipole,
+from support.adcs_fsw import (DipoleIntegralLaw, MomentumDumping, PidLaw, allocate, allocator, bdot_dipole,
                               body_torque, dump_dipole, mag_pd_dipole, rotate, saturates, torque_to_dipole,
                               wheel_momentum)
 

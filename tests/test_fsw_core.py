@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from fmus.core import CoreError
-from test_fsw_support import (D, FswCore, World, darr, defaults, dcm, euler123, fn, qconj, qmul, quat_from_axis_angle,
+from support.adcs_fsw import (D, FswCore, World, darr, defaults, dcm, euler123, fn, qconj, qmul, quat_from_axis_angle,
                               quat_from_euler123, rotation_angle)
 
 OUTS = ("tau_w_cmd", "m_cmd_B", "q_BI_est", "w_BI_B_est", "gyro_bias_est", "att_err_euler123",

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from test_fsw_support import FswCore, World, dcm, qmul, quat_from_axis_angle
+from support.adcs_fsw import FswCore, World, dcm, qmul, quat_from_axis_angle
 
 H = 0.1
 DEG = math.pi / 180.0

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from test_fsw_support import (dcm, qconj, qmul, qpositive, quat_from_axis_angle, quat_from_dcm, quest,
+from support.adcs_fsw import (dcm, qconj, qmul, qpositive, quat_from_axis_angle, quat_from_dcm, quest,
                               rotation_angle, triad, triad_frame, unit)
 
 DEG = math.pi / 180.0

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from test_fsw_support import MekfFilter as Mekf
-from test_fsw_support import qconj, qmul, qpositive, unit
+from support.adcs_fsw import MekfFilter as Mekf
+from support.adcs_fsw import qconj, qmul, qpositive, unit
 
 DT = 0.1
 DEG_H = math.pi / 180.0 / 3600.0

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from test_fsw_support import FiniteDifferenceRate, dcm, quat_from_axis_angle, unit
+from support.adcs_fsw import FiniteDifferenceRate, dcm, quat_from_axis_angle, unit
 
 DEG = math.pi / 180.0
 RPM = 2.0 * math.pi / 60.0

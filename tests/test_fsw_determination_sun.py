@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from test_fsw_support import NORMALS, eclipse, sun_vector, unit
+from support.adcs_fsw import NORMALS, eclipse, sun_vector, unit
 
 
 def _currents(s, normals):

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-import test_fsw_support as md
+from support import adcs_fsw as md
 
 P = 0.1
 

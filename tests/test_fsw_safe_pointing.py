@@ -11,7 +11,7 @@ import random
 
 import pytest
 
-from test_fsw_support import ResidualDipoleEstimator, attitude_error, defaults, mag_pd_dipole, rotate
+from support.adcs_fsw import ResidualDipoleEstimator, attitude_error, defaults, mag_pd_dipole, rotate
 
 # fsw.c's estimator: 60 s blocks, 10 blocks before an estimate, forgetting 0.99 per block,
 # blocks with a rate above 0.01 rad/s dropped

@@ -1,5 +1,5 @@
 """Two-axis (wheels on body x and y only) attitude control, fmus/adcs_fsw/two_axis.c, called
-through ctypes (tests/clib.py).
+through ctypes (tests/support/clib.py).
 
 Closed loop against an ideal rigid body simulated here, independently of the plant FMU:
 full Euler equation with the wheel momenta, J w' = T - w x (J w + h), h' = -T (the body
@@ -29,7 +29,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
-import clib
+from support import clib
 
 J_GOLIAT = np.diag([1.651e-3, 1.651e-3, 1.680e-3])
 TMAX = 0.12e-3

@@ -15,7 +15,7 @@ import venv
 
 import pytest
 
-from fmu_harness import ROOT, fmu_path
+from support.fmu_harness import ROOT, fmu_path
 
 WHEELHOUSE = ROOT / "build" / "wheelhouse"
 PACKAGES = [f"{p}=={md.version(p)}" for p in ("numpy", "fmpy", "lxml", "attrs")]

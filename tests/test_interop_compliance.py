@@ -14,7 +14,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 from lxml import etree
 
-from fmu_harness import fmu_path
+from support.fmu_harness import fmu_path
 
 FMUS = ["Plant", "Sensors", "AdcsFsw"]
 SCHEMA = Path(fmpy.__file__).parent / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
@@ -143,7 +143,7 @@ def test_capability_flags(name):
 
 
 def _after(name, steps):
-    from fmu_harness import FmuRunner
+    from support.fmu_harness import FmuRunner
     with FmuRunner(name) as r:
         for h in steps:
             r.step(h)

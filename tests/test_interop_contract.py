@@ -5,10 +5,10 @@ from types import SimpleNamespace
 
 import pytest
 
-from fmu_harness import fmu_path
 from orchestration.ssp.contract import (Mismatch, UnitConversion, _compare_units, check_contract,
                                     main_check_contract, socket)
-from test_interop_vendor import load_vendor_tool
+from support.fmu_harness import fmu_path
+from support.vendor_fmu import load_vendor_tool
 
 OURS = {"plant": "Plant", "sensors": "Sensors", "adcs_fsw": "AdcsFsw"}
 

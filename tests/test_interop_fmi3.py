@@ -10,12 +10,12 @@ from fmpy import extract, read_model_description
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from fmi_builds import project
-from fmu_harness import FmuRunner
 from fmus.adcs_fsw.interface import ADCS_FSW
 from fmus.plant.interface import PLANT
 from fmus.sensors.interface import SENSORS
-from test_interop_state import CASES, Stepper
+from support.fmi_builds import project
+from support.fmi_state import CASES, Stepper
+from support.fmu_harness import FmuRunner
 
 TABLES = {"Plant": PLANT, "Sensors": SENSORS, "AdcsFsw": ADCS_FSW}
 H, N = 0.1, 300

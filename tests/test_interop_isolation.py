@@ -16,7 +16,7 @@ import zipfile
 import pytest
 from fmpy import read_model_description
 
-from fmu_harness import ROOT, FmuRunner
+from support.fmu_harness import ROOT, FmuRunner
 
 N = 200
 P1 = {}

@@ -1,6 +1,6 @@
 """A vendor model swaps in (issue 7): `adcs-cosim run SCENARIO --replace sensors=Vendor.fmu`,
 a scenario's `[replace]` table or `run_scenario(replace=...)` puts IdealSensors (the C FMU of
-tests/vendor/ideal_sensors, built here with tools/build_vendor_fmu.py) into the sensors socket
+tests/support/vendor/ideal_sensors, built here with tools/build_vendor_fmu.py) into the sensors socket
 of the SSP's system, with no change to the plant or the flight software. The contract checker
 runs first and refuses a misfit with its report; the parameter set's and the scenario's
 values for variables IdealSensors lacks are skipped with one warning line each.
@@ -26,7 +26,7 @@ from orchestration.errors import ScenarioError, SspError
 from orchestration.scenario.definition import load_scenario
 from orchestration.ssp.package import SSP_FILE
 from orchestration.ssp.swap import ContractRefused
-from test_interop_vendor import load_vendor_tool
+from support.vendor_fmu import load_vendor_tool
 
 ROOT = Path(__file__).resolve().parent.parent
 STOP = 450.0       # s: the slew is over by 65 s, the window is 300 s to the end

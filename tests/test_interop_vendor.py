@@ -5,7 +5,6 @@ gyro_w_B = w_BI_B, mag_B_B = B_B, css_I[k] = max(0, n_k . sun_B) illumination (n
 +-y, +-z), gnss_r_I = r_I, gnss_v_I = v_I, gnss_valid = not gnss_outage,
 tach_w_wheel = w_wheel, st_q_BI = q_BI, st_valid = false.
 """
-import importlib.util
 import zipfile
 from pathlib import Path
 
@@ -16,17 +15,11 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from lxml import etree
 
-from fmu_harness import ROOT, FmuRunner
 from fmus.sensors.interface import SENSORS
+from support.fmu_harness import FmuRunner
+from support.vendor_fmu import load_vendor_tool
 
 NORMALS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
-
-
-def load_vendor_tool():
-    spec = importlib.util.spec_from_file_location("build_vendor_fmu", ROOT / "tools" / "build_vendor_fmu.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-import clib
 from orchestration.analysis import kpi
+from support import clib
 
 
 def _sig(t, **cols):

@@ -1,5 +1,5 @@
 """The native FMUs in hosts without Python: two C hosts, one on libcosim's C API (libcosimc from
-the libcosimpy wheel), one of our own (tests/native/mini_host.c), give the same outputs as fmpy
+the libcosimpy wheel), one of our own (tests/support/native/mini_host.c), give the same outputs as fmpy
 bit for bit; libcosim runs the SSP's closed loop from a C program; an FMU error is fmi2Error
 there too; and the win64 binaries, run under wine by the same host built with mingw-w64, give
 linux64's outputs for 600 s of recorded closed-loop inputs to 1e-12 relative.
@@ -20,14 +20,14 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 
-from fmi_builds import MODELS
-from fmu_harness import FmuRunner, fmu_path
 from fmus.compile import compiler
 from fmus.core import Core
 from orchestration.ssp import generate as ssp_gen
+from support.fmi_builds import MODELS
+from support.fmu_harness import FmuRunner, fmu_path
 
 ROOT = Path(__file__).resolve().parent.parent
-NATIVE = Path(__file__).resolve().parent / "native"
+NATIVE = Path(__file__).resolve().parent / "support" / "native"
 HEADERS = ROOT / "fmus" / "fmi" / "headers"
 SSP = ROOT / "build" / "ssp" / "CubeSatADCS.ssp"
 CC, MINGW = compiler("linux64"), compiler("win64")

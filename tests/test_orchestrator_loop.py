@@ -1,5 +1,5 @@
 """The master's C loop (orchestration/engine/loop.c) against its Python loop (master.py), on two test-model
-FMUs (tests/fmi_model) coupled both ways, a.x -> b.u and b.x -> a.u: both loops, both engines,
+FMUs (tests/support/fmi_model) coupled both ways, a.x -> b.u and b.x -> a.u: both loops, both engines,
 Gauss-Seidel with step multiples and Jacobi give the same CSV bytes; the Gauss-Seidel result is
 checked against the recurrence it must compute; a failure mid-run names the component, the time
 and the cause and keeps the rows recorded before it."""
@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 
-import fmi_builds
 from orchestration.engine import loop as c_loop
 from orchestration.errors import FmuCallError
 from orchestration.engine.events import Action
 from orchestration.engine.master import Master
 from orchestration.engine.recorder import CsvRecorder, read_signals
 from orchestration.ssp.system import ComponentInfo, Connection, System
+from support import fmi_builds
 
 H, N = 0.1, 40
 

@@ -11,9 +11,8 @@ from fmpy.util import read_csv
 
 from fmus.core import CoreError
 from fmus.plant.reference import make_reference
-from test_common_support import C
-from test_plant_dynamics import angle_between, dcm
-from test_plant_support import QUIET, Plant, record, run
+from support.common import C
+from support.plant import QUIET, Plant, angle_between, dcm, record, run
 
 MU = 3.986004418e14
 RE = 6378137.0
@@ -260,8 +259,8 @@ def test_reference_result_is_reproduced():
 def test_orbit_frame_rate_of_a_circular_orbit():
     """plant_orbit_frame_rate on a circular two-body orbit: (0, 0, n), n the mean motion; with
     J2 the x component |r| (a . h_hat) / |h| (the plane's turn about x_O), a hand formula."""
-    import clib
-    from test_plant_support import lib
+    from support import clib
+    from support.plant import lib
     a = RE + 630e3
     r, v = C.elements_to_rv(a, 0.0, math.radians(25.0), 0.3, 0.0, math.radians(80.0))
     c_oi = C.orbit_frame(r, v)

@@ -10,21 +10,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import clib
-
-from test_plant_support import QUIET, config, lib, run
+from support import clib
+from support.plant import QUIET, angle_between, config, dcm, lib, run
 
 RPM = 2.0 * math.pi / 60.0
 MU = 3.986004418e14
 J_GOLIAT = ((1.651e-3, 0.0, 0.0), (0.0, 1.651e-3, 0.0), (0.0, 0.0, 1.680e-3))
-
-
-def dcm(q):
-    """C(q), seed 001 eq. 3, written out independently of fmus/common/rotation.c."""
-    e = np.asarray(q[:3])
-    n = q[3]
-    ex = np.array([[0, -e[2], e[1]], [e[2], 0, -e[0]], [-e[1], e[0], 0]])
-    return (n * n - e @ e) * np.eye(3) + 2 * np.outer(e, e) - 2 * n * ex
 
 
 def axis_rotation(n, phi):
@@ -32,13 +23,6 @@ def axis_rotation(n, phi):
     n = np.asarray(n) / np.linalg.norm(n)
     nx = np.array([[0, -n[2], n[1]], [n[2], 0, -n[0]], [-n[1], n[0], 0]])
     return math.cos(phi) * np.eye(3) + (1 - math.cos(phi)) * np.outer(n, n) - math.sin(phi) * nx
-
-
-def angle_between(Ca, Cb):
-    """Principal angle of Ca Cb^T (rad), robust near zero."""
-    d = Ca @ Cb.T
-    skew = np.array([d[1, 2] - d[2, 1], d[2, 0] - d[0, 2], d[0, 1] - d[1, 0]]) / 2
-    return math.atan2(np.linalg.norm(skew), (np.trace(d) - 1) / 2)
 
 
 def test_torque_free_tumbling_conserves_momentum_and_energy():

@@ -11,25 +11,14 @@ import numpy as np
 import ppigrf
 import pytest
 
-from test_common_support import C
-from test_plant_dynamics import dcm
-from test_plant_support import QUIET
-from test_plant_support import run as _run
+from support.common import C
+from support.plant import ENV_EPOCH as EPOCH
+from support.plant import MU, QUIET, RE, dcm, interpolation_errors
+from support.plant import env_jd as _jd
+from support.plant import run_at_env_epoch as run
 
-MU = 3.986004418e14
-RE = 6378137.0
-EPOCH = "2026-03-20T00:00:00Z"
-
-
-def run(params: dict, *args, **kw) -> dict:
-    """The plant at this file's epoch (the expectations below are computed for it)."""
-    return _run({"epoch_utc": EPOCH, **params}, *args, **kw)
 JD0 = C.jd_from_iso(EPOCH)
 J_CONASAT = np.diag([0.0547, 0.0519, 0.0574])
-
-
-def _jd(t):
-    return JD0 + np.asarray(t) / 86400.0
 
 
 @pytest.mark.parametrize("kind, degree", [(0, 13), (0, 6), (1, 13)])
@@ -54,38 +43,6 @@ def test_field_in_body_axes_is_the_model_field_at_the_output_position(kind, degr
         assert abs(np.linalg.norm(B_B) - ref) < 1e-9, (t, np.linalg.norm(B_B), ref)   # 1 nT
 
 
-def _dcm_T(q):
-    """C(q)^T for an array of quaternions (n, 4), seed 001 eq. 3 (as test_plant_dynamics.dcm)."""
-    e, n = q[:, :3], q[:, 3]
-    ex = np.zeros((len(q), 3, 3))
-    ex[:, 0, 1], ex[:, 0, 2], ex[:, 1, 2] = -e[:, 2], e[:, 1], -e[:, 0]
-    ex -= ex.transpose(0, 2, 1)
-    C = ((n * n - (e * e).sum(1))[:, None, None] * np.eye(3) + 2 * e[:, :, None] * e[:, None, :]
-         - 2 * n[:, None, None] * ex)
-    return C.transpose(0, 2, 1)
-
-
-def _interpolation_errors(params, n_steps, h):
-    """Outputs against the exact models evaluated at each output instant t_k = k h and the
-    output position r_I: max |B_I - FieldModel(r_I, t)| (B_I = C_BI^T B_B), max angle of sun_B
-    to the sun direction, max |illumination - shadow.illumination|, and max |r_I - r_ref|
-    against an independent DOP853 orbit with J2."""
-    from test_plant_orbit import _j2_reference
-    rec = run(params, n_steps, h, names=("q_BI", "r_I", "v_I", "B_B", "sun_B", "illumination"))
-    field = C.GeoField(0, 13)
-    jd = _jd(np.arange(n_steps + 1) * h).tolist()     # plain floats: numpy scalars are slow here
-    r = rec["r_I"]
-    CT = _dcm_T(rec["q_BI"])
-    B_exact = np.array([C.field_I(field, x, d) for x, d in zip(r.tolist(), jd)])
-    r_sun = np.array([C.sun_position_I(d) for d in jd])
-    ill = np.array([C.illumination(x, s) for x, s in zip(r.tolist(), r_sun.tolist())])
-    to_sun = (r_sun - r) / np.linalg.norm(r_sun - r, axis=1)[:, None]
-    ref = _j2_reference(r[0], rec["v_I"][0], np.arange(n_steps + 1) * h)
-    return (np.linalg.norm(np.einsum("kij,kj->ki", CT, rec["B_B"]) - B_exact, axis=1).max(),
-            np.linalg.norm(np.einsum("kij,kj->ki", CT, rec["sun_B"]) - to_sun, axis=1).max(),
-            np.abs(rec["illumination"] - ill).max(), np.linalg.norm(r - ref, axis=1).max())
-
-
 def test_environment_interpolation_error_against_exact_evaluation():
     """Orbit, field and sun are computed on the env_period grid and interpolated in between
     (grid.c). At env_period = 1 s on the 630 km orbit, against the exact models at
@@ -93,10 +50,10 @@ def test_environment_interpolation_error_against_exact_evaluation():
     interpolant of B_I is worst (0.5 s outputs over one orbit): B_I < 0.03 nT; sun direction
     < 1e-11 rad (JD round-off: 4e-5 s); illumination < 1e-8; r within 2e-5 m of DOP853.
     At env_period = 10 s the B_I error grows as T^2 (x 100) and the RK4 orbit error as T^4."""
-    sub = _interpolation_errors({}, 4000, 0.05)
+    sub = interpolation_errors({}, 4000, 0.05)
     # the grid does not depend on integrator_step (only B_I = C^T B_B is used): 0.5 s sub-steps
-    mid = _interpolation_errors({"integrator_step": 0.5}, 11677, 0.5)
-    coarse = _interpolation_errors({"env_period": 10.0, "integrator_step": 0.5}, 1168, 5.0)
+    mid = interpolation_errors({"integrator_step": 0.5}, 11677, 0.5)
+    coarse = interpolation_errors({"env_period": 10.0, "integrator_step": 0.5}, 1168, 5.0)
     for label, (d_B, d_sun, d_ill, d_r) in (("1 s, every sub-step", sub), ("1 s, midpoints", mid),
                                            ("10 s, midpoints", coarse)):
         print(f"env_period {label}: B_I {d_B * 1e9:.4f} nT, sun {d_sun:.1e} rad, illumination {d_ill:.1e}, "

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from test_plant_dynamics import dcm
-from test_plant_support import QUIET, Plant, run
+from support.plant import QUIET, Plant, dcm, run
 
 MU, RE, J2 = 3.986004418e14, 6378137.0, 1.0826261738522e-3
 A = RE + 630e3

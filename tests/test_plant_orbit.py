@@ -6,13 +6,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from support.plant import J2, MU, QUIET, RE, j2_reference, run
 
-from test_plant_support import QUIET, run
-
-MU = 3.986004418e14
-RE = 6378137.0
-J2 = 1.0826261738522e-3
 STILL = {**QUIET, "w0_BI_B_rpm": (0.0, 0.0, 0.0), "n_wheels": 0}   # attitude irrelevant here
 GOLIAT = {"orbit_a": 7153140.0, "orbit_e": 0.0594, "orbit_i_deg": 71.0,
           "orbit_raan_deg": 40.0, "orbit_argp_deg": 60.0, "orbit_nu_deg": 10.0}
@@ -71,18 +66,6 @@ def test_periods_of_the_two_papers_orbits():
         assert err < 1e-3
 
 
-def _j2_reference(r0, v0, t):
-    def f(_, y):
-        r, v = y[:3], y[3:]
-        rn = np.linalg.norm(r)
-        zr2 = (r[2] / rn) ** 2
-        a = -MU * r / rn**3 - 1.5 * J2 * MU * RE**2 / rn**5 * r * np.array([1 - 5 * zr2, 1 - 5 * zr2, 3 - 5 * zr2])
-        return np.concatenate([v, a])
-    sol = solve_ivp(f, (0, t[-1]), np.concatenate([r0, v0]), method="DOP853", rtol=1e-13, atol=1e-6,
-                    t_eval=t)
-    return sol.y[:3].T
-
-
 def test_j2_nodal_regression():
     """One day at 10 s steps (env_period = 10 s, the orbit's RK4 step): the fitted RAAN rate of
     the osculating orbit matches the secular J2 rate -3/2 n J2 (R/p)^2 cos i within 1 %, and the
@@ -93,7 +76,7 @@ def test_j2_nodal_regression():
     rate = np.polyfit(rec["t"], raan, 1)[0]
     a, i = CONASAT["orbit_a"], math.radians(CONASAT["orbit_i_deg"])
     analytic = -1.5 * math.sqrt(MU / a**3) * J2 * (RE / a) ** 2 * math.cos(i)
-    ref = _j2_reference(rec["r_I"][0], rec["v_I"][0], rec["t"])
+    ref = j2_reference(rec["r_I"][0], rec["v_I"][0], rec["t"])
     err = np.linalg.norm(rec["r_I"] - ref, axis=1).max()
     print(f"J2: RAAN rate {math.degrees(rate) * 86400:.5f} deg/day, analytic "
           f"{math.degrees(analytic) * 86400:.5f} deg/day ({rate / analytic - 1:+.2%}); "

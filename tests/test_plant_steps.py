@@ -9,8 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from test_plant_environment import _interpolation_errors
-from test_plant_support import Plant, record, run
+from support.plant import Plant, interpolation_errors, record, run
 
 NAMES = ("q_BI", "w_BI_B", "r_I", "v_I", "B_B", "sun_B", "h_wheel", "w_wheel", "H_I", "E_kin", "tau_dist_B")
 # wheels torqued with viscous friction, magnetorquers in the field, drag: no Coulomb friction,
@@ -60,7 +59,7 @@ def test_interpolation_at_arbitrary_times_against_the_exact_models():
     """Outputs every 0.07 s (between the grid points and off the sub-step lattice) against the
     field, sun and shadow models evaluated at each output instant and position and a DOP853
     orbit: within the bounds of the lattice outputs (test_plant_environment.py), B_I 0.03 nT."""
-    d_B, d_sun, d_ill, d_r = _interpolation_errors({}, 2000, 0.07)
+    d_B, d_sun, d_ill, d_r = interpolation_errors({}, 2000, 0.07)
     print(f"every 0.07 s: B_I {d_B * 1e9:.4f} nT, sun {d_sun:.1e} rad, illumination {d_ill:.1e}, r {d_r:.1e} m")
     assert d_B < 0.03e-9 and d_sun < 1e-11 and d_ill < 1e-8 and d_r < 2e-5
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_simpson
 
-from test_plant_support import QUIET, lib, run
+from support.plant import QUIET, lib, run
 
 JW = 1.88e-5
 J_DIAG = np.array([0.0547, 0.0519, 0.0574])
@@ -144,7 +144,7 @@ def test_magnetorquer_clipping_and_torque():
     m = np.array([0.07, -0.03, -0.07])
     assert np.array_equal(rec["m_B"][1], m)
     assert np.allclose(rec["tau_mtq_B"][1], np.cross(m, rec["B_B"][1]), rtol=1e-15, atol=0)
-    from test_plant_dynamics import dcm
+    from support.plant import dcm
     # trapezoidal rule: exact for the linear B_I; the body barely turns in 0.1 s
     tau_I = [dcm(q).T @ np.cross(m, B_B) for q, B_B in zip(rec["q_BI"], rec["B_B"])]
     dH = 0.5 * (tau_I[0] + tau_I[1]) * 0.1

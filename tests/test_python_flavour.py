@@ -22,17 +22,17 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmi_builds import MODELS, project
-from fmu_harness import FmuRunner
 from fmus.compile import compiler
 from fmus.python import loader
 from fmus.python.deploy import deploy
 from fmus.python.build import prototype_fmu
 from orchestration.api import run_scenario
 from orchestration.engine.recorder import read_signals
+from support.fmi_builds import MODELS, project
+from support.fmu_harness import FmuRunner
 
 ROOT = Path(__file__).resolve().parent.parent
-NATIVE = Path(__file__).resolve().parent / "native"
+NATIVE = Path(__file__).resolve().parent / "support" / "native"
 CC = compiler("linux64")
 H = 0.1
 

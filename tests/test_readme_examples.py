@@ -9,7 +9,7 @@ What is changed, and only that (`shorten`):
   * `--out` goes under the test's temporary folder (and is added to `run` and `montecarlo`),
     `build` writes there too: nothing is written into the repository;
   * the placeholders are files (PLACEHOLDERS): `path/to/Vendor.fmu` is IdealSensors.fmu, the
-    vendor-style C FMU that tools/build_vendor_fmu.py builds from tests/vendor/ideal_sensors;
+    vendor-style C FMU that tools/build_vendor_fmu.py builds from tests/support/vendor/ideal_sensors;
     `vendor/MySensors.fmu` and `build/MyAdcsFsw.fmu`, which the README tests with `test-fmu`,
     are our own Sensors and AdcsFsw FMUs (which pass); the Python prototype's FMU is built from
     docs/examples/bdot_fsw.py; any other `path/to/` placeholder fails the test until it is
@@ -29,8 +29,8 @@ from pathlib import Path
 import pytest
 
 from orchestration import cli
-from test_interop_vendor import load_vendor_tool
-from test_reliability_system_support import needs_ssp
+from support.reliability_system import needs_ssp
+from support.vendor_fmu import load_vendor_tool
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import pytest
 
-from fmu_harness import ROOT, fmu_path
 from orchestration.errors import CosimError
 from orchestration.engine.safe_archive import (MAX_ENTRIES, MAX_TOTAL_BYTES, UnsafeArchiveError, resolve_reference,
                                         safe_extract)
+from support.fmu_harness import ROOT, fmu_path
 
 SSP = ROOT / "build" / "ssp" / "CubeSatADCS.ssp"
 
@@ -268,7 +268,7 @@ HOSTILE_SOURCES = {   # case -> (SSD edit with {dir} = a folder outside the SSP,
 
 
 def _in_plant(text, old, new):
-    from test_reliability_system_support import in_component
+    from support.reliability_system import in_component
     return in_component(text, "plant", old, new)
 
 
@@ -285,7 +285,7 @@ def outside(tmp_path_factory):
 
 
 def _hostile_ssp(case, outside) -> Path:
-    from test_reliability_system_support import altered_ssp
+    from support.reliability_system import altered_ssp
     edit = HOSTILE_SOURCES[case][0]
     return altered_ssp(outside / "ssps" / f"{case.replace(' ', '_')}.ssp", ssd=lambda t: edit(t, str(outside)))
 
@@ -293,7 +293,7 @@ def _hostile_ssp(case, outside) -> Path:
 @pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
 @pytest.mark.parametrize("case", list(HOSTILE_SOURCES))
 def test_an_ssp_whose_references_leave_it_is_refused(case, outside, tmp_path, capsys):
-    from test_reliability_system_support import cli, one_error_line
+    from support.reliability_system import cli, one_error_line
     ssp = _hostile_ssp(case, outside)
     out = tmp_path / "out"
     rc, _, err = cli(capsys, "run", "conasat-nominal", "--stop", "1", "--ssp", ssp, "--out", out, "--quiet")
@@ -309,7 +309,7 @@ def test_allow_outside_sources_loads_them_and_the_summary_says_which(outside, tm
     from orchestration.api import run_scenario
     from orchestration.ssp.ssd import OutsideReferenceError
     from orchestration.ssp.system import load_system
-    from test_reliability_system_support import altered_ssp, cli
+    from support.reliability_system import altered_ssp, cli
     ssp = altered_ssp(outside / "ssps" / "both.ssp", ssd=lambda t: HOSTILE_SOURCES["parameter set up and out"][0](
         HOSTILE_SOURCES["component up and out"][0](t, str(outside)), None))
     rc, _, err = cli(capsys, "run", "conasat-nominal", "--stop", "1", "--ssp", ssp, "--out", tmp_path / "out",
@@ -330,7 +330,7 @@ def test_allow_outside_sources_loads_them_and_the_summary_says_which(outside, tm
 @pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
 def test_a_remote_source_is_refused_even_when_outside_sources_are_allowed(outside, tmp_path):
     from orchestration.ssp.system import load_system
-    from test_reliability_system_support import altered_ssp
+    from support.reliability_system import altered_ssp
     ssp = altered_ssp(tmp_path / "http.ssp", ssd=lambda t: t.replace(PLANT, 'source="https://example.com/Plant.fmu"'))
     with pytest.raises(CosimError, match=re.escape(f"{ssp}: component plant: source "
                                                    "'https://example.com/Plant.fmu' has the scheme 'https'")):
@@ -340,7 +340,7 @@ def test_a_remote_source_is_refused_even_when_outside_sources_are_allowed(outsid
 @pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp not built")
 def test_a_source_that_is_a_link_in_the_archive_is_refused(tmp_path):
     from orchestration.ssp.system import load_system
-    from test_reliability_system_support import altered_ssp
+    from support.reliability_system import altered_ssp
     ssp = altered_ssp(tmp_path / "link.ssp", drop=("resources/Plant.fmu",))
     with zipfile.ZipFile(ssp, "a") as z:
         z.writestr(_with_mode("resources/Plant.fmu", stat.S_IFLNK | 0o777), "/etc/Plant.fmu")
@@ -353,7 +353,7 @@ def test_a_component_name_is_not_a_path(tmp_path):
     """A component named '../../x' (the SSD's text) once chose the folder its FMU was
     extracted to: now the folders are numbered, and nothing lands beside the temporary one."""
     from orchestration.ssp.system import load_system
-    from test_reliability_system_support import altered_ssp
+    from support.reliability_system import altered_ssp
     evil = f"../../adcs-evil-{os.getpid()}"
     ssp = altered_ssp(tmp_path / "name.ssp", ssd=lambda t: t.replace('"plant"', f'"{evil}"'))
     with load_system(ssp) as system:

@@ -13,8 +13,8 @@ import math
 
 import pytest
 
-from fmu_harness import FMU_DIR
-from test_reliability_support import ChildFailure, run_one
+from support.fmu_harness import FMU_DIR
+from support.reliability import ChildFailure, run_one
 
 N_STEPS = 300
 H = 0.1

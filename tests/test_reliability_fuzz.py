@@ -1,5 +1,5 @@
 """Property-based fuzzing of each native FMU (build/fmus) through fmpy, in child processes
-(test_reliability_support).
+(support.reliability).
 
 The variables come from each built FMU's modelDescription. Each case sets a few parameters and inputs to hostile values (extreme magnitudes 1e300,
 1e-300, 5e-324, signed zeros, NaN, infinities, sign flips and 1e-12..1e12 rescalings of the
@@ -28,8 +28,8 @@ from hypothesis import strategies as st
 
 from fmpy import read_model_description
 
-from fmu_harness import FMU_DIR
-from test_reliability_support import ChildFailure, run_cases
+from support.fmu_harness import FMU_DIR
+from support.reliability import ChildFailure, run_cases
 
 FMUS = ("AdcsFsw", "Plant", "Sensors")
 BATCH = 30

@@ -1,7 +1,7 @@
 """Long runs of the plant alone, disturbance-free (residual dipole and gravity gradient off, no
 drag, no commands): a torque-free gyrostat, so the total angular momentum H_I is constant.
 
-Run in a child process (test_reliability_support.long_run) at a 10 s communication step with
+Run in a child process (support.reliability.long_run) at a 10 s communication step with
 the default integrator_step of 0.05 s (200 RK4 sub-steps per step: the sub-step the closed
 loop uses), the seed-001 tumble w0 = (0.6, 0.3, 0.9) rpm, J2 and the IGRF-13 field on.
 Checked over the whole run:
@@ -19,7 +19,7 @@ import math
 
 import pytest
 
-from test_reliability_support import ChildFailure, run_one
+from support.reliability import ChildFailure, run_one
 
 MU = 3.986004418e14
 A = 6378137.0 + 630e3

@@ -10,7 +10,7 @@ every noise stream, the filter and the wheel PID are in the compared bytes.
 """
 from __future__ import annotations
 
-from test_reliability_system_support import SSP, needs_ssp, read_rows, start_cli, summary
+from support.reliability_system import SSP, needs_ssp, read_rows, start_cli, summary
 
 pytestmark = needs_ssp
 

@@ -21,7 +21,7 @@ import signal
 
 import pytest
 
-from test_reliability_system_support import (SSP, cli, needs_ssp, one_error_line, read_rows,
+from support.reliability_system import (SSP, cli, needs_ssp, one_error_line, read_rows,
                                              scenario_text, start_cli, summary, wait_for_rows)
 
 pytestmark = needs_ssp

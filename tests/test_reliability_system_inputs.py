@@ -2,7 +2,7 @@
 line that names the file (or --set / --stop), the element and what is wrong, and leaves no
 output folder (everything is checked before the folder is touched).
 
-The SSP cases alter a copy of build/ssp/CubeSatADCS.ssp (tests/test_reliability_system_support.py);
+The SSP cases alter a copy of build/ssp/CubeSatADCS.ssp (tests/support/reliability_system.py);
 the scenario cases write a small CONASAT scenario. An FMU that refuses a value only at
 initialisation is the one case that gets an output folder: its summary.json says complete: false.
 """
@@ -13,7 +13,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from test_reliability_system_support import (SSP, altered_fmu, altered_ssp, cli, in_component,
+from support.reliability_system import (SSP, altered_fmu, altered_ssp, cli, in_component,
                                              needs_ssp, one_error_line, replace_once,
                                              scenario_text, summary)
 

@@ -1,6 +1,6 @@
 """Long closed-loop runs of the whole system through FMI (orchestration.api, fmpy, the three
 FMUs), each in a child process that samples its own resident memory (VmRSS) at 10 %, 50 %
-and 100 % of the run (tests/test_reliability_system_support.py), side by side:
+and 100 % of the run (tests/support/reliability_system.py), side by side:
 
   * conasat-nominal (wheels, MEKF, PID and momentum dumping, every disturbance of the
     scenario): | |q_BI| - 1 | <= 1e-12 at every recorded row (the plant renormalises after every
@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 
 from orchestration.engine.recorder import read_signals
-from test_reliability_system_support import finish_long_run, needs_ssp, start_long_run
+from support.reliability_system import finish_long_run, needs_ssp, start_long_run
 
 pytestmark = needs_ssp
 MU = 3.986004418e14

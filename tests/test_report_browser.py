@@ -1,5 +1,5 @@
 """The reports in a real browser: headless Chromium (Debian's chromium, driven by Playwright;
-tests/browser.py) opens a run report and a campaign report from disk; the DOM shows that every
+tests/support/browser.py) opens a run report and a campaign report from disk; the DOM shows that every
 plot was drawn, the page asked nothing of the network, and a screenshot is taken. Without
 Chromium (or Playwright) the module is skipped with the reason; `tools/system-deps --test` installs it.
 """
@@ -9,8 +9,8 @@ import re
 
 import pytest
 
-import browser
 from orchestration.ssp.package import SSP_FILE
+from support import browser
 
 REASON = browser.unavailable() or (None if SSP_FILE.exists() else f"{SSP_FILE} is missing: run `make build`")
 pytestmark = pytest.mark.skipif(REASON is not None, reason=REASON or "")

@@ -9,7 +9,7 @@ import math
 import pytest
 
 from fmus.core import CoreError
-from test_sensors_support import DEG_H, SensorsCore, init_failure
+from support.sensors import DEG_H, SensorsCore, init_failure
 
 UNIT = "a unit vector (| |n| - 1 | <= 1e-06)"
 FAULTS = "0 (nominal), 1 (stuck), 2 (zero output), 3 (bias jump) or 4 (noise increase)"

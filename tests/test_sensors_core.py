@@ -1,4 +1,4 @@
-"""Single functions of the Sensors C (through tests/clib.py): the sample clock under float
+"""Single functions of the Sensors C (through tests/support/clib.py): the sample clock under float
 rounding, quantisation and saturation, the star tracker's boresight triad; and the star
 tracker's noise about and across a tilted boresight through the whole core."""
 from __future__ import annotations
@@ -11,8 +11,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 from scipy.stats import chi2
 
-import clib
-from test_sensors_support import ARCSEC, SensorsCore
+from support import clib
+from support.sensors import ARCSEC, SensorsCore
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from test_sensors_support import SensorsCore
+from support.sensors import SensorsCore
 
 FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
 

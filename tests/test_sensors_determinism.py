@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from test_sensors_support import OUTS, SensorsCore
+from support.sensors import OUTS, SensorsCore
 
 # default periods: 0.1 s (gyro, mag, css, tach), 1 s (GNSS); star tracker on at 0.5 s; the
 # gyro's ARW and RRW on, so that the random walk's running sum is part of the state

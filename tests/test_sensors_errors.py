@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from test_sensors_support import SensorsCore
+from support.sensors import SensorsCore
 
 QUIET = {"gyro_noise_deg_h": 0.0, "gyro_bias_deg_h": (0.0,) * 3, "mag_noise_nT": 0.0,
          "mag_bias_nT": (0.0,) * 3, "tach_noise": 0.0}

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from test_sensors_support import DEG_H, SensorsCore
+from support.sensors import DEG_H, SensorsCore
 
 PARAMS = {"seed": 17, "st_on": True, "gnss_period": 0.1, "st_period": 0.1,
           "gyro_fault_bias": (0.01, -0.02, 0.03), "mag_fault_bias": (5e-6, -1e-6, 2e-6)}

@@ -24,8 +24,8 @@ import pytest
 from scipy import stats
 from scipy.spatial.transform import Rotation
 
-import clib
-from test_sensors_support import ARCSEC, DEG_H, SensorsCore
+from support import clib
+from support.sensors import ARCSEC, DEG_H, SensorsCore
 
 N = 1_000_000
 ALPHA = 1e-3

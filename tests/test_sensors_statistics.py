@@ -22,7 +22,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 from scipy.stats import chi2, norm
 
-from test_sensors_support import ARCSEC, DEG_H, SensorsCore
+from support.sensors import ARCSEC, DEG_H, SensorsCore
 
 N = 10_000
 ALPHA, CHECKS = 0.01, 98

@@ -4,10 +4,10 @@ import json
 
 import pytest
 
-from fmu_harness import fmu_path
 from orchestration.testbench.acceptance import check_requirements, scenario_requirements
 from orchestration.cli import main
 from orchestration.scenario.definition import load_scenario
+from support.fmu_harness import fmu_path
 
 OURS = {"plant": "Plant", "sensors": "Sensors", "fsw": "AdcsFsw"}
 

@@ -3,9 +3,9 @@ fmi2Fatal, and no crash; calls in the wrong state must be refused; each case in 
 process, so that a crash fails only its case."""
 import os
 
-from fmu_harness import fmu_path
 from orchestration.engine.child import Crash, run_cases
 from orchestration.testbench.fmi_behaviour import WRONG_ORDER, nan_inputs, wrong_order
+from support.fmu_harness import fmu_path
 
 
 def test_our_sensors_reject_a_nan_on_every_input_with_fmi2error():

@@ -4,7 +4,7 @@ from its pytest11 entry point."""
 import re
 import tomllib
 
-from fmu_harness import ROOT, fmu_path
+from support.fmu_harness import ROOT, fmu_path
 
 pytest_plugins = ["pytester"]
 EXAMPLES = ROOT / "docs" / "examples"

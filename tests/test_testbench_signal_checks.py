@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from fmu_harness import fmu_path
 from orchestration.ssp.contract import socket
 from orchestration.testbench.open_loop import replay
 from orchestration.testbench.signal_checks import MIN_SAMPLES, compare, failures, tolerance_table
 from orchestration.engine.socket_trace import Trace
+from support.fmu_harness import fmu_path
 
 
 def _verdicts(comparisons):

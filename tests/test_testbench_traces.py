@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pytest
 
-from fmu_harness import fmu_path
 from orchestration.api import run_scenario
 from orchestration.cli import main
 from orchestration.errors import ScenarioError
@@ -15,6 +14,7 @@ from orchestration.testbench import reference_traces
 from orchestration.testbench.reference_traces import reference_trace, trace_path
 from orchestration.engine.socket_trace import Trace, read_meta
 from fmus.sensors.interface import SENSORS
+from support.fmu_harness import fmu_path
 
 OURS = {"plant": "Plant", "sensors": "Sensors", "fsw": "AdcsFsw"}
 
@@ -98,7 +98,7 @@ def test_a_convertible_unit_is_converted(tmp_path):
     declares gyro_w_B in deg/s): ours = factor * theirs + offset."""
     from fmpy import read_model_description
     from orchestration.ssp.contract import unit_conversions
-    from test_interop_vendor import load_vendor_tool
+    from support.vendor_fmu import load_vendor_tool
     md = read_model_description(str(load_vendor_tool().build_vendor_fmu(tmp_path, "mismatched")))
     ours = {n: v.unit for n, v, _ in SENSORS.scalars if v.causality != "parameter"}
     assert unit_conversions(md, ours) == {f"gyro_w_B[{k}]": (pytest.approx(math.pi / 180, rel=1e-15), 0.0)

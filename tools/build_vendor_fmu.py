@@ -25,7 +25,7 @@ import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-SRC = ROOT / "tests" / "vendor" / "ideal_sensors"
+SRC = ROOT / "tests" / "support" / "vendor" / "ideal_sensors"
 DEFAULT_OUT = ROOT / "build" / "fmus" / "vendor"
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))

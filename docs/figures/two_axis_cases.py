@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
-import clib  # noqa: E402
+from support import clib  # noqa: E402
 
 _spec = importlib.util.spec_from_file_location("sim", ROOT / "tests" / "test_fsw_two_axis.py")
 sim = importlib.util.module_from_spec(_spec)

@@ -1,5 +1,5 @@
 /* sensors.h: the sensor suite's functions shared between its files, and called directly by
-   the unit tests (tests/clib.py). What each file models is in its header comment and in
+   the unit tests (tests/support/clib.py). What each file models is in its header comment and in
    fmus/sensors/README.md. */
 #ifndef SENSORS_SENSORS_H
 #define SENSORS_SENSORS_H

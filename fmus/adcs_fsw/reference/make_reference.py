@@ -3,7 +3,7 @@
     .venv/bin/python fmus/adcs_fsw/reference/make_reference.py
 
 The core (fmus.core.Core, the same binary as the FMUs) in NOMINAL from t = 0 against the ideal
-plant of tests/test_fsw_support.py (rigid body + three wheels, residual dipole
+plant of tests/support/adcs_fsw.py (rigid body + three wheels, residual dipole
 (0.01, -0.01, 0.005) A.m2, ideal sensors from truth, IGRF-14 degree 13 truth field against the
 FSW's degree 8). Start: 1-2-3 Euler (60, 30, 40) deg w.r.t. the orbit frame,
 w = (0.6, 0.3, 0.9) rpm; 600 s, h = fsw_period = 0.1 s. Writes nominal_start.csv (every 1 s)
@@ -20,7 +20,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
-from test_fsw_support import CLOSED_LOOP_COLUMNS, closed_loop, quat_from_euler123  # noqa: E402
+from support.adcs_fsw import CLOSED_LOOP_COLUMNS, closed_loop, quat_from_euler123  # noqa: E402
 
 CSV = HERE / "nominal_start.csv"
 PNG = HERE / "nominal_start.png"

@@ -22,7 +22,8 @@ from fmpy.fmi2 import FMU2Slave, calloc, fmi2CallbackFunctions, fmi2CallbackLogg
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.logging import addLoggerProxy
 
-ROOT = Path(__file__).resolve().parent.parent
+from support import ROOT
+
 FMU_DIR = ROOT / "build" / "fmus"
 
 _extracted: dict[str, str] = {}

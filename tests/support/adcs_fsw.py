@@ -1,5 +1,5 @@
 """Helpers of the flight-software tests (no tests here): the C functions of fmus/adcs_fsw
-through tests/clib.py with ctypes mirrors of the structs of state.h, rotations written here in
+through tests/support/clib.py with ctypes mirrors of the structs of state.h, rotations written here in
 numpy (seed 001 eq. 3, the project's scalar-last convention), the AdcsFsw core through
 fmus.core.Core, a truth world (circular orbit, IGRF-14 degree 13, sun, cylindrical shadow) with
 ideal sensors, and a rigid-body + wheels plant for closed loops.
@@ -16,10 +16,10 @@ from ctypes import POINTER, Structure, c_char_p, c_double, c_int, c_int64
 
 import numpy as np
 
-import clib
-from fmu_harness import flat
 from fmus.adcs_fsw.interface import ADCS_FSW
 from fmus.core import Core
+from support import clib
+from support.fmu_harness import flat
 
 D = POINTER(c_double)
 DEG = math.pi / 180.0

@@ -1,4 +1,4 @@
-/* The wrapper's test model (tests/fmi_model/interface.py): x(t + h) = x(t) + h gain (u + offset). */
+/* The wrapper's test model (tests/support/fmi_model/interface.py): x(t + h) = x(t) + h gain (u + offset). */
 #include <math.h>
 #include <string.h>
 

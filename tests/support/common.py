@@ -1,8 +1,8 @@
 """Shared helpers of the fmus/common tests (no tests here): the C functions of fmus/common,
-compiled with every function visible (tests/clib.py), wrapped so that a test calls them with
+compiled with every function visible (tests/support/clib.py), wrapped so that a test calls them with
 Python numbers and sequences and gets tuples back (3x3 matrices as tuples of rows).
 
-    from test_common_support import C
+    from support.common import C
     C.dcm((0, 0, 0, 1))            # ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     C.field_I(field, r_I, jd)      # field = C.GeoField(kind, degree); ValueError outside the years
 """
@@ -13,7 +13,7 @@ from ctypes import POINTER, c_char_p, c_double, c_int, c_int32, c_int64
 
 import numpy as np
 
-import clib
+from support import clib
 
 _lib = clib.common()
 _D = POINTER(c_double)

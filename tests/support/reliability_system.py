@@ -2,7 +2,7 @@
 the command line run in-process or as a child process, the recorded results read back, and
 the child script of the long runs.
 
-Run as a script (`python test_reliability_system_support.py REQUEST.json`), this file is the
+Run as a script (`python reliability_system.py REQUEST.json`), this file is the
 long-run child: it runs one scenario through orchestration.api with the FMI engine, samples
 its own resident memory (VmRSS) at given fractions of the run, and prints one JSON line.
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]   # also run as a script: not support.ROOT
 PYTHON = sys.executable
 SSP = ROOT / "build" / "ssp" / "CubeSatADCS.ssp"
 needs_ssp = pytest.mark.skipif(not SSP.exists(), reason="build/ssp/CubeSatADCS.ssp is missing: run `make build`")

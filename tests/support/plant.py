@@ -1,16 +1,24 @@
 """Shared helpers of the plant tests (no tests here): run the plant's C core (fmus.core.Core)
 with prescribed inputs and record outputs; the plant's C functions for single equations
-(tests/clib.py)."""
+(tests/support/clib.py); rotations and references written independently of the C (the DCM, a DOP853
+orbit with J2) and the environment grid's interpolation error against the exact models."""
 from __future__ import annotations
 
 import ctypes
 import functools
+import math
 from ctypes import POINTER, c_double, c_int, c_int32
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
-import clib
 from fmus.core import Core
+from support import clib
+from support.common import C as common_c
+
+MU = 3.986004418e14
+RE = 6378137.0
+J2 = 1.0826261738522e-3
 
 # Disturbances off: torque-free rigid body (plus whatever the test switches on).
 QUIET = {"residual_dipole_on": False, "gravity_gradient_on": False}
@@ -73,6 +81,86 @@ def record(plant: Plant, n_steps: int, h: float, names=VEC_OUTPUTS + SCALAR_OUTP
 
 def run(params: dict, n_steps: int, h: float, **kw) -> dict:
     return record(Plant(params), n_steps, h, **kw)
+
+
+# ---------------------------------------------------------------- independent references
+def dcm(q):
+    """C(q), seed 001 eq. 3, written out independently of fmus/common/rotation.c."""
+    e = np.asarray(q[:3])
+    n = q[3]
+    ex = np.array([[0, -e[2], e[1]], [e[2], 0, -e[0]], [-e[1], e[0], 0]])
+    return (n * n - e @ e) * np.eye(3) + 2 * np.outer(e, e) - 2 * n * ex
+
+
+def dcm_T(q):
+    """C(q)^T for an array of quaternions (n, 4), seed 001 eq. 3 (as dcm)."""
+    e, n = q[:, :3], q[:, 3]
+    ex = np.zeros((len(q), 3, 3))
+    ex[:, 0, 1], ex[:, 0, 2], ex[:, 1, 2] = -e[:, 2], e[:, 1], -e[:, 0]
+    ex -= ex.transpose(0, 2, 1)
+    C = ((n * n - (e * e).sum(1))[:, None, None] * np.eye(3) + 2 * e[:, :, None] * e[:, None, :]
+         - 2 * n[:, None, None] * ex)
+    return C.transpose(0, 2, 1)
+
+
+def angle_between(Ca, Cb):
+    """Principal angle of Ca Cb^T (rad), robust near zero."""
+    d = Ca @ Cb.T
+    skew = np.array([d[1, 2] - d[2, 1], d[2, 0] - d[0, 2], d[0, 1] - d[1, 0]]) / 2
+    return math.atan2(np.linalg.norm(skew), (np.trace(d) - 1) / 2)
+
+
+def j2_reference(r0, v0, t):
+    """The orbit from (r0, v0) at the times t, two-body + J2 integrated by scipy's DOP853."""
+    def f(_, y):
+        r, v = y[:3], y[3:]
+        rn = np.linalg.norm(r)
+        zr2 = (r[2] / rn) ** 2
+        a = -MU * r / rn**3 - 1.5 * J2 * MU * RE**2 / rn**5 * r * np.array([1 - 5 * zr2, 1 - 5 * zr2, 3 - 5 * zr2])
+        return np.concatenate([v, a])
+    sol = solve_ivp(f, (0, t[-1]), np.concatenate([r0, v0]), method="DOP853", rtol=1e-13, atol=1e-6,
+                    t_eval=t)
+    return sol.y[:3].T
+
+
+# ---------------------------------------------------------------- the environment tests' epoch
+ENV_EPOCH = "2026-03-20T00:00:00Z"
+
+
+def run_at_env_epoch(params: dict, *args, **kw) -> dict:
+    """The plant at the environment tests' epoch (their expectations are computed for it)."""
+    return run({"epoch_utc": ENV_EPOCH, **params}, *args, **kw)
+
+
+@functools.lru_cache(maxsize=None)
+def _env_jd0() -> float:
+    return common_c.jd_from_iso(ENV_EPOCH)
+
+
+def env_jd(t):
+    """Julian date at t s after ENV_EPOCH."""
+    return _env_jd0() + np.asarray(t) / 86400.0
+
+
+def interpolation_errors(params, n_steps, h):
+    """Outputs against the exact models evaluated at each output instant t_k = k h and the
+    output position r_I: max |B_I - FieldModel(r_I, t)| (B_I = C_BI^T B_B), max angle of sun_B
+    to the sun direction, max |illumination - shadow.illumination|, and max |r_I - r_ref|
+    against an independent DOP853 orbit with J2 (the plant at ENV_EPOCH)."""
+    C = common_c
+    rec = run_at_env_epoch(params, n_steps, h, names=("q_BI", "r_I", "v_I", "B_B", "sun_B", "illumination"))
+    field = C.GeoField(0, 13)
+    jd = env_jd(np.arange(n_steps + 1) * h).tolist()     # plain floats: numpy scalars are slow here
+    r = rec["r_I"]
+    CT = dcm_T(rec["q_BI"])
+    B_exact = np.array([C.field_I(field, x, d) for x, d in zip(r.tolist(), jd)])
+    r_sun = np.array([C.sun_position_I(d) for d in jd])
+    ill = np.array([C.illumination(x, s) for x, s in zip(r.tolist(), r_sun.tolist())])
+    to_sun = (r_sun - r) / np.linalg.norm(r_sun - r, axis=1)[:, None]
+    ref = j2_reference(r[0], rec["v_I"][0], np.arange(n_steps + 1) * h)
+    return (np.linalg.norm(np.einsum("kij,kj->ki", CT, rec["B_B"]) - B_exact, axis=1).max(),
+            np.linalg.norm(np.einsum("kij,kj->ki", CT, rec["sun_B"]) - to_sun, axis=1).max(),
+            np.abs(rec["illumination"] - ill).max(), np.linalg.norm(r - ref, axis=1).max())
 
 
 # ---------------------------------------------------------------- single equations in C

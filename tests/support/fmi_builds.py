@@ -1,4 +1,4 @@
-"""The FMUs the wrapper's tests run: the test model (tests/fmi_model) built here, and the
+"""The FMUs the wrapper's tests run: the test model (tests/support/fmi_model) built here, and the
 project's FMUs from build/fmus, each as FMI 2.0, FMI 3.0 and the Python flavour."""
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from pathlib import Path
 from fmus import build
 from fmus.compile import Model
 from fmus.python.build import python_fmu
+from support import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
-COUNTER = Model("Counter", ROOT / "tests" / "fmi_model", "fmi_model.interface", "COUNTER")
+COUNTER = Model("Counter", ROOT / "tests" / "support" / "fmi_model", "support.fmi_model.interface", "COUNTER")
 MODELS = ("Plant", "Sensors", "AdcsFsw")
 
 

@@ -32,6 +32,7 @@ import traceback
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
 PYTHON = sys.executable
 
 
@@ -51,7 +52,7 @@ def _run_child(request: dict, n_items: int, timeout: float, env: dict | None = N
     """Start a child on `request` (with `env` added to the environment); return ({item index:
     result}, ChildFailure or None, index of the item that was running when the child failed)."""
     proc = subprocess.Popen([PYTHON, str(Path(__file__))], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, cwd=HERE.parent, env={**os.environ, **(env or {})})
+                            stderr=subprocess.PIPE, cwd=ROOT, env={**os.environ, **(env or {})})
     proc.stdin.write(json.dumps(request).encode())
     proc.stdin.close()
     results, running, buf = {}, 0, b""
@@ -118,7 +119,7 @@ def _real_outputs(runner) -> list[tuple[str, int]]:
 def fuzz_case(fmu: str, case: dict) -> dict:
     from fmpy.fmi1 import FMICallException
 
-    from fmu_harness import FmuRunner
+    from support.fmu_harness import FmuRunner
 
     calls = []
     runner = None
@@ -165,7 +166,7 @@ def fuzz_case(fmu: str, case: dict) -> dict:
 
 
 def record_case(fmu: str, case: dict) -> dict:
-    from fmu_harness import FmuRunner
+    from support.fmu_harness import FmuRunner
 
     with FmuRunner(fmu, case["params"], inputs=case["inputs"]) as runner:
         vrs = _real_outputs(runner)
@@ -190,7 +191,7 @@ def long_run(spec: dict) -> dict:
     """Step Plant for spec['n_steps'] of spec['h'] with spec['params']; report max | |q| - 1 |,
     the largest |H_I(t) - H_I(0)|, |H_I(0)|, and the RSS at the requested fractions of the run
     (the first step and checkpoint 0 warm up caches before any RSS is compared)."""
-    from fmu_harness import FmuRunner
+    from support.fmu_harness import FmuRunner
 
     n, h = spec["n_steps"], spec["h"]
     marks = {max(1, round(f * n)): f for f in spec["rss_at"]}
@@ -222,8 +223,8 @@ def _emit(event: dict):
 
 
 def main():
-    sys.path.insert(0, str(HERE))
-    import fmu_harness
+    sys.path[0] = str(HERE.parent)   # tests/, for support.*, instead of this script's folder
+    from support import fmu_harness
 
     # one parse of each modelDescription per child, not one per case
     fmu_harness.read_model_description = functools.lru_cache(maxsize=None)(fmu_harness.read_model_description)

@@ -1,4 +1,4 @@
-/* the test model's state (tests/fmi_model/interface.py) */
+/* the test model's state (tests/support/fmi_model/interface.py) */
 typedef struct {
     double x[3];
     long count;
