@@ -27,6 +27,9 @@ from support import ROOT
 FMU_DIR = ROOT / "build" / "fmus"
 
 _extracted: dict[str, str] = {}
+# fmpy's addLoggerProxy keeps ONE logger for the whole process, the last one added, and calls it
+# for every FMU 2.0 instance (fmpy's default callbacks too): it must outlive the runner that added it
+_proxied_logger: list = []
 
 
 def flat(values: dict) -> dict:
@@ -80,6 +83,7 @@ class FmuRunner:
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(ctypes.byref(cb))
         self._callbacks = cb  # keep the ctypes callbacks alive as long as the instance
+        _proxied_logger[:] = [cb]   # and the logger fmpy's proxy calls until another replaces it
 
         self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=_unzipdir(path),
                                modelIdentifier=self.md.coSimulation.modelIdentifier,
