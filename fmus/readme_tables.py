@@ -1,5 +1,5 @@
 """The variable table of each model's README, written from its interface table between the
-`<!-- variables -->` markers: `python -m fmus.readme_tables` (tests/test_readme_tables.py
+`<!-- variables -->` markers: `python -m fmus.readme_tables` (tests/models/test_readme_tables.py
 checks that each README is current)."""
 from __future__ import annotations
 

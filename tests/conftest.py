@@ -1,5 +1,5 @@
 """Shared test configuration: the fixtures of the vendor FMU and the socket traces
-(tests/test_testbench_*.py). The tests' helpers are in support/ (`from support.fmu_harness
+(tests/orchestration/testbench/). The tests' helpers are in support/ (`from support.fmu_harness
 import FmuRunner`: pyproject's pytest `pythonpath` puts this folder on sys.path)."""
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Seed 000 Table 1 manoeuvres with the two-axis controller (fmus/adcs_fsw/two_axis.c),
 as the paper's Figs. 3-4: x-y-x Euler angles of the body w.r.t. LVLH and the wheel torques
 on the body vs time, plus the principal error angle. The closed loop is the test suite's
-rigid-body simulation (tests/test_fsw_two_axis.py: full Euler equation with wheel momenta,
+rigid-body simulation (tests/models/adcs_fsw/test_two_axis.py: full Euler equation with wheel momenta,
 RK4, 10 Hz zero-order hold, LVLH turning at the orbit rate).
 
     .venv/bin/python docs/figures/two_axis_cases.py   ->  docs/figures/two_axis_case{1,2}.png
@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 from support import clib  # noqa: E402
 
-_spec = importlib.util.spec_from_file_location("sim", ROOT / "tests" / "test_fsw_two_axis.py")
+_spec = importlib.util.spec_from_file_location("sim", ROOT / "tests" / "models" / "adcs_fsw" / "test_two_axis.py")
 sim = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(sim)
 

@@ -27,7 +27,7 @@
    |deps| < 9.3"; with the equation of the equinoxes they move the frame by up to ~20"),
    UT1 - UTC (< 0.9 s of rotation, < 13.5"), polar motion (< 0.5"), frame bias (0.02"). The bound
    is about 35" (1.7e-4 rad, 1.2 km of position at 7000 km). Against astropy GCRS -> ITRS
-   (IAU 2006/2000A, IERS UT1 and polar motion) 2020-2026: 7-9" (tests/test_env_frames.py). The
+   (IAU 2006/2000A, IERS UT1 and polar motion) 2020-2026: 7-9" (tests/models/common/test_frames.py). The
    precession matrix equals ERFA's pmat76 to 2e-16. */
 #include <math.h>
 

@@ -48,7 +48,7 @@
    m = a^3 (g11, h11, g10) (T m^3), evaluated in closed form.
 
    Accuracy: the synthesis reproduces the IGRF definition to round-off: 2e-11 nT against ppigrf
-   with the same coefficients (tests/test_env_geomagnetic.py). ppigrf interpolates in elapsed
+   with the same coefficients (tests/models/common/test_geomagnetic.py). ppigrf interpolates in elapsed
    time rather than decimal year; with each package's own convention the two differ by < 0.2 nT.
    IGRF itself represents the main field to ~10-100 nT at LEO; crustal and external
    (magnetospheric) fields, tens to hundreds of nT, are not modelled. */

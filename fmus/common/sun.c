@@ -16,7 +16,7 @@
    The longitude includes the annual aberration (-20.5"), so the direction is the apparent one
    a sun sensor sees, which is what astropy's get_sun (GCRS) returns. Stated AA accuracy:
    0.01 deg in direction for 1950-2050; the precession step matters (0.35 deg in 2025).
-   Measured against astropy get_sun: 0.011 deg at most over 2020-2030 (tests/test_env_sun.py).
+   Measured against astropy get_sun: 0.011 deg at most over 2020-2030 (tests/models/common/test_sun.py).
    Distance accuracy ~1e-4 AU (irrelevant for the shadow cone, where it enters through the
    0.27 deg solar radius). */
 #include <math.h>

@@ -17,7 +17,7 @@
 
    taken modulo 86400 s and converted to radians. UT1 = UTC: |UT1 - UTC| < 0.9 s is an angle
    error below 13.5 arcsec. Agreement with ERFA's gmst82 on the same UT1 instant: round-off
-   (tests/test_env_time.py). A JD held in one double resolves 4.7e-10 day (40 us).
+   (tests/models/common/test_time.py). A JD held in one double resolves 4.7e-10 day (40 us).
 
    Decimal year (the IGRF time argument): year + (JD - JD(Jan 1.0)) / (days in that year).
 

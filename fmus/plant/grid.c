@@ -12,7 +12,7 @@
      r(u), v(u), g(u)   cubic Hermite on the values and rates at both ends (r with v, v with a,
                         g with g_dot)
      B_I(u), r_sun(u), rho(u)   linear.
-   Errors at T = 1 s on the 630 km orbit (README; tests/test_plant_environment.py): B_I within
+   Errors at T = 1 s on the 630 km orbit (README; tests/models/plant/test_environment.py): B_I within
    0.02 nT of the field evaluated at every sub-step (x T^2 for other T); r, v, g at round-off
    level next to the RK4 propagation error (Hermite remainder T^4/384 max|x''''| ~ 2e-8 m for r).
 

@@ -9,7 +9,7 @@
        ctr = (h1 ^ ctr1 ^ key0, l1, h0 ^ ctr3 ^ key1, l0)
    ten rounds, the key bumped by the Weyl constants (0x9E3779B9, 0xBB67AE85) between rounds.
    It passes TestU01's BigCrush with a margin (7 rounds already do);
-   tests/test_sensors_noise.py checks this implementation against Random123's published
+   tests/models/sensors/test_noise.py checks this implementation against Random123's published
    known-answer vectors and the statistics of its normals.
 
    Why a counter-based generator: the noise of sample k of a source is a pure function of

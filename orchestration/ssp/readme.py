@@ -185,9 +185,9 @@ def render() -> str:
         "two communication steps more than in our Gauss-Seidel sweep; the closed loop still "
         "converges (conasat-nominal below 2 deg after 300 s in both; `adcs-cosim` runs the "
         "same scheme with `algorithm = \"jacobi\"` in a scenario's `[master]` table, and "
-        "matches libcosim, `tests/test_interop_libcosim.py`).",
+        "matches libcosim, `tests/system/test_libcosim.py`).",
         "- libcosim ignores units; all connected units are identical on both ends anyway "
-        "(checked against the FMUs' modelDescriptions by `tests/test_ssp_endpoints.py`).",
+        "(checked against the FMUs' modelDescriptions by `tests/orchestration/ssp/test_endpoints.py`).",
         "- Component step sizes are not in the SSD: the orchestrator takes per-component step "
         "multiples from the scenario.",
         "",

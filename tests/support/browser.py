@@ -1,6 +1,6 @@
 """Test helper (not a test): load a report in Debian's headless Chromium, driven by Playwright,
 and read back from the DOM what was drawn, what the page asked the network for, and how long
-it took. Used by tests/test_report_browser.py and benchmarks/report_load.py.
+it took. Used by tests/system/test_report_browser.py and benchmarks/report_load.py.
 
 Chromium runs with the flags this machine needs (no sandbox as root, no GPU, no background
 networking: without them Chromium itself reaches for Google's hosts); `tools/system-deps --test`

@@ -1,5 +1,5 @@
-"""The prescribed inputs and parameters of the FMU state tests (tests/test_interop_state.py,
-tests/test_interop_fmi3.py) per FMU, and a stepper that reads every output after each step."""
+"""The prescribed inputs and parameters of the FMU state tests (tests/fmi/test_state.py,
+tests/fmi/test_fmi3.py) per FMU, and a stepper that reads every output after each step."""
 import math
 
 from support.adcs_fsw import World, dcm, flat, qmul, quat_from_axis_angle, quat_from_euler123, unit

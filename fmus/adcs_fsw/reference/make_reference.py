@@ -7,7 +7,7 @@ plant of tests/support/adcs_fsw.py (rigid body + three wheels, residual dipole
 (0.01, -0.01, 0.005) A.m2, ideal sensors from truth, IGRF-14 degree 13 truth field against the
 FSW's degree 8). Start: 1-2-3 Euler (60, 30, 40) deg w.r.t. the orbit frame,
 w = (0.6, 0.3, 0.9) rpm; 600 s, h = fsw_period = 0.1 s. Writes nominal_start.csv (every 1 s)
-and nominal_start.png. tests/test_fsw_closed_loop.py reruns it and compares with the CSV.
+and nominal_start.png. tests/models/adcs_fsw/test_closed_loop.py reruns it and compares with the CSV.
 """
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ core (fmus.core.Core, the binary every FMU flavour runs).
 60 s at a 0.1 s communication step, star tracker on, seed 1, prescribed truth: a slow
 tumble, the field and sun turning in body axes, an eclipse entry (illumination ramp from
 1 to 0 between 30 and 40 s), a GNSS outage (20-25 s), a stuck gyro (45-50 s) and a
-magnetometer bias jump (50-55 s). The core is deterministic, so tests/test_sensors_reference.py
+magnetometer bias jump (50-55 s). The core is deterministic, so tests/models/sensors/test_reference.py
 reruns this and demands bit-identical values.
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""A small model for the wrapper's tests (tests/test_fmi_*.py): every variable type, a vector and
+"""A small model for the wrapper's tests (tests/fmi/test_*.py): every variable type, a vector and
 a matrix, a parameter check, an input check and an event, with equations simple enough to
 check by hand: x(t + h) = x(t) + h gain (u + offset), count the steps taken."""
 from fmus.common.interface import Interface, inp, out, param

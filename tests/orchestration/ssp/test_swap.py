@@ -26,9 +26,9 @@ from orchestration.errors import ScenarioError, SspError
 from orchestration.scenario.definition import load_scenario
 from orchestration.ssp.package import SSP_FILE
 from orchestration.ssp.swap import ContractRefused
+from support import ROOT
 from support.vendor_fmu import load_vendor_tool
 
-ROOT = Path(__file__).resolve().parent.parent
 STOP = 450.0       # s: the slew is over by 65 s, the window is 300 s to the end
 SENSOR_SET_NAMES = ("gyro_bias_deg_h", "gyro_noise_deg_h", "mag_bias_nT", "mag_noise_nT")
 

@@ -13,7 +13,6 @@ from orchestration import cli
 from orchestration.ssp import generate as ssp_gen
 from orchestration.ssp.package import FMU_DIR, build_ssp
 
-ROOT = Path(__file__).resolve().parent.parent
 HAVE_FMUS = all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS)
 needs_fmus = pytest.mark.skipif(not HAVE_FMUS, reason="build/fmus lacks an FMU: run `make build`")
 SCENARIOS = ["conasat-acquisition", "conasat-nominal", "conasat-wheel-failure", "goliat-case1",
@@ -154,7 +153,7 @@ def test_fmu_failure_mid_run(capsys, ssp, tmp_path):
 
 def test_build(monkeypatch, tmp_path, capsys):
     """`adcs-cosim build` builds every model's FMUs (here: copies of build/fmus, the build itself is
-    fmus/build.py's, tested in test_fmi_wrapper.py) into the SSP package's FMU folder and packs the SSP."""
+    fmus/build.py's, tested in tests/fmi/test_wrapper.py) into the SSP package's FMU folder and packs the SSP."""
     import shutil
 
     import fmus.build

@@ -3,17 +3,17 @@ implementation of the same public coefficient table) and the closed-form dipole.
 import datetime as dt
 import math
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 ppigrf = pytest.importorskip("ppigrf")
 
+from support import ROOT  # noqa: E402
 from support.common import C  # noqa: E402
 
 frames = ts = C
-SHC = Path(__file__).resolve().parent.parent / "fmus" / "common" / "data" / "IGRF14.shc"
+SHC = ROOT / "fmus" / "common" / "data" / "IGRF14.shc"
 
 WGS84_A, WGS84_E2 = 6378137.0, 0.00669437999014   # ppigrf's ellipsoid
 
@@ -210,11 +210,10 @@ def test_bad_kind_or_degree_rejected():
     assert C.GeoField(1, 0).degree == 1     # the dipole is degree 1, whatever is asked
 
 
-
 def test_field_inertial_end_to_end_against_astropy_and_ppigrf():
     """r_I -> ITRS with astropy (nutation, UT1, polar motion included) -> ppigrf -> back to
     GCRS. Our frame chain differs from astropy's by a rotation of angle phi (< 35", see
-    test_env_frames); for a dipole-like field that moves B by at most |B| phi (direction) +
+    test_frames.py); for a dipole-like field that moves B by at most |B| phi (direction) +
     3 |B| phi (the position error r phi times the gradient 3 |B| / r)."""
     pytest.importorskip("astropy")
     from astropy.utils import iers

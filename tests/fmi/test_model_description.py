@@ -121,9 +121,9 @@ def test_documentation_ships_and_lists_every_variable(name):
 
 
 # ---------------------------------------------------------------- capability flags (item 7)
-# The truthful values, each backed by a test: state (test_interop_state.py), several
-# instances and builds in one process (test_interop_isolation.py, test_fmi_compliance.py),
-# variable steps (below), the clean host (test_interop_clean_host.py: nothing is needed).
+# The truthful values, each backed by a test: state (test_state.py), several
+# instances and builds in one process (test_isolation.py, test_compliance.py),
+# variable steps (below), the clean host (tests/system/test_clean_host.py: nothing is needed).
 FLAGS = {
     "needsExecutionTool": False,
     "canHandleVariableCommunicationStepSize": True,

@@ -10,14 +10,13 @@ from __future__ import annotations
 import csv
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from support import ROOT
 from support.adcs_fsw import CLOSED_LOOP_COLUMNS, RPM, closed_loop, quat_from_euler123
 
-ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "fmus" / "adcs_fsw" / "reference"))
 import make_reference as ref  # noqa: E402
 

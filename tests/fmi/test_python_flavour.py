@@ -1,7 +1,7 @@
 """The Python flavour (fmus/python): our models' pythonfmu FMUs over their C cores, and a component
 prototyped in Python (docs/examples/bdot_fsw.py).
 
-The flavour gives the native bits (tests/test_fmi_compliance.py); here: pythonfmu travels inside
+The flavour gives the native bits (tests/fmi/test_compliance.py); here: pythonfmu travels inside
 the FMU; a C host without Python runs it through the loader (fmus/python/loader.c), which finds CPython
 from ADCS_FMU_PYTHON, resources/python_host.txt or python3 on PATH, and says why when it cannot;
 a rejected call is fmi2Error and the instance refuses calls until fmi2Reset or fmi2SetFMUstate;
@@ -28,11 +28,11 @@ from fmus.python.deploy import deploy
 from fmus.python.build import prototype_fmu
 from orchestration.api import run_scenario
 from orchestration.engine.recorder import read_signals
+from support import ROOT
 from support.fmi_builds import MODELS, project
 from support.fmu_harness import FmuRunner
 
-ROOT = Path(__file__).resolve().parent.parent
-NATIVE = Path(__file__).resolve().parent / "support" / "native"
+NATIVE = ROOT / "tests" / "support" / "native"
 CC = compiler("linux64")
 H = 0.1
 

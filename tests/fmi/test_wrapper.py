@@ -1,6 +1,6 @@
 """The FMI wrapper (fmus/fmi) on the test model (tests/support/fmi_model), as FMI 2.0, FMI 3.0 and the
 Python flavour: what every FMU of the project must do whatever its model. The project's own
-FMUs go through the same checks in tests/test_fmi_compliance.py."""
+FMUs go through the same checks in tests/fmi/test_compliance.py."""
 from __future__ import annotations
 
 import json
@@ -19,9 +19,9 @@ from fmpy.validation import validate_fmu
 
 from fmus import build
 from fmus.python.build import python_fmu
-from support import fmi_builds
+from support import ROOT, fmi_builds
 
-HERE = Path(__file__).resolve().parent
+CHILD = ROOT / "tests" / "support" / "fmi_child.py"
 KINDS = ("fmi2", "fmi3", "python")
 U = [1.0, 2.0, 3.0]
 
@@ -32,7 +32,7 @@ def fmus():
 
 
 def child(fmu: Path, *args) -> dict:
-    r = subprocess.run([sys.executable, str(HERE / "support" / "fmi_child.py"), str(fmu), *args],
+    r = subprocess.run([sys.executable, str(CHILD), str(fmu), *args],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, f"the child died (code {r.returncode}): {r.stderr[-2000:]}"
     return json.loads(r.stdout)

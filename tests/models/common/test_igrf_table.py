@@ -1,9 +1,10 @@
 """The IGRF-14 coefficients compiled into fmus/common/geomagnetic.c (igrf14_table.h) are what
 fmus/common/data/make_igrf_table.py writes from the public table data/IGRF14.shc."""
 import importlib.util
-from pathlib import Path
 
-DATA = Path(__file__).resolve().parent.parent / "fmus" / "common" / "data"
+from support import ROOT
+
+DATA = ROOT / "fmus" / "common" / "data"
 
 
 def test_generated_table_is_current():

@@ -1,7 +1,7 @@
 """Communication steps that are not whole multiples of integrator_step (plant.c, "Time"): any
 h > 0 runs ceil(h / integrator_step) equal sub-steps and reads the environment grid's
 interpolants at the stages' own times. Whole multiples keep the sub-step lattice and its bits
-whatever the grouping (test_plant_dynamics.py); these tests check the other steps: against the
+whatever the grouping (test_dynamics.py); these tests check the other steps: against the
 lattice run (the difference is the 0.05 s run's RK4 error), the interpolation at arbitrary
 times against the exact models, and the lattice taken up again."""
 from __future__ import annotations
@@ -58,7 +58,7 @@ def test_steps_off_the_lattice_agree_with_whole_sub_steps(params, inputs, h, eve
 def test_interpolation_at_arbitrary_times_against_the_exact_models():
     """Outputs every 0.07 s (between the grid points and off the sub-step lattice) against the
     field, sun and shadow models evaluated at each output instant and position and a DOP853
-    orbit: within the bounds of the lattice outputs (test_plant_environment.py), B_I 0.03 nT."""
+    orbit: within the bounds of the lattice outputs (test_environment.py), B_I 0.03 nT."""
     d_B, d_sun, d_ill, d_r = interpolation_errors({}, 2000, 0.07)
     print(f"every 0.07 s: B_I {d_B * 1e9:.4f} nT, sun {d_sun:.1e} rad, illumination {d_ill:.1e}, r {d_r:.1e} m")
     assert d_B < 0.03e-9 and d_sun < 1e-11 and d_ill < 1e-8 and d_r < 2e-5

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]   # also run as a script: not support.ROOT
 SSP = ROOT / "build" / "ssp" / "CubeSatADCS.ssp"
 SCENARIO = "conasat-nominal"
 STOP = 600.0            # s

@@ -33,7 +33,7 @@ def plants(tmp_path_factory):
     shutil.copytree(ROOT / "fmus", tree / "v1" / "fmus", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(tree / "v1" / "fmus", tree / "v2" / "fmus")
     model = tree / "v2" / "fmus" / "plant" / "plant.c"
-    model.write_text(model.read_text() + "/* variant build (test_interop_isolation) */\n")
+    model.write_text(model.read_text() + "/* variant build (tests/fmi/test_isolation.py) */\n")
     for v in ("v1", "v2"):
         subprocess.run([sys.executable, "-m", "fmus.build", "--out", str(tree / v / "out"), "Plant"],
                        cwd=tree / v, check=True, capture_output=True)

@@ -23,11 +23,11 @@ from fmpy import extract, read_model_description
 from fmus.compile import compiler
 from fmus.core import Core
 from orchestration.ssp import generate as ssp_gen
+from support import ROOT
 from support.fmi_builds import MODELS
 from support.fmu_harness import FmuRunner, fmu_path
 
-ROOT = Path(__file__).resolve().parent.parent
-NATIVE = Path(__file__).resolve().parent / "support" / "native"
+NATIVE = ROOT / "tests" / "support" / "native"
 HEADERS = ROOT / "fmus" / "fmi" / "headers"
 SSP = ROOT / "build" / "ssp" / "CubeSatADCS.ssp"
 CC, MINGW = compiler("linux64"), compiler("win64")
@@ -175,7 +175,7 @@ def test_libcosim_host_matches_fmpy(hosts, name):
 @needs_libcosim
 def test_libcosim_runs_the_ssp_from_c(hosts, tmp_path):
     """The closed loop, with no Python in the process (against the orchestrator's own Jacobi
-    run: tests/test_interop_libcosim.py)."""
+    run: tests/system/test_libcosim.py)."""
     ssp_dir = tmp_path / "ssp"
     with zipfile.ZipFile(SSP) as z:
         z.extractall(ssp_dir)

@@ -16,16 +16,17 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
+from support import ROOT
 from support.fmi_builds import MODELS, project
 
-HERE = Path(__file__).resolve().parent
+CHILD = ROOT / "tests" / "support" / "fmi_child.py"
 KINDS = ("fmi2", "fmi3", "python")
 CASES = [(m, k) for m in MODELS for k in KINDS]
 FIRST_INPUT = {"Plant": "tau_w_cmd", "Sensors": "w_BI_B", "AdcsFsw": "gyro_w_B"}
 
 
 def child(fmu: Path, *args) -> dict:
-    r = subprocess.run([sys.executable, str(HERE / "support" / "fmi_child.py"), str(fmu), *args],
+    r = subprocess.run([sys.executable, str(CHILD), str(fmu), *args],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, f"the child died (code {r.returncode}): {r.stderr[-2000:]}"
     return json.loads(r.stdout)

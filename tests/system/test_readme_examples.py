@@ -17,7 +17,7 @@ What is changed, and only that (`shorten`):
   * the run folders `compare` reads, and the socket trace `test-fmu --trace` reads, are made
     first by short runs when no earlier command made them.
 The `make` lines are not run: `make test` is this suite, `make demo` one `adcs-cosim run`. The
-README's pytest example is a test file: tests/test_testbench_pytest_plugin.py runs the example
+README's pytest example is a test file: tests/orchestration/testbench/test_pytest_plugin.py runs the example
 files it is taken from.
 """
 from __future__ import annotations
@@ -29,10 +29,10 @@ from pathlib import Path
 import pytest
 
 from orchestration import cli
+from support import ROOT
 from support.reliability_system import needs_ssp
 from support.vendor_fmu import load_vendor_tool
 
-ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 STOP = 10.0      # s
 RUNS = 2

@@ -14,8 +14,9 @@ from orchestration.ssp import folder as ssp_folder
 from orchestration.ssp import generate as ssp_gen
 from orchestration.validation.eclipse_fit import eclipse_intervals, illumination_history
 from orchestration.ssp.parameter_sets import CONASAT_ECLIPSES, PARAMETER_SETS
+from support import ROOT
 
-SSP = Path(__file__).resolve().parent.parent / "ssp"
+SSP = ROOT / "ssp"
 SSV_FILES = [ssp_gen.ssv_name(s, c) for c in ssp_gen.COMPONENTS for s in ssp_gen.bound_sets(c)]
 SCHEMA = Path(fmpy_ssd.__file__).parent / "schema"
 NS = ssp_gen.NS
