@@ -13,13 +13,13 @@ from fmus.adcs_fsw.interface import ADCS_FSW
 from fmus.core import Core
 from fmus.plant.interface import PLANT
 from fmus.sensors.interface import SENSORS
-from orchestration.ssp.parameter_sets import PARAMETER_SETS, core_values
 from support.adcs_fsw import rotation_angle
+from support.cores import core_values
 from support.fmu_harness import flat
 
 H = 0.1
 RPM = 2.0 * math.pi / 60.0
-M_RES = PARAMETER_SETS["CONASAT"]["m_residual_B"]
+M_RES = PLANT.by_name["m_residual_B"].start   # CONASAT's residual dipole, the plant's default
 
 
 def _core(model, interface, params, inputs):
