@@ -2,7 +2,7 @@
 Python API (`api.run_scenario`) on top of seven sub-packages, one concern each.
 
 Layers, top to bottom; a module imports only from its own layer or those below it (checked by
-tests/test_layout.py, see ARCHITECTURE.md):
+tests/system/test_layout.py, see ARCHITECTURE.md):
 
     cli
     validation   the papers' validation report (docs/validation.md)
