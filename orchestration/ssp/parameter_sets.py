@@ -38,13 +38,3 @@ PARAMETER_SETS: dict[str, dict[str, object]] = {
         "att0_euler_seq": 121,
     },
 }
-
-
-def core_values(interface, kind: str, overrides=(), set_name: str = "CONASAT") -> dict:
-    """A model core's values of `kind` ("parameter", "input"): the interface's start values,
-    then the parameter set's values of the names it declares, then `overrides` (the model cores
-    built directly, without FMI: tests and benchmarks)."""
-    values = {v.name: v.start for v in interface.of(kind)}
-    values.update({k: v for k, v in PARAMETER_SETS[set_name].items() if k in values})
-    values.update(overrides)
-    return values
