@@ -7,6 +7,9 @@ from pathlib import Path
 
 import pytest
 
+# the helpers' asserts (support.fmi_child.run, support.reliability_system.altered_ssp, ...) explained as the tests' own
+pytest.register_assert_rewrite("support")
+
 
 @pytest.fixture(scope="session")
 def ideal_sensors(tmp_path_factory) -> Path:

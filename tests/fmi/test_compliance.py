@@ -6,7 +6,6 @@ it; calls in the wrong state are refused with a message; 100 instances run in on
 three flavours give the same bits. Crash-prone sequences run in child processes (fmi_child.py)."""
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -16,20 +15,16 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from support import ROOT
+from support import fmi_child
 from support.fmi_builds import MODELS, project
 
-CHILD = ROOT / "tests" / "support" / "fmi_child.py"
 KINDS = ("fmi2", "fmi3", "python")
 CASES = [(m, k) for m in MODELS for k in KINDS]
 FIRST_INPUT = {"Plant": "tau_w_cmd", "Sensors": "w_BI_B", "AdcsFsw": "gyro_w_B"}
 
 
 def child(fmu: Path, *args) -> dict:
-    r = subprocess.run([sys.executable, str(CHILD), str(fmu), *args],
-                       capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, f"the child died (code {r.returncode}): {r.stderr[-2000:]}"
-    return json.loads(r.stdout)
+    return fmi_child.run(fmu, *args, timeout=300)
 
 
 @pytest.mark.parametrize("model,kind", CASES)
@@ -65,9 +60,7 @@ def test_a_non_finite_input_is_an_error_never_a_crash(model, kind, value, loggin
 def test_calls_in_the_wrong_state_are_refused(model, kind):
     out = child(project(model, kind), "wrong_order")
     got = dict(out["results"])
-    for call in ("doStep", "enterInitializationMode again", "setReal parameter after init", "setReal output",
-                 "getReal unknown vr", "doStep negative h", "doStep after error", "doStep at the wrong time",
-                 "doStep after terminate"):
+    for call in fmi_child.REFUSED:
         assert got[call] == 3, call
     assert got["reset"] == "ok"
     assert all(s == 3 for s, _, _ in out["messages"] if s >= 3)

@@ -3,9 +3,6 @@ Python flavour: what every FMU of the project must do whatever its model. The pr
 FMUs go through the same checks in tests/fmi/test_compliance.py."""
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
@@ -19,9 +16,8 @@ from fmpy.validation import validate_fmu
 
 from fmus import build
 from fmus.python.build import python_fmu
-from support import ROOT, fmi_builds
+from support import fmi_builds, fmi_child
 
-CHILD = ROOT / "tests" / "support" / "fmi_child.py"
 KINDS = ("fmi2", "fmi3", "python")
 U = [1.0, 2.0, 3.0]
 
@@ -32,10 +28,7 @@ def fmus():
 
 
 def child(fmu: Path, *args) -> dict:
-    r = subprocess.run([sys.executable, str(CHILD), str(fmu), *args],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, f"the child died (code {r.returncode}): {r.stderr[-2000:]}"
-    return json.loads(r.stdout)
+    return fmi_child.run(fmu, *args, timeout=120)
 
 
 def start_values(kind: str) -> dict:
@@ -84,9 +77,7 @@ def test_a_non_finite_input_is_an_error_never_a_crash(fmus, kind, value, logging
 def test_calls_in_the_wrong_state_are_refused_with_a_message(fmus, kind):
     out = child(fmus[kind], "wrong_order")
     got = dict(out["results"])
-    for call in ("doStep", "enterInitializationMode again", "setReal parameter after init", "setReal output",
-                 "getReal unknown vr", "doStep negative h", "doStep after error", "doStep at the wrong time",
-                 "doStep after terminate"):
+    for call in fmi_child.REFUSED:
         assert got[call] == 3, call
     assert got["reset"] == "ok"
     text = " | ".join(m for _, _, m in out["messages"])

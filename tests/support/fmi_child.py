@@ -1,7 +1,7 @@
 """Run one FMU call sequence in this (child) process and print what happened as JSON, so that a
 crash shows as the child's signal instead of killing the test run.
 
-    python fmi_child.py FMU SEQUENCE [logging]
+    python fmi_child.py FMU SEQUENCE [logging]      # or, from a test: fmi_child.run(FMU, SEQUENCE, ...)
 
 Sequences (each call's fmi status, 0 = OK .. 4 = Fatal, or "ok"):
   bad_input VALUE   initialise, step, set the first Real input to VALUE (nan, inf), doStep
@@ -15,13 +15,27 @@ from __future__ import annotations
 
 import ctypes
 import json
+import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
+
+# the calls of the wrong_order sequence that every FMU must refuse
+REFUSED = ("doStep", "enterInitializationMode again", "setReal parameter after init", "setReal output",
+           "getReal unknown vr", "doStep negative h", "doStep after error", "doStep at the wrong time",
+           "doStep after terminate")
+
+
+def run(fmu: Path, *args, timeout: float = 300) -> dict:
+    """This file as a child process on `fmu` with the sequence `args`: its JSON answer."""
+    r = subprocess.run([sys.executable, __file__, str(fmu), *args], capture_output=True, text=True, timeout=timeout)
+    assert r.returncode == 0, f"the child died (code {r.returncode}): {r.stderr[-2000:]}"
+    return json.loads(r.stdout)
 
 
 def open_fmu(path: str, logging: bool, messages: list):

@@ -154,19 +154,13 @@ def finish_long_run(proc: subprocess.Popen, timeout: float) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
-def _rss_kib() -> int:
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1])
-    raise RuntimeError("no VmRSS in /proc/self/status")
-
-
 def _child(request: dict) -> dict:
     """request: scenario, stop_time, out, overrides, inputs, record (extra signals),
     record_interval, rss_at (fractions of the run)."""
-    sys.path.insert(0, str(ROOT))
+    sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
     from orchestration.api import run_scenario
     from orchestration.scenario.definition import load_scenario
+    from support.reliability import rss_kib
     sc = load_scenario(request["scenario"])
     sc.record_signals = [*sc.record_signals, *request.get("record", [])]
     sc.record_interval = float(request.get("record_interval", sc.record_interval))
@@ -179,7 +173,7 @@ def _child(request: dict) -> dict:
     def sample(master):
         f = (master.time - sc.start_time) / (stop - sc.start_time)
         while fractions and f >= fractions[0] - 1e-12:
-            rss[repr(fractions.pop(0))] = _rss_kib()
+            rss[repr(fractions.pop(0))] = rss_kib()
         return False
     t0 = time.perf_counter()
     result = run_scenario(sc, stop_time=stop, out_dir=request["out"], plots=False, stop_when=sample)
