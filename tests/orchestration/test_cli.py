@@ -12,9 +12,8 @@ from orchestration import cli
 
 from orchestration.ssp import generate as ssp_gen
 from orchestration.ssp.package import FMU_DIR, build_ssp
+from support.builds import needs_fmus
 
-HAVE_FMUS = all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS)
-needs_fmus = pytest.mark.skipif(not HAVE_FMUS, reason="build/fmus lacks an FMU: run `make build`")
 SCENARIOS = ["conasat-acquisition", "conasat-nominal", "conasat-wheel-failure", "goliat-case1",
              "goliat-case2"]
 

@@ -17,8 +17,8 @@ from ctypes import POINTER, Structure, c_char_p, c_double, c_int, c_int64
 import numpy as np
 
 from fmus.adcs_fsw.interface import ADCS_FSW
-from fmus.core import Core
 from support import clib
+from support.cores import ModelCore, core_values
 from support.fmu_harness import flat
 
 D = POINTER(c_double)
@@ -227,27 +227,18 @@ def rotate(q, v):
 
 
 # ---------------------------------------------------------------- the AdcsFsw core
-class FswCore:
+class FswCore(ModelCore):
     """The AdcsFsw C core (fmus.core.Core) with the truth world's epoch; `put(inputs)` sets
     inputs by FMI or base name, `step(h)` advances from the current time, `vec(name)` reads a
     whole variable as a tuple."""
 
     def __init__(self, params: dict | None = None, inputs: dict | None = None, start_time: float = 0.0,
                  logging_on: bool = False):
-        self.core = Core.load("AdcsFsw", logging_on=logging_on)
-        self.time = start_time
-        self.core.setup(start_time)
-        self.core.enter_init()
-        self.core.set(flat({"epoch_utc": EPOCH, **(params or {})}))
-        self.core.set(flat(inputs or {}))
-        self.core.exit_init()
+        super().__init__("AdcsFsw", start_time, [flat({"epoch_utc": EPOCH, **(params or {})}), flat(inputs or {})],
+                         logging_on=logging_on)
 
     def put(self, inputs: dict):
         self.core.set(flat(inputs))
-
-    def step(self, h: float):
-        self.core.step(self.time, h)
-        self.time += h
 
     def get(self, name: str):
         return self.core.get(name)
@@ -255,13 +246,9 @@ class FswCore:
     def vec(self, name: str) -> tuple:
         return tuple(self.core.get(name))
 
-    @property
-    def messages(self) -> list[str]:
-        return [m for _, _, m in self.core.messages]
-
 
 def defaults(kind: str) -> dict:
-    return {v.name: v.start for v in ADCS_FSW.of(kind)}
+    return core_values(ADCS_FSW, kind)
 
 
 # ---------------------------------------------------------------- truth world

@@ -12,9 +12,9 @@ from ctypes import POINTER, c_double, c_int, c_int32
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from fmus.core import Core
 from support import clib
 from support.common import C as common_c
+from support.cores import ModelCore
 
 MU = 3.986004418e14
 RE = 6378137.0
@@ -29,26 +29,14 @@ VEC_OUTPUTS = ("q_BI", "w_BI_B", "r_I", "v_I", "B_B", "sun_B", "w_wheel", "h_whe
 SCALAR_OUTPUTS = ("illumination", "E_kin", "nadir_angle")
 
 
-class Plant:
+class Plant(ModelCore):
     """One plant core at t0 = 0 with the parameters `params` (base names, tuples for vectors
     and matrices, or FMI scalar names); `time` follows the steps."""
 
     def __init__(self, params: dict | None = None, inputs: dict | None = None, **kw):
-        self.core = Core.load("Plant", **kw)
-        self.core.setup(0.0)
-        self.core.enter_init()
-        self.core.set({**(params or {}), **(inputs or {})})
-        self.core.exit_init()
-        self.time = 0.0
+        super().__init__("Plant", 0.0, [{**(params or {}), **(inputs or {})}], **kw)
         itf = self.core.interface
         self._vrs = {v.name: itf.vr_of[v.name] for v in itf.variables}
-
-    def set(self, values: dict):
-        self.core.set(values)
-
-    def step(self, h: float):
-        self.core.step(self.time, h)
-        self.time += h
 
     def get(self, name: str):
         """A variable as a float or a numpy array (from the value array: no per-scalar calls)."""

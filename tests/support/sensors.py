@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from fmus.core import Core, CoreError
+from fmus.core import CoreError
+from support.cores import ModelCore
 
 ARCSEC = math.pi / 180.0 / 3600.0
 DEG_H = math.pi / 180.0 / 3600.0
@@ -12,25 +13,16 @@ OUTS = ("gyro_w_B", "mag_B_B", "css_I", "gnss_r_I", "gnss_v_I", "gnss_valid", "t
         "st_q_BI", "st_valid")
 
 
-class SensorsCore:
+class SensorsCore(ModelCore):
     """One instance of the Sensors core, initialised at t0 with the parameters and inputs
     (base names, vectors as tuples; FMI scalar names such as gyro_scale_factor[2] too)."""
 
     def __init__(self, params: dict | None = None, inputs: dict | None = None, t0: float = 0.0,
                  name: str = "sensors"):
-        self.core = Core.load("Sensors", name=name)
-        self.core.initialize(t0, {**(params or {}), **(inputs or {})})
-        self.time = t0
+        super().__init__("Sensors", t0, [{**(params or {}), **(inputs or {})}], name=name)
 
     def put(self, **inputs):
         self.core.set(inputs)
-
-    def set(self, values: dict):
-        self.core.set(values)
-
-    def step(self, h: float):
-        self.core.step(self.time, h)
-        self.time += h
 
     def read(self, *names) -> dict:
         """{name: value, or a list for a vector}."""
@@ -39,10 +31,6 @@ class SensorsCore:
             v = self.core.get(n)
             out[n] = list(v) if isinstance(v, tuple) else v
         return out
-
-    @property
-    def messages(self) -> list[str]:
-        return [m for _, _, m in self.core.messages]
 
 
 def init_failure(params: dict | None = None, inputs: dict | None = None) -> CoreError:

@@ -11,14 +11,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from orchestration.ssp import generate as ssp_gen
 from orchestration.api import run_scenario
 from orchestration.analysis.kpi import quat_angle, vec
-from orchestration.ssp.package import FMU_DIR, build_ssp
+from orchestration.ssp.package import build_ssp
+from support.builds import needs_fmus
 
-pytestmark = pytest.mark.skipif(
-    not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS),
-    reason="build/fmus lacks an FMU: run `make build`")
+pytestmark = needs_fmus
 
 
 @pytest.fixture(scope="module")

@@ -11,15 +11,13 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-from orchestration.ssp import generate as ssp_gen
 from orchestration.api import run_scenario
 from orchestration.errors import FmuCallError
 from orchestration.scenario.definition import Event, load_scenario
-from orchestration.ssp.package import FMU_DIR, build_ssp
+from orchestration.ssp.package import build_ssp
+from support.builds import needs_fmus
 
-pytestmark = pytest.mark.skipif(
-    not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS),
-    reason="build/fmus lacks an FMU: run `make build`")
+pytestmark = needs_fmus
 
 SENSORS = ("gyro", "mag", "css", "gnss", "tach", "st")
 WHEELS = (1, 2, 3)

@@ -31,7 +31,6 @@ import pytest
 from orchestration import cli
 from support import ROOT
 from support.reliability_system import needs_ssp
-from support.vendor_fmu import load_vendor_tool
 
 README = ROOT / "README.md"
 STOP = 10.0      # s
@@ -94,9 +93,9 @@ def shorten(command: str, tmp: Path, files: dict[str, Path]) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def files(tmp_path_factory) -> dict[str, Path]:
+def files(tmp_path_factory, ideal_sensors) -> dict[str, Path]:
     from fmus.python.build import prototype_fmu
-    return {"vendor": load_vendor_tool().build_vendor_fmu(tmp_path_factory.mktemp("vendor"), "ideal"),
+    return {"vendor": ideal_sensors,
             "sensors": ROOT / "build" / "fmus" / "Sensors.fmu", "fsw": ROOT / "build" / "fmus" / "AdcsFsw.fmu",
             "prototype": prototype_fmu(ROOT / "docs" / "examples" / "bdot_fsw.py", tmp_path_factory.mktemp("proto"))}
 

@@ -23,8 +23,8 @@ NORMALS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 
 
 @pytest.fixture(scope="module")
-def vendor(tmp_path_factory):
-    return load_vendor_tool().build_vendor_fmu(tmp_path_factory.mktemp("vendor"), "ideal")
+def vendor(ideal_sensors):
+    return ideal_sensors
 
 
 def _connectors(path):

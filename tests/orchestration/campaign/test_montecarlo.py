@@ -306,9 +306,9 @@ REAL = {"runs": 3, "seed": 5, "stop_time": 20.0, "dispersions": {
 
 @pytest.fixture(scope="module")
 def ssp(tmp_path_factory):
-    from orchestration.ssp import generate as ssp_gen
-    from orchestration.ssp.package import FMU_DIR, build_ssp
-    if not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS):
+    from orchestration.ssp.package import build_ssp
+    from support.builds import HAVE_FMUS
+    if not HAVE_FMUS:
         pytest.skip("build/fmus lacks an FMU: run `make build`")
     return build_ssp(tmp_path_factory.mktemp("ssp") / "CubeSatADCS.ssp")
 

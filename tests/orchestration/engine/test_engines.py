@@ -12,7 +12,6 @@ import pytest
 
 from orchestration import cli
 
-from orchestration.ssp import generate as ssp_gen
 from orchestration.api import run_scenario
 from orchestration.errors import FmuCallError, ScenarioError
 from orchestration.engine.inprocess import InProcessSlave
@@ -20,10 +19,9 @@ from orchestration.engine.master import Master
 from orchestration.scenario.definition import SWEEP_ORDER, Event, load_scenario
 from orchestration.ssp.package import FMU_DIR, build_ssp
 from orchestration.ssp.system import ComponentInfo, load_system
+from support.builds import needs_fmus
 
-pytestmark = pytest.mark.skipif(
-    not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS),
-    reason="build/fmus lacks an FMU: run `make build`")
+pytestmark = needs_fmus
 
 ENGINES = ("fmi", "inprocess")
 

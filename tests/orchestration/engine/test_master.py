@@ -9,15 +9,13 @@ import json
 import numpy as np
 import pytest
 
-from orchestration.ssp import generate as ssp_gen
 from orchestration.api import run_scenario
 from orchestration.errors import FmuCallError
 from orchestration.scenario.definition import Event, load_scenario
-from orchestration.ssp.package import FMU_DIR, build_ssp
+from orchestration.ssp.package import build_ssp
+from support.builds import needs_fmus
 
-pytestmark = pytest.mark.skipif(
-    not all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS),
-    reason="build/fmus lacks an FMU: run `make build`")
+pytestmark = needs_fmus
 
 T_LIMIT = 0.625e-3  # N.m, CONASAT wheel torque limit (seed 001)
 

@@ -9,18 +9,16 @@ import pytest
 from orchestration import api
 
 
-from orchestration.ssp import generate as ssp_gen
 from orchestration.errors import ScenarioError
 from orchestration.engine.events import grid_index, schedule
 from orchestration.analysis.kpi import KPIS
 from orchestration.ssp.parameter_sets import PARAMETER_SETS
 from orchestration.scenario.definition import Event, load_scenario, scenario_paths
-from orchestration.ssp.package import FMU_DIR, build_ssp
+from orchestration.ssp.package import build_ssp
 from orchestration.ssp.system import load_system
 from orchestration.engine.values import coerce, parse_text
+from support.builds import needs_fmus
 
-HAVE_FMUS = all((FMU_DIR / f"{c.model_identifier}.fmu").exists() for c in ssp_gen.COMPONENTS)
-needs_fmus = pytest.mark.skipif(not HAVE_FMUS, reason="build/fmus lacks an FMU: run `make build`")
 
 
 def test_the_scenarios_of_the_brief():
