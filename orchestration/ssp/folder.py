@@ -45,10 +45,11 @@ def stale_files(out_dir: Path = SSP_DIR) -> list[str]:
 
 def write(out_dir: Path = SSP_DIR) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
-    for path in _extra_files(out_dir, generated_files()):
+    generated = generated_files()
+    for path in _extra_files(out_dir, generated):
         path.unlink()
     written = []
-    for name, data in generated_files().items():
+    for name, data in generated.items():
         path = out_dir / name
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_bytes(data)
