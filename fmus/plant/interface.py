@@ -66,6 +66,10 @@ PLANT = Interface(
         # ---- inputs
         inp("tau_w_cmd", (0.0,) * MAX_WHEELS, "N.m", "Motor torque command on each wheel (dh_w/dt = tau; the body feels -tau)"),
         inp("wheel_failed", (False,) * MAX_WHEELS, "", "Wheel failure: a failed wheel delivers no torque", "Boolean"),
+        inp("wheel_stuck", (False,) * MAX_WHEELS, "", "Stuck wheel: the rotor is locked to the body (its speed relative "
+            "to the body held at zero by the lock, no motor torque reaches it)", "Boolean"),
+        inp("wheel_torque_scale", (1.0,) * MAX_WHEELS, "", "Degraded wheel: the fraction, 0 to 1, of the torque a "
+            "healthy wheel would deliver for the command (1 healthy)"),
         inp("m_cmd_B", (0.0, 0.0, 0.0), "A.m2", "Magnetorquer dipole command, body axes"),
         # ---- truth outputs
         out("q_BI", (0.0, 0.0, 0.0, 1.0), "", "Attitude of body relative to inertial (GCRF), scalar last"),

@@ -340,11 +340,47 @@ static void outputs(ModelData *d)
 
 /* ------------------------------------------------------------------ init */
 
+/* the motor torques for a sub-step of length hs: a degraded wheel delivers wheel_torque_scale
+   times a healthy wheel's (the clipped command), a stuck one none (the lock holds its rotor) */
 static void motor_torques(const ModelData *d, const ModelState *s, double hs, double tau[])
 {
-    for (int i = 0; i < s->cfg.n; i++)
-        tau[i] = plant_motor_torque(d->v[V_tau_w_cmd + i], d->v[V_wheel_failed + i] != 0.0, s->tau_max[i],
-                                    s->y[PLANT_NB + i], s->h_max[i], hs);
+    for (int i = 0; i < s->cfg.n; i++) {
+        const int off = d->v[V_wheel_failed + i] != 0.0 || d->v[V_wheel_stuck + i] != 0.0;
+        const double cmd = d->v[V_wheel_torque_scale + i] * rot_clamp(d->v[V_tau_w_cmd + i], s->tau_max[i]);
+        tau[i] = plant_motor_torque(cmd, off, s->tau_max[i], s->y[PLANT_NB + i], s->h_max[i], hs);
+    }
+}
+
+/* A stuck rotor turns with the body: after every sub-step (and when the lock engages) the
+   internal impulse dh = -Omega / (1/Jw + a^T J_p^-1 a) (wheels.c) brings its relative speed back
+   to zero, H_B unchanged. The impulses are added to imp[] (for tau_wheel). With several stuck
+   wheels each is stopped in turn: exact when their axes are J_p^-1-orthogonal (the CONASAT
+   wheels), otherwise the others' small remainder is taken at the next sub-step. */
+static int lock_stuck(const ModelData *d, ModelState *s, double imp[])
+{
+    const PlantConfig *p = &s->cfg;
+    int any = 0;
+    for (int k = 0; k < p->n; k++) {
+        if (d->v[V_wheel_stuck + k] == 0.0) continue;
+        double w[3], om[PLANT_MAX_WHEELS];
+        plant_body_rate(p, s->y, w);
+        plant_wheel_speeds(p, s->y, w, om);
+        const double dh = plant_stick_impulse(om[k], s->stick[k]);
+        s->y[PLANT_NB + k] += dh;
+        imp[k] += dh;
+        any = 1;
+    }
+    return any;
+}
+
+/* wheel_torque_scale in [0, 1] */
+static int check_inputs(const ModelData *d, Report *r)
+{
+    for (int i = 0; i < PLANT_MAX_WHEELS; i++) {
+        const double x = d->v[V_wheel_torque_scale + i];
+        if (!(0.0 <= x && x <= 1.0)) return input_error(r, d, V_wheel_torque_scale, "0 to 1 (the fraction delivered)");
+    }
+    return 0;
 }
 
 static void dipole(const ModelData *d, ModelState *s)
@@ -426,8 +462,11 @@ int model_init(ModelData *d, double t0, Report *r)
     if (plant_grid_point(g, 1, r1, v1, &g->p1)) return field_error(r, s, 1);
     plant_grid_coefficients(g);
 
-    /* the state at t0 */
+    /* the state at t0 (a wheel stuck from the start is locked at once) */
+    if (check_inputs(d, r)) return 1;
     plant_initial_state(p, q_BI, w0, d->v + V_wheel_h0, s->y);
+    double imp[PLANT_MAX_WHEELS] = {0.0};
+    lock_stuck(d, s, imp);
     memcpy(s->e, g->p0.env, sizeof s->e);
     motor_torques(d, s, dt, s->tau_avg);
     dipole(d, s);
@@ -454,6 +493,9 @@ int model_step(ModelData *d, double t, double h, Report *r)
     }
     const int64_t n = (int64_t)n_sub;
     const double hs = lattice ? dt : h / n_sub;
+    if (check_inputs(d, r)) return 1;
+    double imp[PLANT_MAX_WHEELS] = {0.0};
+    const int stuck = lock_stuck(d, s, imp);   /* a lock engaged since the last step acts at once */
     dipole(d, s);
     double m_tot[3];
     rot_add(s->m_B, s->m_res, m_tot);
@@ -462,7 +504,7 @@ int model_step(ModelData *d, double t, double h, Report *r)
     motor_torques(d, s, hs, tau);
     /* Without friction a rotor's momentum changes by its motor torque alone; when no limit is
        reached within the step, the motor torque is the same at every sub-step. */
-    int constant = !s->has_friction;
+    int constant = !s->has_friction && !stuck;
     const double span = n_sub * hs;
     for (int i = 0; constant && i < n_w; i++)
         if (!(fabs(s->y[PLANT_NB + i] + span * tau[i]) < s->h_max[i] * (1.0 - 1e-9))) constant = 0;
@@ -506,6 +548,7 @@ int model_step(ModelData *d, double t, double h, Report *r)
         plant_rk4(p, s->y, hs, tau_w, m_tot, s->e, e1, e2);
         memcpy(s->e, e2, sizeof s->e);
         if (lattice) s->N += 1;
+        if (stuck) lock_stuck(d, s, imp);
         if (s->has_coulomb) {  /* stop the rotors that friction brought to rest */
             plant_body_rate(p, s->y, w);
             plant_wheel_speeds(p, s->y, w, om1);
@@ -535,7 +578,8 @@ int model_step(ModelData *d, double t, double h, Report *r)
                            "wheel_viscous / wheel_coulomb or the initial rate w0_BI_B_rpm)",
                            fmt_repr(a, dt), fmt_repr(b, t));
     }
-    for (int k = 0; k < n_w; k++) s->tau_avg[k] = constant ? tau[k] : acc[k] / n_sub;
+    /* a stuck rotor's torque is the lock's: its impulses over the step */
+    for (int k = 0; k < n_w; k++) s->tau_avg[k] = constant ? tau[k] : imp[k] != 0.0 ? acc[k] / n_sub + imp[k] / span : acc[k] / n_sub;
     outputs(d);
     return 0;
 }
