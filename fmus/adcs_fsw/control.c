@@ -9,6 +9,8 @@
    Laws (equation numbers of Carrara et al., CONASAT):
    - B-dot, eqs. 31-32: Bdot ~ (B(t) - B(t - dt)) / dt, m = -kd Bdot / |B|. Bdot/|B| has the
      unit 1/s, so kd is in A.m2.s (the paper's value: 5).
+   - Detumbling alternatives (acq_law, not in the paper): bang-bang B-dot m_i = -m_max sgn(dB_i);
+     m = k (w x B)/|B| from the gyro; its box optimum for |H|, m_i = -m_max sgn((B x J w)_i).
    - Magnetic PD, eq. 30 with the PD of eq. 25: u = -kp theta - kd w, then the dipole whose
      torque m x B is the part of u perpendicular to B, m = B x u / |B|^2 ((B x u) x B =
      |B|^2 u - (u.B) B). The paper prints m = B x u / |B| (its torque is |B| u_perp): kept as an
@@ -85,6 +87,72 @@ void fsw_bdot_dipole(const double B[3], const double B_prev[3], double dt, doubl
     const double v[3] = {(B[0] - B_prev[0]) * k + bias[0], (B[1] - B_prev[1]) * k + bias[1],
                          (B[2] - B_prev[2]) * k + bias[2]};
     clip(v, m_max, per_axis, m);
+}
+
+/* the detumbling laws acq_law 1-3 (README "Detumbling laws"), each with the constant dipole
+   `bias`. sgn(0) = 0: a component with no effect on the loss gets no dipole. */
+static double sgn(double x)
+{
+    return x > 0.0 ? 1.0 : x < 0.0 ? -1.0 : 0.0;
+}
+
+/* the bang-bang laws switch m_i between bias_i -+ (m_max_i - |bias_i|): the compensation dipole
+   (|bias_i| <= m_max_i) stays whole, so the residual dipole is cancelled in every cycle instead of
+   being clipped away on the axes where the law and the compensation agree */
+static double bang_amplitude(double m_max, double bias)
+{
+    const double a = m_max - fabs(bias);
+    return a > 0.0 ? a : 0.0;
+}
+
+/* acq_law 1's field rate: Bdot_f += a ((B - B_prev) / dt - Bdot_f), a = dt / (tau + dt), a
+   first-order low-pass of the differenced field (tau = 0: the raw difference). The
+   magnetometer's noise (100 nT per sample) is as large as the change of the field over one
+   0.1 s cycle at 1 rpm; the filter trades that noise against a lag of the field rate by tau. */
+void fsw_bdot_filter(double bdot_f[3], int fresh, const double B[3], const double B_prev[3], double dt, double tau)
+{
+    const double a = dt / (tau + dt);
+    for (int i = 0; i < 3; i++) {
+        const double raw = (B[i] - B_prev[i]) / dt;
+        bdot_f[i] = fresh ? raw : bdot_f[i] + a * (raw - bdot_f[i]);
+    }
+}
+
+/* acq_law 1, bang-bang B-dot: m_i = -m_max_i sgn(Bdot_i). With Bdot_B = B x w (field fixed in
+   inertial space) this maximises the energy loss -m.(B x w) over the box, from the
+   magnetometer alone. */
+void fsw_bdot_bang_dipole(const double bdot[3], const double m_max[3], const double bias[3], double m[3])
+{
+    for (int i = 0; i < 3; i++) m[i] = bias[i] - bang_amplitude(m_max[i], bias[i]) * sgn(bdot[i]);
+}
+
+/* acq_law 2: m = k (w x B) / |B| from the gyro rate w, i.e. eq. 32 with its rigid-body
+   Bdot = B x w: torque m x B = -k |B| w_perp, energy rate -k |B| |w_perp|^2 <= 0 */
+void fsw_rate_cross_dipole(const double w[3], const double B[3], double gain, const double m_max[3], int per_axis,
+                           const double bias[3], double m[3])
+{
+    const double nb = rot_norm(B);
+    if (nb == 0.0) {
+        clip(bias, m_max, per_axis, m);
+        return;
+    }
+    double c[3];
+    rot_cross(w, B, c);
+    const double k = gain / nb;
+    const double v[3] = {c[0] * k + bias[0], c[1] * k + bias[1], c[2] * k + bias[2]};
+    clip(v, m_max, per_axis, m);
+}
+
+/* acq_law 3, box-optimal momentum removal: m_i = -m_max_i sgn((B x J w)_i), the box's
+   minimum of d|H|/dt = m.(B x H)/|H| with H = J w (the bound's greedy law) */
+void fsw_momentum_bang_dipole(const double J[9], const double w[3], const double B[3], const double m_max[3],
+                              const double bias[3], double m[3])
+{
+    const double H[3] = {J[0] * w[0] + J[1] * w[1] + J[2] * w[2], J[3] * w[0] + J[4] * w[1] + J[5] * w[2],
+                         J[6] * w[0] + J[7] * w[1] + J[8] * w[2]};
+    double c[3];
+    rot_cross(B, H, c);
+    for (int i = 0; i < 3; i++) m[i] = bias[i] - bang_amplitude(m_max[i], bias[i]) * sgn(c[i]);
 }
 
 /* the dipole producing the part of u perpendicular to B: B x u / |B|^2 (projection 0) or the

@@ -11,14 +11,19 @@
     3. measurements: sun vector and eclipse from the six currents (sun_sensing.c), field from
        the magnetometer; single-frame attitude C_BI by TRIAD or QUEST (attitude.c) when the sun
        is valid;
+       sensor FDIR (fdir.c) while the MEKF runs, the faulty sensors left out (one vector into
+       the MEKF, or without the gyro the orbit-frame rate); wheel FDIR on the tachometers, a
+       failed wheel isolated as a telecommanded one;
     4. modes (modes.c) from rates, filter state, faults and telecommands;
     5. the MEKF (mekf.c), started in the background once the rates are low in ACQUISITION (or
        on entry to a wheel mode), propagated every cycle with the previous cycle's gyro
        reading and updated with the star-tracker quaternion when valid, else the single-frame
        quaternion when the sun is valid (no update in eclipse);
-    6. control of the mode (control.c): STANDBY none; ACQUISITION magnetic PD on the TRIAD
-       attitude w.r.t. the target frame with the finite-difference rate (eqs. 26-30,
-       rate_fd.c) in sunlight, B-dot (eqs. 31-32) otherwise, and once the MEKF runs
+    6. control of the mode (control.c): STANDBY none; ACQUISITION the detumbling law
+       acq_law (1: bang-bang B-dot on the low-passed field rate; 2, 3: gyro laws; 0: the
+       paper's magnetic PD on the TRIAD attitude w.r.t. the target frame with the
+       finite-difference rate, eqs. 26-30, rate_fd.c, in sunlight, B-dot, eqs. 31-32,
+       otherwise), and once the MEKF runs
        (acq_point_mekf) the safe-mode pointing PD on its attitude and the gyro, in sunlight
        and eclipse, with the residual dipole estimated and cancelled; NOMINAL wheel PID
        (eq. 25) with momentum dumping; TWO_AXIS the wheels on x and y with magnetic help on z,
@@ -37,6 +42,7 @@
 #include "orbit.h"
 #include "pyfloat.h"
 #include "rotation.h"
+#include "shadow.h"
 #include "sun.h"
 #include "timescales.h"
 #include "two_axis.h"
@@ -57,6 +63,13 @@
 #define MRES_MIN_BLOCKS 10
 #define MRES_FORGET 0.99
 #define FD_MAX_INTERVAL 60.0    /* s, the longest wait of the finite-difference rate */
+/* deep sunlight for the sun sensors' zero test: 100 km outside the cylindrical shadow (the
+   penumbra reaches ~35 km beyond it at CONASAT's height) */
+#define SUNLIT_MARGIN 100e3
+/* eclipse look-ahead of the NOMINAL entry: RK4 steps of 10 s (the entry time to 10 s; the
+   orbit to well under a metre over an hour), repeated every 60 s over the margin + 60 s */
+#define ECLIPSE_STEP 10.0
+#define ECLIPSE_REFRESH 60.0
 
 static const double ZERO3[3] = {0.0, 0.0, 0.0};
 static const double E_X[3] = {1.0, 0.0, 0.0}, E_Y[3] = {0.0, 1.0, 0.0};
@@ -174,6 +187,37 @@ static int field_I(ModelData *d, int64_t k, double jd, double B[3], Report *r)
     return 0;
 }
 
+/* The first instant in [tc, tc + horizon] (to ECLIPSE_STEP) at which the onboard orbit, from
+   its state at tc, is in the Earth's shadow (visible fraction of the sun's disc below 1/2, the
+   plant's conical shadow model) with the sun fixed at its position at tc (it moves 0.04 deg an
+   hour), or INFINITY */
+static double predict_eclipse(const ModelState *s, double tc, double horizon)
+{
+    double r[3], v[3], sun[3];
+    copy(r, s->r, 3);
+    copy(v, s->v, 3);
+    sun_position_I(s->jd0 + tc / SECONDS_PER_DAY, sun);
+    const int64_t n = (int64_t)ceil(horizon / ECLIPSE_STEP);
+    for (int64_t j = 0; j <= n; j++) {
+        if (shadow_illumination(r, sun) < 0.5) return tc + (double)j * ECLIPSE_STEP;
+        orbit_rk4_step(r, v, ECLIPSE_STEP, s->onboard_j2, r, v);
+    }
+    return INFINITY;
+}
+
+/* An eclipse under way or predicted within acq_eclipse_margin of tc. A prediction made at
+   t_p covers [t_p, t_p + margin + ECLIPSE_REFRESH], so it answers for every tc before
+   t_p + ECLIPSE_REFRESH; once the predicted eclipse has begun, every cycle predicts again (one
+   shadow evaluation while in the shadow), so that its end is seen on the cycle it comes */
+static int eclipse_near(ModelState *s, double tc)
+{
+    if (tc >= s->ecl_refresh || tc >= s->ecl_next) {
+        s->ecl_next = predict_eclipse(s, tc, s->ecl_margin + ECLIPSE_REFRESH);
+        s->ecl_refresh = tc + ECLIPSE_REFRESH;
+    }
+    return s->ecl_next - tc < s->ecl_margin;
+}
+
 /* ------------------------------------------------------------------ wheels */
 
 /* the wheel configuration of the failure flags `failed` (a bit per wheel): three-axis when
@@ -199,6 +243,96 @@ static void wheel_config(ModelState *s, int failed)
         xy = rot_dot(t, e[j]) > 1.0 - 1e-9;
     }
     s->wheels = xy ? FSW_WHEELS_XY : FSW_WHEELS_NONE;
+}
+
+/* the wheel test of this cycle (fdir.c), each declared failure logged with its cause */
+static void wheel_fdir(ModelData *d, double tc, const double w_B[3], Report *r)
+{
+    ModelState *s = &d->m;
+    const double *omega = d->v + V_tach_w_wheel;
+    double h[FSW_MAX_WHEELS];
+    for (int k = 0; k < s->n_w; k++) h[k] = s->wheel_J[k] * (omega[k] + rot_dot(s->axes[k], w_B));
+    const int declared = fsw_wheel_fdir_update(&s->wheel_fdir, s->n_w, h, omega, d->v + V_tau_w_cmd, s->h_max, s->P);
+    for (int k = 0; k < s->n_w; k++)
+        if (declared & (1 << k)) {
+            char t_text[NUM_TEXT];
+            model_event(r, "t = %s s: wheel %d failed (%s: delivered %.3f of its commanded impulse over the "
+                        "last window)", fmt_repr(t_text, tc), k + 1,
+                        fsw_wheel_health_name(s->wheel_fdir.health[k]), s->wheel_fdir.rho[k]);
+        }
+}
+
+static int sensor_ok(const ModelState *s, int i)
+{
+    return s->sensor_fdir.s[i].health == FSW_SENSOR_OK;
+}
+
+/* sunlight from the onboard orbit and sun: outside the Earth's cylindrical shadow widened by
+   `margin` (m) */
+static int model_sunlit(const ModelState *s, double margin)
+{
+    double x[3];
+    rot_cross(s->r, s->sun_I, x);
+    return rot_dot(s->r, s->sun_I) > 0.0 || rot_norm(x) > R_EARTH + margin;
+}
+
+/* the sensor tests of this cycle (fdir.c); each declaration logged with its cause. A gyro left
+   out restarts the filter's bias state with its initial uncertainty: it will be the error of
+   the substitute rate */
+/* the angle between the measured direction v_B and the reference v_I seen through q (rad) */
+static double residual_angle(const double q[4], const double v_I[3], const double v_B[3])
+{
+    double p[3], a[3], b[3], c[3];
+    rot_rotate(q, v_I, p);
+    rot_unit(p, a);
+    rot_unit(v_B, b);
+    rot_cross(a, b, c);
+    return atan2(rot_norm(c), rot_dot(a, b));
+}
+
+static void sensor_fdir(ModelData *d, double tc, const double B_I[3], const double *q_meas, const double s_B[3],
+                        int css_lit, Report *r)
+{
+    ModelState *s = &d->m;
+    const double *tau1 = d->v + V_tau_w_cmd;
+    double dt_B[3] = {0.0, 0.0, 0.0}, d2[3], w_prev[3];
+    for (int k = 0; k < s->n_w; k++)
+        for (int i = 0; i < 3; i++) dt_B[i] -= s->axes[k][i] * (tau1[k] - s->tau_prev2[k]) * s->P;
+    rot_mv(s->J_inv, dt_B, d2);   /* the torque step's share of the gyro's second difference */
+    for (int i = 0; i < 3; i++) w_prev[i] = s->gyro_prev[i] - s->mekf.b[i];
+    /* the drift test's residuals: in NOMINAL's steady pointing (a slew's timing errors between
+       the vectors and the estimate reach degrees), while both vectors are measured, the filter
+       has converged and they are what updates it (a valid star tracker's attitude is better) */
+    const int residuals = q_meas && s->logic.mode == FSW_NOMINAL && d->v[V_st_valid] == 0.0
+                          && fsw_mekf_converged(&s->mekf, s->conv_deg);
+    const FswSensorInputs in = {d->v + V_gyro_w_B, d->v + V_mag_B_B, d->v + V_css_I, d2, q_meas,
+                                s->has_gyro_prev ? w_prev : NULL,
+                                residuals ? residual_angle(s->mekf.q, s->sun_I, s_B) : -1.0,
+                                residuals ? residual_angle(s->mekf.q, B_I, d->v + V_mag_B_B) : -1.0,
+                                rot_norm(B_I), s->P, model_sunlit(s, SUNLIT_MARGIN), css_lit,
+                                fsw_css_is_cube(s->css_normals)};
+    const int declared = fsw_sensor_fdir_update(&s->sensor_fdir, &in);
+    for (int i = 0; i < FSW_N_SENSORS; i++)
+        if (declared & (1 << i)) {
+            char t_text[NUM_TEXT];
+            model_event(r, "t = %s s: %s faulty (%s), left out of attitude determination", fmt_repr(t_text, tc),
+                        fsw_sensor_name(i), fsw_sensor_health_name(s->sensor_fdir.s[i].health));
+        }
+    if (declared & (1 << FSW_GYRO)) {
+        for (int i = 0; i < 9; i++) {
+            s->mekf.B[i] = 0.0;
+            s->mekf.D[i] = i % 4 == 0 ? s->mekf_P0_b : 0.0;
+            if (i < 3) s->mekf.b[i] = 0.0;
+        }
+        /* the wheel PID slowed to the estimated rate's pace: kp = J wn^2, kd = 2 zeta J wn,
+           ki = kp wn / 10 (J the mean principal inertia, zeta 0.85) */
+        const double J = (s->J[0] + s->J[4] + s->J[8]) / 3.0, wn = s->gyroless_wn, i_torque = s->pid.i_max * s->pid.ki;
+        s->pid.kp = J * wn * wn;
+        s->pid.kd = 2.0 * 0.85 * J * wn;
+        s->pid.ki = 0.1 * s->pid.kp * wn;
+        s->pid.i_max = s->pid.ki > 0.0 ? i_torque / s->pid.ki : 0.0;
+        for (int i = 0; i < 3; i++) s->pid.integral[i] = 0.0;
+    }
 }
 
 /* ------------------------------------------------------------------ control */
@@ -262,6 +396,55 @@ static void two_axis(ModelState *s, double tc, const double q_BT[4], const doubl
     fsw_alloc_allocate(&s->alloc, u, tau);
 }
 
+/* ------------------------------------------------------------------ measurement covariance */
+
+static void diagonal(double x, double m[9])
+{
+    for (int i = 0; i < 9; i++) m[i] = 0.0;
+    m[0] = m[4] = m[8] = x;
+}
+
+/* The spec tuning's measurement covariance of the single-frame attitude from the sun vector s_B
+   and the calibrated field B_B: the sun vector's covariance from the currents (sun_sensing.c)
+   and the field direction's spec_field_var / |B|^2 normal to it, through TRIAD (either primary)
+   or QUEST (attitude.c). R3, in quaternion components (a quarter of the attitude variance), is
+   its mean over the axes: the full matrix made the filter overconfident about the sun axis
+   (fsw README). C is the attitude covariance (rad^2) the magnetometer-bias estimate's error
+   causes, the field error P_cal normal to the field, through TRIAD with the sun first: a
+   constant error no averaging removes (a consider term). Returns 0 where there is no attitude. */
+static int measurement_covariance(const ModelState *s, const double css[6], const double s_B[3],
+                                  const double B_B[3], double R3[9], double C[9])
+{
+    double S_sun[9], S_B[9], P[9], b[3], Q[9], T[9];
+    static const double NONE[9] = {0.0};
+    if (!fsw_sun_covariance(css, s->css_normals, s->css_min, s->spec_css, S_sun)) return 0;
+    rot_unit(B_B, b);
+    const double B2 = rot_dot(B_B, B_B), var_B = s->spec_field_var / B2;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            Q[3 * i + j] = (i == j ? 1.0 : 0.0) - b[i] * b[j];
+            S_B[3 * i + j] = var_B * Q[3 * i + j];
+        }
+    int ok;
+    if (s->method == 0) {
+        ok = s->sun_first ? fsw_triad_covariance(s_B, S_sun, b, S_B, P) : fsw_triad_covariance(b, S_B, s_B, S_sun, P);
+    } else {
+        const double u[6] = {s_B[0], s_B[1], s_B[2], b[0], b[1], b[2]};
+        const double var[2] = {0.5 * (S_sun[0] + S_sun[4] + S_sun[8]), var_B};
+        ok = fsw_quest_covariance(2, u, var, P);
+    }
+    for (int i = 0; i < 9; i++) C[i] = 0.0;
+    if (ok && s->mag_cal_on) {
+        rot_mm(Q, s->magcal.P, T);
+        rot_mm(T, Q, S_B);
+        for (int i = 0; i < 9; i++) S_B[i] = S_B[i] / B2;
+        ok = fsw_triad_covariance(s_B, NONE, b, S_B, C);
+    }
+    if (!ok) return 0;
+    diagonal(0.25 * (P[0] + P[4] + P[8]) / 3.0, R3);
+    return 1;
+}
+
 /* ------------------------------------------------------------------ one cycle */
 
 static int cycle(ModelData *d, int64_t k, Report *r)
@@ -269,7 +452,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
     ModelState *s = &d->m;
     double *v = d->v;
     const double tc = s->t0 + (double)k * s->P;
-    const double *gyro = v + V_gyro_w_B, *B_B = v + V_mag_B_B, *css = v + V_css_I;
+    const double *css = v + V_css_I;
     char t_text[NUM_TEXT];
     /* 1. onboard orbit */
     const int fix = take_fix(d, tc, 0, r);
@@ -278,10 +461,6 @@ static int cycle(ModelData *d, int64_t k, Report *r)
     /* 2. references */
     double B_I[3];
     if (field_I(d, k, s->jd0 + tc / SECONDS_PER_DAY, B_I, r)) return 1;
-    int failed = 0;
-    for (int i = 0; i < s->n_w; i++)
-        if (v[V_wheel_failed_tc + i] != 0.0) failed |= 1 << i;
-    wheel_config(s, failed);
     /* 1, 3: frames, measurements, single-frame attitude */
     double c[9], q_OI[4], q_TI[4], w_OI_I[3], s_B[3], q_meas[4], C_BO[9], qc[4], tmp[4];
     frames_orbit_frame(s->r, s->v, c);
@@ -299,11 +478,25 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         w_OI_I[1] = f * (z * vx - x * vz);
         w_OI_I[2] = f * (x * vy - y * vx);
     }
-    const int sun_valid = fsw_sun_vector(css, s->css_normals, s->css_min, s_B);
-    const int ecl = fsw_eclipse(css, s->css_min);
-    const int mag_valid = rot_norm(B_B) > s->mag_min;
+    double gyro[3];
+    copy(gyro, v + V_gyro_w_B, 3);
+    int sun_valid = fsw_sun_vector(css, s->css_normals, s->css_min, s_B);
+    int ecl = fsw_eclipse(css, s->css_min);
+    int mag_valid = rot_norm(v + V_mag_B_B) > s->mag_min;
+    /* the field measurement, less the estimated bias (mag_cal.c: the sample enters first; none
+       from a magnetometer the FDIR has left out) */
+    double B_B[3];
+    copy(B_B, v + V_mag_B_B, 3);
+    if (s->mag_cal_on && mag_valid && sensor_ok(s, FSW_MAG)) {
+        fsw_magcal_add(&s->magcal, B_B, rot_norm(B_I));
+        if (fsw_magcal_solve(&s->magcal))
+            return model_error(r, "the magnetometer-bias estimate at t = %s s: its normal matrix is singular",
+                               fmt_repr(t_text, tc));
+        for (int i = 0; i < 3; i++) B_B[i] = B_B[i] - s->magcal.b[i];
+    }
     int meas = 0;
-    if (sun_valid && mag_valid) {
+    double R3[9], C3[9];   /* the spec tuning's measurement covariance and consider term */
+    if (sun_valid && mag_valid && sensor_ok(s, FSW_MAG) && sensor_ok(s, FSW_CSS)) {
         if (s->method == 0) {
             meas = s->sun_first ? fsw_triad(s_B, B_B, s->sun_I, B_I, c) : fsw_triad(B_B, s_B, B_I, s->sun_I, c);
         } else {
@@ -313,29 +506,70 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             if (meas) rot_dcm(tmp, c);
         }
         if (meas) rot_quat_from_dcm(c, q_meas);
+        if (meas && s->spec_tuning && !measurement_covariance(s, css, s_B, B_B, R3, C3)) meas = 0;
+    }
+    /* sensor FDIR (fdir.c) while the MEKF runs: a faulty sensor is left out of determination */
+    if (s->has_mekf) sensor_fdir(d, tc, B_I, meas ? q_meas : NULL, s_B, !ecl, r);
+    const int gyro_ok = sensor_ok(s, FSW_GYRO), mag_ok = sensor_ok(s, FSW_MAG), css_ok = sensor_ok(s, FSW_CSS);
+    if (!mag_ok || !css_ok) meas = 0;
+    if (!mag_ok) mag_valid = 0;
+    if (!css_ok) {   /* no sun vector; the eclipse from the onboard orbit and sun */
+        sun_valid = 0;
+        s_B[0] = s_B[1] = s_B[2] = 0.0;
+        ecl = !model_sunlit(s, 0.0);
     }
     /* 5. the MEKF: propagated with the previous reading, updated when a measurement exists */
     int mekf_on = s->has_mekf;
     double innovation = 0.0;
     if (mekf_on) {
+        /* with a sensor left out the paper's loose attitude noise would forget the attitude
+           between single-vector updates (or, without the gyro, the rate) */
+        if (!gyro_ok) fsw_mekf_set_noise(&s->mekf, s->gyroless_Q_q, s->gyroless_Q_b);
+        else if (!mag_ok || !css_ok) fsw_mekf_set_noise(&s->mekf, s->one_vector_Q_q, s->mekf_Q_b);
         if (s->has_gyro_prev) fsw_mekf_propagate(&s->mekf, s->gyro_prev, s->P);
         double st[4];
         const double *q_upd = NULL;
         if (v[V_st_valid] != 0.0) {
             if (rot_qnorm(v + V_st_q_BI) == 0.0)
                 return input_error(r, d, V_st_q_BI, "a non-zero quaternion while st_valid is true");
-            rot_qnormalize(v + V_st_q_BI, st);
-            q_upd = st;
+            /* the tracker holds its output between samples (st_period): a held sample taken
+               again would pull the estimate back to where the body was */
+            int held = s->st_new_only;
+            for (int i = 0; i < 4; i++) held = held && v[V_st_q_BI + i] == s->st_prev[i];
+            if (!held) {
+                copy(s->st_prev, v + V_st_q_BI, 4);
+                rot_qnormalize(v + V_st_q_BI, st);
+                q_upd = st;
+                if (s->spec_tuning) diagonal(s->mekf_R, s->mekf.R);
+            }
         } else if (meas) {
             q_upd = q_meas;
+            if (s->spec_tuning) {
+                copy(s->mekf.R, R3, 9);
+                copy(s->consider, C3, 9);
+            }
         }
         if (q_upd) {
             rot_qconj(s->mekf.q, qc);
             rot_qmul(q_upd, qc, tmp);
             innovation = rot_rotation_angle(tmp);
             fsw_mekf_update(&s->mekf, q_upd);
+        } else if (!mag_ok && sun_valid) {          /* the sun alone */
+            fsw_mekf_update_vector(&s->mekf, s->sun_I, s_B, s->var_sun);
+        } else if ((!css_ok || !gyro_ok) && rot_norm(B_B) > s->mag_min) {   /* the field alone */
+            double b_I[3], b_B[3];
+            rot_unit(B_I, b_I);
+            rot_unit(B_B, b_B);
+            fsw_mekf_update_vector(&s->mekf, b_I, b_B, s->var_mag);
         }
     }
+    if (!mag_ok && mekf_on) {   /* the control's field: the onboard model in the estimated body axes */
+        rot_rotate(s->mekf.q, B_I, B_B);
+        mag_valid = 1;
+    }
+    if (!gyro_ok && mekf_on)   /* the rate without the gyro: the body turning with the orbit frame; the
+                                  filter's bias state, free to wander (gyroless_Q_b), is its error */
+        rot_rotate(s->mekf.q, w_OI_I, gyro);
     double bias[3], w_gyro[3];
     copy(bias, mekf_on ? s->mekf.b : ZERO3, 3);
     for (int i = 0; i < 3; i++) w_gyro[i] = gyro[i] - bias[i];
@@ -356,6 +590,13 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         angle_BT = rot_rotation_angle(q_BT);
     }
     const int converged = mekf_on && fsw_mekf_converged(&s->mekf, s->conv_deg);
+    /* wheel FDIR on the tachometers (fdir.c) with the previous cycle's commands (the outputs
+       still hold them); a wheel failed by telecommand or detection is isolated alike */
+    wheel_fdir(d, tc, w_gyro, r);
+    int failed = 0;
+    for (int i = 0; i < s->n_w; i++)
+        if (v[V_wheel_failed_tc + i] != 0.0 || s->wheel_fdir.health[i] != FSW_WHEEL_OK) failed |= 1 << i;
+    wheel_config(s, failed);
     double h_B[3], h_k[FSW_MAX_WHEELS] = {0.0};
     fsw_wheel_momentum(s->axes, s->wheel_J, v + V_tach_w_wheel, s->n_w, h_B, h_k);
     double frac = 0.0;
@@ -382,8 +623,11 @@ static int cycle(ModelData *d, int64_t k, Report *r)
     if (att) rot_euler_from_dcm(123, C_BT, att_err);
     const double safe_err = s->logic.mode == FSW_TWO_AXIS ? s->safe_err_2ax : s->safe_err;
     const int request = (int)v[V_mode_request];
-    const int mode = fsw_modes_update(&s->logic, request, rates_low, converged, s->wheels, att && angle_BT > safe_err,
-                                      frac >= s->sat_fraction, innovation > s->diverge, !mag_valid);
+    /* the look-ahead only where it can decide: ACQUISITION, the filter converged */
+    const int ecl_near = s->ecl_margin > 0.0 && s->logic.mode == FSW_ACQUISITION && converged && eclipse_near(s, tc);
+    const int mode = fsw_modes_update(&s->logic, request, rates_low, converged, ecl_near, s->wheels,
+                                      att && angle_BT > safe_err, frac >= s->sat_fraction, innovation > s->diverge,
+                                      !mag_valid);
     if (mode != s->mode_prev) {
         char why[128];
         fsw_modes_reason(&s->logic, why, sizeof why);
@@ -401,12 +645,13 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         && (mode == FSW_NOMINAL || mode == FSW_TWO_AXIS || (mode == FSW_ACQUISITION && rates_low))) {
         /* the first update on the next cycle */
         fsw_mekf_init(&s->mekf, q_meas, ZERO3, s->mekf_P0_q, s->mekf_P0_b, s->mekf_Q_q, s->mekf_Q_b, s->mekf_R);
+        for (int i = 0; i < 9; i++) s->consider[i] = 0.0;
         s->has_mekf = 1;
     }
     /* 6. control */
     double tau[FSW_MAX_WHEELS] = {0.0}, m[3] = {0.0, 0.0, 0.0}, m_pd[3], w_est[3];
     copy(w_est, w_gyro, 3);
-    int mres_fed = 0;
+    int mres_fed = 0, bdot_fed = 0;
     if (mode == FSW_ACQUISITION && use_mtq) {
         if (fd_ok && s->bdot_rate > 0.0)
             s->acq_bdot = max_abs3(w_fd) > (s->acq_bdot ? s->bdot_rate : 2.0 * s->bdot_rate);
@@ -435,6 +680,16 @@ static int cycle(ModelData *d, int64_t k, Report *r)
                                        fmt_repr(t_text, tc));
                 mres_fed = 1;
             }
+        } else if (s->acq_law == 1) {   /* detumbling laws other than the paper's, sunlight and eclipse */
+            if (s->has_B_prev) {   /* the raw field, as the paper's B-dot below */
+                fsw_bdot_filter(s->bdot_f, !s->bdot_f_ok, v + V_mag_B_B, s->B_prev, s->P, s->bdot_tau);
+                fsw_bdot_bang_dipole(s->bdot_f, s->m_max, bias_m, m);
+                bdot_fed = 1;
+            }
+        } else if (s->acq_law == 2) {
+            fsw_rate_cross_dipole(w_gyro, B_B, s->bdot_gain, s->m_max, s->clip_axes, bias_m, m);
+        } else if (s->acq_law == 3) {
+            fsw_momentum_bang_dipole(s->J, w_gyro, B_B, s->m_max, bias_m, m);
         } else if (meas && !s->acq_bdot) {
             double q_BT_meas[4], theta[3];
             rot_qconj(q_TI, qc);
@@ -453,7 +708,8 @@ static int cycle(ModelData *d, int64_t k, Report *r)
                 fsw_clip_axes(bias_m, s->m_max, m);
             }
         } else if (s->has_B_prev) {
-            fsw_bdot_dipole(B_B, s->B_prev, s->P, s->bdot_gain, s->m_max, s->clip_axes, bias_m, m);
+            /* the raw field: a bias cancels in the difference, an estimate that moves would not */
+            fsw_bdot_dipole(v + V_mag_B_B, s->B_prev, s->P, s->bdot_gain, s->m_max, s->clip_axes, bias_m, m);
         }
     } else if (mode == FSW_NOMINAL && att) {
         /* wheel PID (eq. 25) on att_err, its derivative term on the rate w.r.t. the target
@@ -476,30 +732,46 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         two_axis(s, tc, q_BT, w_BT, use_mtq ? B_B : NULL, h_k, tau, m);
     }
     if (s->mres_on && !mres_fed) fsw_mres_reset(&s->mres);   /* a block must not span unseen cycles */
+    s->bdot_f_ok = bdot_fed;   /* the field-rate filter restarts after any cycle without it */
     s->has_B_prev = mag_valid;
-    if (mag_valid) copy(s->B_prev, B_B, 3);
+    if (mag_valid) copy(s->B_prev, v + V_mag_B_B, 3);
     /* 7. outputs */
     if (att) {
         copy(v + V_q_BI_est, q_att, 4);
         copy(v + V_att_err_euler123, att_err, 3);
     }
+    copy(s->tau_prev2, v + V_tau_w_cmd, FSW_MAX_WHEELS);   /* the commands before these, for the gyro test */
     copy(v + V_tau_w_cmd, tau, FSW_MAX_WHEELS);
     copy(v + V_m_cmd_B, m, 3);
     v[V_mode] = mode;
     copy(v + V_w_BI_B_est, w_est, 3);
     copy(v + V_gyro_bias_est, bias, 3);
     if (mekf_on) {
-        v[V_P_att_diag] = 4.0 * s->mekf.A[0];
-        v[V_P_att_diag + 1] = 4.0 * s->mekf.A[4];
-        v[V_P_att_diag + 2] = 4.0 * s->mekf.A[8];
+        /* the filter's covariance, plus the bias estimate's consider term (spec tuning) */
+        v[V_P_att_diag] = 4.0 * s->mekf.A[0] + s->consider[0];
+        v[V_P_att_diag + 1] = 4.0 * s->mekf.A[4] + s->consider[4];
+        v[V_P_att_diag + 2] = 4.0 * s->mekf.A[8] + s->consider[8];
         v[V_P_bias_diag] = s->mekf.D[0];
         v[V_P_bias_diag + 1] = s->mekf.D[4];
         v[V_P_bias_diag + 2] = s->mekf.D[8];
+        v[V_P_att_offdiag] = 4.0 * s->mekf.A[1] + s->consider[1];
+        v[V_P_att_offdiag + 1] = 4.0 * s->mekf.A[2] + s->consider[2];
+        v[V_P_att_offdiag + 2] = 4.0 * s->mekf.A[5] + s->consider[5];
+    }
+    if (s->mag_cal_on) {
+        copy(v + V_mag_bias_est, s->magcal.b, 3);
+        for (int i = 0; i < 3; i++) v[V_P_mag_bias_diag + i] = s->magcal.P[4 * i];
     }
     copy(v + V_sun_B_est, s_B, 3);
     v[V_sun_valid] = sun_valid;
     v[V_eclipse] = ecl;
     v[V_filter_converged] = converged;
+    v[V_gyro_health] = s->sensor_fdir.s[FSW_GYRO].health;
+    v[V_mag_health] = s->sensor_fdir.s[FSW_MAG].health;
+    v[V_css_health] = s->sensor_fdir.s[FSW_CSS].health;
+    for (int k = 0; k < FSW_MAX_WHEELS; k++)
+        v[V_wheel_health + k] = s->wheel_fdir.health[k] != FSW_WHEEL_OK ? s->wheel_fdir.health[k]
+                              : (k < s->n_w && v[V_wheel_failed_tc + k] != 0.0) ? FSW_WHEEL_TELECOMMAND : FSW_WHEEL_OK;
     return 0;
 }
 
@@ -533,6 +805,7 @@ int model_init(ModelData *d, double t0, Report *r)
     if (!(sym && J[0] > 0.0 && J[0] * J[4] - py_pow(J[1], 2.0) > 0.0 && rot_det3(J) > 0.0))
         return parameter_error(r, d, V_J_B, "a symmetric positive-definite matrix");
     copy(s->J, J, 9);
+    rot_inv3(J, s->J_inv);
     CHECK(n_wheels, 0.0 <= x && x <= FSW_MAX_WHEELS, "0 .. %d", FSW_MAX_WHEELS);
     const int nw = s->n_w = (int)PARAM(n_wheels);
     for (int k = 0; k < nw; k++) {
@@ -569,6 +842,8 @@ int model_init(ModelData *d, double t0, Report *r)
     const double ws = 1.0 / py_pow(PARAM(quest_sigma_sun_deg) * FSW_DEG, 2.0);
     CHECK(quest_sigma_mag_deg, 1e-6 <= x && x <= 180.0, "1e-6 to 180 deg");
     const double wm = 1.0 / py_pow(PARAM(quest_sigma_mag_deg) * FSW_DEG, 2.0);
+    s->var_sun = py_pow(PARAM(quest_sigma_sun_deg) * FSW_DEG, 2.0);   /* the MEKF's one-vector updates */
+    s->var_mag = py_pow(PARAM(quest_sigma_mag_deg) * FSW_DEG, 2.0);
     s->quest_w[0] = ws / (ws + wm);
     s->quest_w[1] = wm / (ws + wm);
     CHECK(css_min_current, x >= 0.0, ">= 0");
@@ -587,6 +862,34 @@ int model_init(ModelData *d, double t0, Report *r)
     s->mekf_P0_b = PARAM(mekf_P0_b);
     s->mekf_Q_q = PARAM(mekf_Q_q);
     s->mekf_Q_b = PARAM(mekf_Q_b);
+    CHECK(mekf_tuning, is_01(x), "0 (mekf_Q_q, mekf_Q_b, mekf_R) or 1 (from the sensor specifications)");
+    s->spec_tuning = PARAM(mekf_tuning) == 1.0;
+    CHECK(spec_gyro_noise_deg_h, x >= 0.0, ">= 0 deg/h");
+    CHECK(spec_gyro_arw, x >= 0.0, ">= 0 rad/sqrt(s)");
+    CHECK(spec_gyro_rrw, x >= 0.0, ">= 0 rad/s/sqrt(s)");
+    /* a positive sun-sensor or field error: the measurement covariance must not vanish */
+    CHECK(spec_css_noise, x > 0.0, "> 0");
+    CHECK(spec_mag_noise_nT, x > 0.0, "> 0 nT");
+    CHECK(spec_field_model_nT, x >= 0.0, ">= 0 nT");
+    CHECK(spec_field_model_corr_s, x >= 0.0, ">= 0 s");
+    if (s->spec_tuning) {
+        /* the angle of a cycle gains sigma_v^2 P^2 + N^2 P (white rate noise held over P, plus
+           the ARW), per second sigma_v^2 P + N^2; a quaternion component a quarter of that */
+        const double sv = PARAM(spec_gyro_noise_deg_h) * FSW_DEG / 3600.0, arw = PARAM(spec_gyro_arw);
+        s->mekf_Q_q = 0.25 * (sv * sv * P + arw * arw);
+        s->mekf_Q_b = py_pow(PARAM(spec_gyro_rrw), 2.0);
+    }
+    s->spec_css = PARAM(spec_css_noise);
+    {   /* the field error per cycle: the white noise, plus the model's correlated error as the
+           white noise of the same low-frequency power, sigma_c^2 (2 tau_c / P) */
+        const double sm = PARAM(spec_mag_noise_nT) * 1e-9, sc = PARAM(spec_field_model_nT) * 1e-9;
+        const double var_c = sc * sc * 2.0 * PARAM(spec_field_model_corr_s) / P;
+        s->spec_field_var = sm * sm + var_c;
+        s->mag_cal_on = PARAM(mag_cal_on) != 0.0;
+        CHECK(mag_cal_prior_nT, x > 0.0, "> 0 nT");
+        fsw_magcal_init(&s->magcal, sm, sqrt(var_c), PARAM(mag_cal_prior_nT) * 1e-9);
+    }
+    s->st_new_only = PARAM(st_new_samples_only) != 0.0;
     CHECK(mekf_converged_deg, x > 0.0, "> 0 deg");
     s->conv_deg = PARAM(mekf_converged_deg);
     CHECK(mekf_diverge_deg, 0.0 < x && x <= 180.0, "0 < x <= 180 deg");
@@ -633,6 +936,11 @@ int model_init(ModelData *d, double t0, Report *r)
     CHECK(acq_point_kd, x >= 0.0, ">= 0 (a gain)");
     s->point_kp = PARAM(acq_point_kp);
     s->point_kd = PARAM(acq_point_kd);
+    CHECK(acq_law, 0.0 <= x && x <= 3.0,
+          "0 .. 3 (0 the paper's, 1 bang-bang B-dot, 2 gyro w x B, 3 gyro box-optimal)");
+    s->acq_law = (int)PARAM(acq_law);
+    CHECK(acq_bdot_tau, x >= 0.0 && x <= 1e4, "0 to 1e4 s (0: the raw difference)");
+    s->bdot_tau = PARAM(acq_bdot_tau);
     s->mres_on = PARAM(acq_mres_estimate) != 0.0;
     if (s->mres_on) {
         const double n_block = py_round(MRES_BLOCK_S / P);
@@ -685,11 +993,56 @@ int model_init(ModelData *d, double t0, Report *r)
         if (two_axis_init(&s->planner, J, s->xy_tmax, P, &o, error, sizeof error)) return model_error(r, "%s", error);
     }
     s->two_axis_fresh = 1;
+    /* ---- wheel FDIR: sigma_h = Jw sigma_tach of the smallest rotor (the strictest threshold) */
+    CHECK(fdir_tach_sigma, x > 0.0, "> 0 rad/s");
+    CHECK(fdir_wheel_window, P <= x && x <= 1e4, "fsw_period to 1e4 s");
+    CHECK(fdir_wheel_window_max, PARAM(fdir_wheel_window) <= x && x <= 1e5, "fdir_wheel_window to 1e5 s");
+    CHECK(fdir_wheel_k_sigma, x > 0.0, "> 0");
+    CHECK(fdir_wheel_ratio, 0.0 < x && x <= 1.0, "0 < x <= 1");
+    CHECK(fdir_wheel_persistence, 1.0 <= x && x <= 1e6, "1 to 1e6 windows");
+    CHECK(fdir_wheel_stuck_speed, x >= 0.0, ">= 0 rad/s");
+    double jw_min = v[V_wheel_J];
+    for (int k = 1; k < nw; k++)
+        if (v[V_wheel_J + k] < jw_min) jw_min = v[V_wheel_J + k];
+    fsw_wheel_fdir_init(&s->wheel_fdir, PARAM(fdir_wheels) != 0.0, fsw_cycles(PARAM(fdir_wheel_window), P),
+                        fsw_cycles(PARAM(fdir_wheel_window_max), P), (int)PARAM(fdir_wheel_persistence), jw_min * PARAM(fdir_tach_sigma),
+                        PARAM(fdir_wheel_k_sigma), PARAM(fdir_wheel_ratio), PARAM(fdir_wheel_stuck_speed));
+    /* ---- sensor FDIR */
+    CHECK(fdir_one_vector_Q_q, x > 0.0, "> 0 1/s");
+    CHECK(fdir_gyroless_Q_q, x > 0.0, "> 0 1/s");
+    CHECK(fdir_gyroless_Q_b, x > 0.0, "> 0 rad2/s3");
+    CHECK(fdir_gyroless_wn, x > 0.0, "> 0 rad/s");
+    s->gyroless_wn = PARAM(fdir_gyroless_wn);
+    s->one_vector_Q_q = PARAM(fdir_one_vector_Q_q);
+    s->gyroless_Q_q = PARAM(fdir_gyroless_Q_q);
+    s->gyroless_Q_b = PARAM(fdir_gyroless_Q_b);
+    CHECK(fdir_frozen_time, P <= x && x <= 1e4, "fsw_period to 1e4 s");
+    CHECK(fdir_sensor_window, 3.0 * P <= x && x <= 1e4, "3 fsw_period to 1e4 s");
+    CHECK(fdir_sensor_persistence, 1.0 <= x && x <= 1e6, "1 to 1e6 windows");
+    CHECK(fdir_noise_ratio, x > 1.0, "> 1");
+    CHECK(fdir_gyro_sigma_deg_h, x > 0.0, "> 0 deg/h");
+    CHECK(fdir_mag_sigma_nT, x > 0.0, "> 0 nT");
+    CHECK(fdir_css_sigma, x > 0.0, "> 0");
+    CHECK(fdir_mag_norm_tol_nT, x > 0.0, "> 0 nT");
+    CHECK(fdir_css_pair_tol, x > 0.0, "> 0");
+    CHECK(fdir_gyro_rate_tol, x > 0.0, "> 0 rad/s");
+    CHECK(fdir_gyro_drift_deg, x > 0.0, "> 0 deg");
+    CHECK(fdir_gyro_drift_window, P <= x && x <= 1e4, "fsw_period to 1e4 s");
+    const double sigma[FSW_N_SENSORS] = {PARAM(fdir_gyro_sigma_deg_h) * FSW_DEG / 3600.0,
+                                         PARAM(fdir_mag_sigma_nT) * 1e-9, PARAM(fdir_css_sigma)};
+    fsw_sensor_fdir_init(&s->sensor_fdir, PARAM(fdir_sensors) != 0.0, fsw_cycles(PARAM(fdir_frozen_time), P),
+                         fsw_cycles(PARAM(fdir_sensor_window), P), (int)PARAM(fdir_sensor_persistence),
+                         PARAM(fdir_noise_ratio), sigma, PARAM(fdir_mag_norm_tol_nT) * 1e-9,
+                         PARAM(fdir_css_pair_tol), PARAM(fdir_gyro_rate_tol),
+                         fsw_cycles(PARAM(fdir_gyro_drift_window), P), PARAM(fdir_gyro_drift_deg) * FSW_DEG);
     /* ---- modes */
     CHECK(mode_initial, 0.0 <= x && x <= 3.0, "0 .. 3 (STANDBY, ACQUISITION, NOMINAL, TWO_AXIS)");
     CHECK(separation_delay, 0.0 <= x && x <= 1e9, "0 to 1e9 s");   /* counted in cycles */
     CHECK(acq_persistence, 0.0 <= x && x <= 1e9, "0 to 1e9 s");
     CHECK(safe_persistence, 0.0 <= x && x <= 1e9, "0 to 1e9 s");
+    CHECK(acq_eclipse_margin, 0.0 <= x && x <= 86400.0, "0 to 86400 s");
+    s->ecl_margin = PARAM(acq_eclipse_margin);
+    s->ecl_refresh = -INFINITY;
     CHECK(acq_rate_threshold_rpm, x > 0.0, "> 0 rpm");
     s->rate_thr = PARAM(acq_rate_threshold_rpm) * FSW_RPM;
     CHECK(safe_error_deg, 0.0 < x && x <= 180.0, "0 < x <= 180 deg");
@@ -710,9 +1063,20 @@ int model_init(ModelData *d, double t0, Report *r)
     if (!s->has_fix)
         return input_error(r, d, V_gnss_r_I, "a position farther than %.0f m from the Earth's centre at "
                            "initialisation (the onboard orbit needs a start)", MIN_FIX_RADIUS);
+    if (s->ecl_margin > 0.0) {
+        /* a margin the orbit's sunlit arcs never reach would keep ACQUISITION for ever: the
+           shortest arc is a circular orbit's at beta = 0, its period less the cylindrical
+           shadow's 2 asin(R_E / a) of it (a from vis-viva at the start) */
+        const double rn = rot_norm(s->r), vn = rot_norm(s->v), a = 1.0 / (2.0 / rn - vn * vn / MU_EARTH);
+        const double arc = a > R_EARTH ? 2.0 * FSW_PI * sqrt(a * a * a / MU_EARTH) * (1.0 - asin(R_EARTH / a) / FSW_PI)
+                                       : 0.0;
+        if (!(s->ecl_margin < arc))
+            return parameter_error(r, d, V_acq_eclipse_margin, "0 <= x < %.0f s, the orbit's shortest sunlit arc "
+                                   "(its period less the longest eclipse at a = %.0f km)", arc, a / 1e3);
+    }
     /* ---- outputs before the first cycle */
     static const double IDENTITY_Q[4] = {0.0, 0.0, 0.0, 1.0};
-    for (int i = V_tau_w_cmd; i <= V_filter_converged; i++) v[i] = 0.0;
+    for (int i = V_tau_w_cmd; i < V_wheel_health + FSW_MAX_WHEELS; i++) v[i] = 0.0;
     v[V_mode] = mode0;
     copy(v + V_q_BI_est, IDENTITY_Q, 4);
     return 0;

@@ -46,6 +46,7 @@
    The 3x3 products are written out element by element in a fixed order (the reference's). */
 #include <math.h>
 
+#include "rotation.h"
 #include "state.h"
 
 #define SERIES_TH 0.1   /* below this th = |w| dt the (th - sin th) term uses its Taylor series */
@@ -263,6 +264,19 @@ static void updated_blocks(FswMekf *f, double z1, double z2, double z3, double *
     dn[6] = x02; dn[7] = x12; dn[8] = d8 - (b2 * wb2 + b5 * wb5 + b8 * wb8);
 }
 
+static void apply_attitude(FswMekf *f, const double de[3]);
+
+/* new process-noise densities (sensor FDIR: one vector, or no gyro), from the next propagation */
+void fsw_mekf_set_noise(FswMekf *f, double Q_q, double Q_b)
+{
+    if (f->qq[0] == Q_q && f->qb[0] == Q_b) return;
+    for (int i = 0; i < 3; i++) {
+        f->qq[i] = Q_q;
+        f->qb[i] = Q_b;
+    }
+    f->qd_dt = 0.0;
+}
+
 /* Process a measured q_BI (TRIAD, QUEST or the star tracker) with the constant R (eqs. 12, 20) */
 void fsw_mekf_update(FswMekf *f, const double q_meas[4])
 {
@@ -279,14 +293,78 @@ void fsw_mekf_update(FswMekf *f, const double q_meas[4])
     }
     double de[3];
     updated_blocks(f, z1, z2, z3, de);
+    apply_attitude(f, de);
+}
+
+/* q^ = normalised (de, 1) (x) q- = q- + Xi(q-) de (eq. 12) */
+static void apply_attitude(FswMekf *f, const double de[3])
+{
+    const double e1 = f->q[0], e2 = f->q[1], e3 = f->q[2], eta = f->q[3];
     const double d1 = de[0], d2 = de[1], d3 = de[2];
-    /* q^ = normalised (de, 1) (x) q- = q- + Xi(q-) de (eq. 12) */
     const double q1 = e1 + eta * d1 + (e2 * d3 - e3 * d2);
     const double q2 = e2 + eta * d2 + (e3 * d1 - e1 * d3);
     const double q3 = e3 + eta * d3 + (e1 * d2 - e2 * d1);
     const double q4 = eta - (e1 * d1 + e2 * d2 + e3 * d3);
     const double n = 1.0 / sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4);
     f->q[0] = q1 * n; f->q[1] = q2 * n; f->q[2] = q3 * n; f->q[3] = q4 * n;
+}
+
+/* Process one measured unit direction b_meas (body axes: the sun or the field) of the
+   reference r_I, when the other vector is missing (sensor FDIR). With dq = (de, 1),
+   b = C(dq) C(q-) r_I = b^ - 2 de x b^ = b^ + 2 [b^ x] de to first order, so
+   z = b_meas - b^, H = [2 [b^ x], 0], R = var I3 (rad^2, the direction's noise per axis;
+   singular H A H^T along b^, regular with R): the standard vector update of the MEKF
+   (Lefferts, Markley and Shuster 1982), written in the reduced blocks A, B, D. */
+void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], double var)
+{
+    double bh[3], z[3], HA[9], HB[9], S[9], W[9], KA[9], KB[9], de[3], db[3];
+    rot_rotate(f->q, r_I, bh);
+    rot_sub(b_meas, bh, z);
+    const double H[9] = {0.0, -2.0 * bh[2], 2.0 * bh[1], 2.0 * bh[2], 0.0, -2.0 * bh[0],
+                         -2.0 * bh[1], 2.0 * bh[0], 0.0};
+    rot_mm(H, f->A, HA);
+    rot_mm(H, f->B, HB);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double x = i == j ? var : 0.0;
+            for (int k = 0; k < 3; k++) x += HA[3 * i + k] * H[3 * j + k];
+            S[3 * i + j] = x;
+        }
+    rot_inv3(S, W);
+    /* gains: A H^T W = (H A)^T W, B^T H^T W = (H B)^T W */
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double ka = 0.0, kb = 0.0;
+            for (int k = 0; k < 3; k++) {
+                ka += HA[3 * k + i] * W[3 * k + j];
+                kb += HB[3 * k + i] * W[3 * k + j];
+            }
+            KA[3 * i + j] = ka;
+            KB[3 * i + j] = kb;
+        }
+    rot_mv(KA, z, de);
+    rot_mv(KB, z, db);
+    double A[9], B[9], D[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double a = f->A[3 * i + j], b = f->B[3 * i + j], d = f->D[3 * i + j];
+            for (int k = 0; k < 3; k++) {
+                a -= KA[3 * i + k] * HA[3 * k + j];
+                b -= KA[3 * i + k] * HB[3 * k + j];
+                d -= KB[3 * i + k] * HB[3 * k + j];
+            }
+            A[3 * i + j] = a;
+            B[3 * i + j] = b;
+            D[3 * i + j] = d;
+        }
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            f->A[3 * i + j] = 0.5 * (A[3 * i + j] + A[3 * j + i]);
+            f->B[3 * i + j] = B[3 * i + j];
+            f->D[3 * i + j] = 0.5 * (D[3 * i + j] + D[3 * j + i]);
+        }
+    rot_add(f->b, db, f->b);
+    apply_attitude(f, de);
 }
 
 /* the 3-sigma attitude uncertainty of every axis is below sigma3_deg: the attitude-angle

@@ -6,7 +6,8 @@
 
    Transitions (automatic logic, request = -1):
      STANDBY     -> ACQUISITION  after separation_delay in STANDBY
-     ACQUISITION -> NOMINAL      rates low for acq_persistence AND filter converged
+     ACQUISITION -> NOMINAL      rates low for acq_persistence AND filter converged AND no
+                                 eclipse under way or predicted within acq_eclipse_margin
                                  (-> TWO_AXIS instead if only the x and y wheels remain)
      NOMINAL/TWO_AXIS -> ACQUISITION  one fault (pointing error, wheel saturation, filter
                                  divergence, invalid sensors) held for safe_persistence, or no
@@ -78,7 +79,7 @@ static void enter(FswModes *lg, int mode, int reason, int faults)
     lg->two_axis_pointing.count = 0;
 }
 
-static void decide(FswModes *lg, int request, int rates_low, int filter_converged, int wheels,
+static void decide(FswModes *lg, int request, int rates_low, int filter_converged, int eclipse_near, int wheels,
                    const int fault[FSW_N_FAULTS])
 {
     if (request >= 0) {
@@ -90,7 +91,8 @@ static void decide(FswModes *lg, int request, int rates_low, int filter_converge
         if (lg->cycles_in_mode >= lg->n_sep) enter(lg, FSW_ACQUISITION, FSW_WHY_SEPARATION, 0);
     } else if (mode == FSW_ACQUISITION) {
         const int held = persistence_update(&lg->rates_low, rates_low);
-        if (held && filter_converged && wheels != FSW_WHEELS_NONE) enter(lg, wheel_mode, FSW_WHY_ACQUIRED, 0);
+        if (held && filter_converged && !eclipse_near && wheels != FSW_WHEELS_NONE)
+            enter(lg, wheel_mode, FSW_WHY_ACQUIRED, 0);
     } else if (wheels == FSW_WHEELS_NONE) {   /* NOMINAL or TWO_AXIS from here on */
         enter(lg, FSW_ACQUISITION, FSW_WHY_NO_WHEELS, 0);
     } else if (wheel_mode != mode) {
@@ -108,11 +110,11 @@ static void decide(FswModes *lg, int request, int rates_low, int filter_converge
 }
 
 /* one cycle of the logic; returns the mode for this cycle */
-int fsw_modes_update(FswModes *lg, int request, int rates_low, int filter_converged, int wheels,
+int fsw_modes_update(FswModes *lg, int request, int rates_low, int filter_converged, int eclipse_near, int wheels,
                      int pointing_fault, int wheel_saturation, int filter_fault, int sensor_fault)
 {
     const int fault[FSW_N_FAULTS] = {pointing_fault, wheel_saturation, filter_fault, sensor_fault};
-    decide(lg, request, rates_low, filter_converged, wheels, fault);
+    decide(lg, request, rates_low, filter_converged, eclipse_near, wheels, fault);
     lg->cycles_in_mode += 1;
     return lg->mode;
 }

@@ -4,10 +4,12 @@
      sun_sensing.c  sun vector and eclipse from the six coarse-sun-sensor currents
      attitude.c     single-frame attitude: TRIAD and QUEST
      mekf.c         the quaternion and gyro-bias Kalman filter
+     mag_cal.c      the magnetometer-bias estimate (TWOSTEP)
      rate_fd.c      the safe mode's finite-difference rate
      control.c      B-dot, magnetic PD, wheel PID, allocation, dumping, the residual-dipole
                     estimator and the dipole integral
      modes.c        the operating-mode state machine
+     fdir.c         failure detection and isolation of the wheels and sensors
      fsw.c          parameters, the onboard orbit and references, the cycle, the outputs
 
    Conventions (project README): quaternions scalar last, q_BA the attitude of B relative to A
@@ -32,11 +34,16 @@
 int fsw_css_is_cube(const double normals[18]);
 int fsw_eclipse(const double css[6], double min_current);
 int fsw_sun_vector(const double css[6], const double normals[18], double min_current, double s[3]);
+int fsw_sun_covariance(const double css[6], const double normals[18], double min_current, double sigma_tau,
+                       double S[9]);
 
 /* ------------------------------------------------------------------ attitude.c */
 int fsw_triad_frame(const double v1[3], const double v2[3], double s[9]);
 int fsw_triad(const double b1[3], const double b2[3], const double r1[3], const double r2[3], double c[9]);
 int fsw_quest(int n, const double b[], const double r[], const double w[], double q[4]);
+int fsw_triad_covariance(const double b1[3], const double S1[9], const double b2[3], const double S2[9],
+                         double P[9]);
+int fsw_quest_covariance(int n, const double *b, const double *var, double P[9]);
 
 /* ------------------------------------------------------------------ mekf.c */
 /* the filter: what propagate and update change, then its constants; 3x3 blocks row-major */
@@ -50,7 +57,23 @@ void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0
                    double Q_q, double Q_b, double R);
 void fsw_mekf_propagate(FswMekf *f, const double w_meas[3], double dt);
 void fsw_mekf_update(FswMekf *f, const double q_meas[4]);
+void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], double var);
+void fsw_mekf_set_noise(FswMekf *f, double Q_q, double Q_b);
 int fsw_mekf_converged(const FswMekf *f, double sigma3_deg);
+
+/* ------------------------------------------------------------------ mag_cal.c */
+/* TWOSTEP's weighted sums, the noise variances (T^2), the prior information 1/sigma_0^2 (1/T^2),
+   the estimate b (T) and its covariance P (T^2) */
+typedef struct {
+    double sw, sy, sB[3], syB[3], sBB[9];
+    double var_m, var_e, info0;
+    double b[3], P[9];
+    int64_t n;
+} FswMagCal;
+
+void fsw_magcal_init(FswMagCal *c, double sigma_m, double sigma_c, double sigma_0);
+void fsw_magcal_add(FswMagCal *c, const double B[3], double H_norm);
+int fsw_magcal_solve(FswMagCal *c);
 
 /* ------------------------------------------------------------------ rate_fd.c */
 typedef struct {
@@ -71,6 +94,12 @@ void fsw_bdot_dipole(const double B[3], const double B_prev[3], double dt, doubl
                      int per_axis, const double bias[3], double m[3]);
 void fsw_torque_to_dipole(const double u[3], const double B[3], int projection, const double m_max[3],
                           int per_axis, double m[3]);
+void fsw_bdot_filter(double bdot_f[3], int fresh, const double B[3], const double B_prev[3], double dt, double tau);
+void fsw_bdot_bang_dipole(const double bdot[3], const double m_max[3], const double bias[3], double m[3]);
+void fsw_rate_cross_dipole(const double w[3], const double B[3], double gain, const double m_max[3], int per_axis,
+                           const double bias[3], double m[3]);
+void fsw_momentum_bang_dipole(const double J[9], const double w[3], const double B[3], const double m_max[3],
+                              const double bias[3], double m[3]);
 void fsw_mag_pd_dipole(const double theta[3], double error_angle, const double w[3], const double B[3],
                        double kp, double kd, double deadzone, int projection, const double m_max[3],
                        int per_axis, const double bias[3], double m[3], double m_pd[3]);
@@ -152,10 +181,71 @@ typedef struct {
 int64_t fsw_cycles(double persistence, double period);
 void fsw_modes_init(FswModes *lg, double period, int mode_initial, double separation_delay,
                     double acq_persistence, double safe_persistence, double two_axis_persistence);
-int fsw_modes_update(FswModes *lg, int request, int rates_low, int filter_converged, int wheels,
+/* eclipse_near: an eclipse under way or predicted within the margin (fsw.c); it holds back the
+   entry to a wheel mode as filter_converged does, without restarting the rate persistence */
+int fsw_modes_update(FswModes *lg, int request, int rates_low, int filter_converged, int eclipse_near, int wheels,
                      int pointing_fault, int wheel_saturation, int filter_fault, int sensor_fault);
 const char *fsw_mode_name(int mode);
 void fsw_modes_reason(const FswModes *lg, char *text, int size);
+
+/* ------------------------------------------------------------------ fdir.c */
+/* wheel health (the wheel_health output): the cause of a declared failure */
+enum { FSW_WHEEL_OK, FSW_WHEEL_NO_TORQUE, FSW_WHEEL_STUCK, FSW_WHEEL_LOW_TORQUE, FSW_WHEEL_TELECOMMAND };
+
+/* the wheels' momentum-residual test: a window of n cycles per wheel */
+typedef struct {
+    int on, persistence;
+    int64_t n, n_max;                                 /* the shortest and the longest window */
+    double c_min, ratio, stuck_speed;                 /* the smallest commanded impulse tested */
+    int health[FSW_MAX_WHEELS], open[FSW_MAX_WHEELS], blocked[FSW_MAX_WHEELS], fails[FSW_MAX_WHEELS];
+    int64_t count[FSW_MAX_WHEELS];
+    double h0[FSW_MAX_WHEELS], cmd[FSW_MAX_WHEELS], speed[FSW_MAX_WHEELS], rho[FSW_MAX_WHEELS];
+} FswWheelFdir;
+
+void fsw_wheel_fdir_init(FswWheelFdir *f, int on, int64_t n, int64_t n_max, int persistence, double sigma_h,
+                         double k_sigma, double ratio, double stuck_speed);
+/* one cycle: h the measured absolute wheel momenta, omega the tachometer speeds, tau_prev the
+   previous cycle's commands; returns the bits of the wheels declared failed at this cycle */
+int fsw_wheel_fdir_update(FswWheelFdir *f, int n_w, const double h[], const double omega[], const double tau_prev[],
+                          const double h_max[], double P);
+const char *fsw_wheel_health_name(int code);
+
+/* sensor health (the <sensor>_health outputs): the sensors FMU's fault codes */
+enum { FSW_GYRO, FSW_MAG, FSW_CSS, FSW_N_SENSORS };
+enum { FSW_SENSOR_OK, FSW_SENSOR_STUCK, FSW_SENSOR_ZERO, FSW_SENSOR_BIAS, FSW_SENSOR_NOISE };
+
+typedef struct {
+    int health, n_hist, noise_fails, bias_fails, lit1, lit2;
+    int64_t frozen, n_e, n_b;                 /* cycles frozen; cycles in the noise and bias windows */
+    double x1[6], x2[6];                      /* the last two readings */
+    double e2, ref, b_sum, ratio_last, bias_last;
+} FswSensorTest;
+
+typedef struct {
+    int on, persistence, g_open;
+    int64_t n_frozen, n_win, g_n;
+    double ratio, var6[FSW_N_SENSORS], mag_norm_tol, css_pair_tol, gyro_rate_tol;
+    FswSensorTest s[FSW_N_SENSORS];
+    double q_g[4];                            /* the gyro-propagated attitude of the open window */
+    int64_t n_drift, d_n;                     /* the drift test's window and its samples so far */
+    double drift_tol, d_sun, d_field;         /* its threshold; the summed residual angles (rad) */
+} FswSensorFdir;
+
+/* one cycle's evidence; q_meas NULL without a single-frame attitude */
+typedef struct {
+    const double *gyro, *mag, *css, *gyro_d2, *q_meas, *w_prev;
+    double sun_residual, field_residual;      /* measured against the converged filter's (rad); < 0: none */
+    double B_model_norm, P;
+    int lit_model, css_lit, cube;
+} FswSensorInputs;
+
+void fsw_sensor_fdir_init(FswSensorFdir *f, int on, int64_t n_frozen, int64_t n_win, int persistence, double ratio,
+                          const double sigma[FSW_N_SENSORS], double mag_norm_tol, double css_pair_tol,
+                          double gyro_rate_tol, int64_t n_drift, double drift_tol);
+/* one cycle; returns the bits (1 << FSW_GYRO, ...) of the sensors declared faulty at it */
+int fsw_sensor_fdir_update(FswSensorFdir *f, const FswSensorInputs *in);
+const char *fsw_sensor_health_name(int code);
+const char *fsw_sensor_name(int i);
 
 /* ------------------------------------------------------------------ fsw.c */
 int64_t fsw_propagate_orbit(double r[3], double v[3], double dt_total, double P, int j2_on);
@@ -164,18 +254,21 @@ int64_t fsw_propagate_orbit(double r[3], double v[3], double dt_total, double P,
 typedef struct {
     /* ---- configuration (from the parameters, at initialisation) */
     double t0, jd0, P;
-    double J[9];
+    double J[9], J_inv[9];
     int n_w, mtq, xy_ok;
     double axes[FSW_MAX_WHEELS][3], wheel_J[FSW_MAX_WHEELS], h_max[FSW_MAX_WHEELS], m_max[3];
     GeoField field;
     int64_t n_ref;
     int onboard_j2, method, sun_first, target, projection, clip_axes, ecl_mekf_pd, point_mekf, dump_on;
-    int mres_on;
-    double quest_w[2], css_min, css_normals[18], mag_min;
+    int mres_on, st_new_only, acq_law;
+    double quest_w[2], css_min, css_normals[18], mag_min, var_sun, var_mag;
     double mekf_P0_q, mekf_P0_b, mekf_Q_q, mekf_Q_b, mekf_R, conv_deg, diverge;
+    double one_vector_Q_q, gyroless_Q_q, gyroless_Q_b, gyroless_wn;   /* the MEKF's noise with a sensor left out */
+    int mag_cal_on, spec_tuning;
+    double spec_css, spec_field_var;      /* sun-sensor relative noise; field error variance (T^2) */
     double bdot_gain, mag_kp, mag_kd, deadzone, bdot_rate, m_comp[3], ecl_rate, point_kp, point_kd;
     double dump_gain, sat_fraction, kp_z, kd_z, xy_kp[2], xy_kd[2], xy_tmax[2];
-    double rate_thr, safe_err, safe_err_2ax;
+    double rate_thr, safe_err, safe_err_2ax, ecl_margin;
     /* ---- the cycle's state */
     int64_t k;                            /* index of the next cycle */
     double r[3], v[3], t_orbit;           /* onboard orbit at t_orbit */
@@ -184,18 +277,25 @@ typedef struct {
     int n_refs;
     int64_t ref_k[2];                     /* cycles of the last two field evaluations, older first */
     double ref_B[2][3], sun_I[3];
-    int has_mekf, has_gyro_prev, has_B_prev;
+    int has_mekf, has_gyro_prev, has_B_prev, bdot_f_ok;
     FswMekf mekf;
-    double gyro_prev[3], B_prev[3];
+    FswMagCal magcal;
+    double consider[9];                   /* the bias estimate's attitude covariance at the last update */
+    double gyro_prev[3], B_prev[3], bdot_f[3], bdot_tau;
+    double st_prev[4];                    /* the star-tracker sample the MEKF took last */
     int mode_prev, acq_bdot, ecl_bdot;
     int wheels, wheels_failed;            /* the wheel configuration of the failure flags wheels_failed */
     FswRate fd;
     FswModes logic;
+    double ecl_next, ecl_refresh;         /* predicted next eclipse entry, and when to predict again */
     FswAllocator alloc;
     FswPid pid;
     FswDumping dumping;
     FswMres mres;
     FswDipoleIntegral dipole_int;
+    FswWheelFdir wheel_fdir;
+    FswSensorFdir sensor_fdir;
+    double tau_prev2[FSW_MAX_WHEELS];     /* the commands of the cycle before the last */
     int two_axis_fresh;                   /* the planner restarts on its next command */
     TwoAxis planner;                      /* TWO_AXIS without magnetorquers */
 } ModelState;

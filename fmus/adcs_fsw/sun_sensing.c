@@ -87,3 +87,49 @@ int fsw_sun_vector(const double css[6], const double normals[18], double min_cur
     s[2] = v[2] / n;
     return 1;
 }
+
+/* The covariance S (3x3, body axes) of the error of the unit sun vector s of fsw_sun_vector, for
+   a relative current noise sigma_tau (Carrara et al., eq. 21: I_j = c_j (1 + tau_j)), to first
+   order: the raw vector v of fsw_sun_vector changes by dv = sum_lit I_j tau_j n_j (the cube)
+   or G (I_j tau_j)_lit with G = (N_lit^T N_lit)^-1 N_lit^T (least squares), so
+       cov(dv) = sigma_tau^2 M (cube),  sigma_tau^2 G0 M G0 (least squares),
+       M = sum_lit I_j^2 n_j n_j^T,  G0 = (N_lit^T N_lit)^-1,
+   and s = v / |v| moves by (I - s s^T) dv / |v|: S = P cov(dv) P / |v|^2, P = I - s s^T.
+   Returns 1, or 0 (S = 0) where fsw_sun_vector gives no vector. */
+int fsw_sun_covariance(const double css[6], const double normals[18], double min_current, double sigma_tau,
+                       double S[9])
+{
+    double s[3], M[9] = {0.0}, g[9] = {0.0}, C[9], T[9], P[9];
+    for (int i = 0; i < 9; i++) S[i] = 0.0;
+    if (!fsw_sun_vector(css, normals, min_current, s)) return 0;
+    const int cube = fsw_css_is_cube(normals);
+    double v[3] = {0.0, 0.0, 0.0};
+    for (int k = 0; k < 6; k++) {
+        const double c = css[k], *nk = normals + 3 * k;
+        if (!(c > 0.0)) continue;
+        for (int i = 0; i < 3; i++) {
+            v[i] += nk[i] * c;
+            for (int j = 0; j < 3; j++) {
+                M[3 * i + j] += c * c * nk[i] * nk[j];
+                g[3 * i + j] += nk[i] * nk[j];
+            }
+        }
+    }
+    if (cube) {
+        for (int i = 0; i < 9; i++) C[i] = M[i];
+    } else {
+        double gi[9], r[3];
+        rot_inv3(g, gi);   /* fsw_sun_vector checked det(N_lit^T N_lit) >= 1e-6 */
+        rot_mv(gi, v, r);
+        for (int i = 0; i < 3; i++) v[i] = r[i];
+        rot_mm(gi, M, T);
+        rot_mm(T, gi, C);
+    }
+    const double n2 = rot_dot(v, v), f = sigma_tau * sigma_tau / n2;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) P[3 * i + j] = (i == j ? 1.0 : 0.0) - s[i] * s[j];
+    rot_mm(P, C, T);
+    rot_mm(T, P, C);
+    for (int i = 0; i < 9; i++) S[i] = f * C[i];
+    return 1;
+}

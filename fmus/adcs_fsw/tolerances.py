@@ -19,8 +19,15 @@ TOLERANCES = {
     "att_err_euler123": {"kind": "angle", "abs": 1e-9},
     "P_att_diag": {"kind": "close", "abs": 1e-15, "rel": REL},
     "P_bias_diag": {"kind": "close", "abs": 1e-20, "rel": REL},
+    "P_att_offdiag": {"kind": "close", "abs": 1e-15, "rel": REL},
+    "mag_bias_est": {"kind": "close", "abs": 1e-15, "rel": REL},        # T: 1e-6 nT
+    "P_mag_bias_diag": {"kind": "close", "abs": 1e-27, "rel": REL},     # T^2: (3e-5 nT)^2
     "sun_B_est": {"kind": "close", "abs": 1e-12, "rel": REL},
     "sun_valid": {"kind": "exact"},
     "eclipse": {"kind": "exact"},
     "filter_converged": {"kind": "exact"},
+    "gyro_health": {"kind": "exact"},
+    "mag_health": {"kind": "exact"},
+    "css_health": {"kind": "exact"},
+    "wheel_health": {"kind": "exact"},
 }

@@ -26,6 +26,7 @@ DIMENSIONLESS = {
         "wheel_axis_B", "nadir_axis_B", "sun_B",         # unit vectors
         "q0", "q_BI", "q_BO", "q_BL",                     # quaternions
         "orbit_e", "aero_cd", "illumination",             # eccentricity, drag coeff., fraction
+        "wheel_torque_scale",                             # fraction of the torque delivered
     },
     "Sensors": {
         "css_normals_B", "st_boresight_B", "sun_B", "q_BI", "st_q_BI",
@@ -36,8 +37,10 @@ DIMENSIONLESS = {
     },
     "AdcsFsw": {
         "wheel_axis_B", "css_normals_B", "sun_B_est", "st_q_BI", "q_BI_est",
-        "css_min_current", "css_I", "dump_threshold", "wheel_sat_fraction",
+        "css_min_current", "spec_css_noise", "css_I", "dump_threshold", "wheel_sat_fraction",
         "mekf_R", "mekf_P0_q",                            # variances of a quaternion component
+        "fdir_wheel_k_sigma", "fdir_wheel_ratio", "fdir_noise_ratio",   # ratios
+        "fdir_css_sigma", "fdir_css_pair_tol",            # relative current, normalised current
     },
 }
 

@@ -651,12 +651,12 @@ class ModeLogic:
             ctypes.byref(self.s), period, mode_initial, separation_delay, acq_persistence, safe_persistence,
             safe_persistence if two_axis_persistence is None else two_axis_persistence)
         self._update = fn("fsw_modes_update", c_int, POINTER(Modes), c_int, c_int, c_int, c_int, c_int, c_int,
-                          c_int, c_int)
+                          c_int, c_int, c_int)
 
     def update(self, request, rates_low, filter_converged, wheels, pointing_fault, wheel_saturation,
-               filter_fault, sensor_fault) -> int:
-        return self._update(ctypes.byref(self.s), request, rates_low, filter_converged, wheels, pointing_fault,
-                            wheel_saturation, filter_fault, sensor_fault)
+               filter_fault, sensor_fault, eclipse_near=False) -> int:
+        return self._update(ctypes.byref(self.s), request, rates_low, filter_converged, eclipse_near, wheels,
+                            pointing_fault, wheel_saturation, filter_fault, sensor_fault)
 
     @property
     def mode(self) -> int:

@@ -46,7 +46,11 @@ CASES = {
               {"w0_BI_B_rpm[1]": -3.0}),
     "Sensors": (sensors_inputs, {"seed": 7, "st_on": True, "gyro_rrw": 1e-5},
                 {"seed": 8}),
-    "AdcsFsw": (fsw_inputs, {"mode_initial": 1, "acq_persistence": 60.0},
+    # a body held still with ideal sensors: its constant gyro and tachometers at 0 would read as
+    # faults to the FDIR. The World's first eclipse begins 1857 s in: beyond an eclipse margin of
+    # 1000 s, so the look-ahead runs (its prediction is in the state) and NOMINAL still comes at 60 s
+    "AdcsFsw": (fsw_inputs, {"mode_initial": 1, "acq_persistence": 60.0, "fdir_wheels": False,
+                             "fdir_sensors": False, "acq_eclipse_margin": 1000.0},
                 {"mode_initial": 0}),
 }
 

@@ -28,7 +28,8 @@ PNG = HERE / "nominal_start.png"
 T_END, DECIMATE = 600.0, 10
 EULER0_DEG, W0_RPM = (60.0, 30.0, 40.0), (0.6, 0.3, 0.9)
 M_RES = (0.01, -0.01, 0.005)
-PARAMS = {"mode_initial": 2}
+# the paper's determination (no magnetometer calibration, its MEKF tuning): the baseline
+PARAMS = {"mode_initial": 2, "mekf_tuning": 0, "mag_cal_on": False}
 
 
 def run():

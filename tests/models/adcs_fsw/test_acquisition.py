@@ -71,7 +71,7 @@ def test_detumble_then_automatic_switch_to_nominal_and_pointing():
     persistence = 300.0
     rows = _closed_loop(2200.0, {"att0_euler_deg": (60.0, 30.0, 40.0), "w0_BI_B_rpm": (1.3, 0.3, -0.3)},
                         {"mode_initial": 1, "fd_dtheta_deg": 6.0, "acq_persistence": persistence,
-                         "m_residual_comp_B": M_RES})
+                         "m_residual_comp_B": M_RES, "acq_eclipse_margin": 0.0})   # the paper's entry
     switches = [k for k in range(1, len(rows)) if rows[k][1] != rows[k - 1][1]]
     assert len(switches) == 1 and rows[switches[0]][1] == 2, [(rows[k][0], rows[k][1]) for k in switches]
     k_nom = switches[0]
@@ -102,7 +102,7 @@ def test_eclipse_hold_commands_the_compensation_and_bdot_above_the_threshold():
     residual dipole: m = -m_residual_comp_B exactly, so m_res + m = 0 and no torque acts;
     above twice the threshold B-dot is back, with the compensation added; between the
     thresholds the hysteresis keeps the current law."""
-    fsw = _acq_model({"m_residual_comp_B": M_RES, "acq_eclipse_bdot_rpm": 0.5}, 0.2, (0.0,) * 6)
+    fsw = _acq_model({"acq_law": 0, "m_residual_comp_B": M_RES, "acq_eclipse_bdot_rpm": 0.5}, 0.2, (0.0,) * 6)
     for k in range(3):
         fsw.step(k * H, H)
         assert fsw.get("m_cmd_B") == tuple(-x for x in M_RES)

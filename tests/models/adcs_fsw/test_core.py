@@ -34,8 +34,14 @@ def _scenario(params, t_end, h, q_BO=None):
     return rows
 
 
+# the World's first eclipse begins 1857 s after the start: beyond this margin, so the look-ahead
+# runs (and is part of the state) without holding the entry back
+MARGIN = {"acq_eclipse_margin": 1000.0}
+
+
 def test_two_runs_are_bit_identical():
-    params = {"mode_initial": 1, "acq_persistence": 20.0}
+    # ideal sensors: their constant gyro would read as stuck to the sensor FDIR
+    params = {"mode_initial": 1, "acq_persistence": 20.0, "fdir_sensors": False, **MARGIN}
     a = _scenario(params, 60.0, 0.5)
     b = _scenario(params, 60.0, 0.5)
     assert a == b
@@ -43,7 +49,7 @@ def test_two_runs_are_bit_identical():
 
 
 def _bdot_inputs():
-    """Eclipse (no sun): ACQUISITION runs B-dot on the measured field change."""
+    """Eclipse (no sun): ACQUISITION runs B-dot on the measured field change (acq_law 0 eq. 32, 1 bang-bang)."""
     world = World()
     q_BI = qmul(quat_from_euler123((0.5, 0.2, -0.3)), world.q_OI(0.0))
     ins = world.sensors(0.0, q_BI, (0.01, -0.02, 0.005))
@@ -56,7 +62,7 @@ def test_commands_held_between_cycles():
     """fsw_period 0.5, h = 0.1: cycles at 0, 0.5, 1.0, ...; the dipole changes only there,
     and each value is the B-dot of the field inputs at that cycle and the one before."""
     ins, field = _bdot_inputs()
-    fsw = FswCore({"mode_initial": 1, "fsw_period": 0.5}, inputs=ins)
+    fsw = FswCore({"mode_initial": 1, "fsw_period": 0.5, "acq_law": 0}, inputs=ins)   # the paper's B-dot
     seq = []
     for k in range(20):
         fsw.put({"mag_B_B": field(0.1 * k)})
@@ -107,7 +113,7 @@ def test_standby_outputs_no_commands_then_acquisition_at_separation_delay():
 
 
 def test_outputs_before_the_first_cycle():
-    fsw = FswCore({"mode_initial": 2})
+    fsw = FswCore({"mode_initial": 2, "fdir_wheels": False})   # prescribed attitude, tachometers at 0
     assert fsw.get("mode") == 2 and fsw.vec("q_BI_est") == (0.0, 0.0, 0.0, 1.0)
     assert fsw.vec("tau_w_cmd") == (0.0,) * 4 and fsw.vec("P_att_diag") == (0.0,) * 3
     assert not fsw.get("sun_valid") and not fsw.get("eclipse") and not fsw.get("filter_converged")
@@ -120,7 +126,8 @@ def test_fmu_state_restores_the_continuation():
     q_BO = quat_from_euler123((0.3, -0.2, 0.1))
     inputs = [world.sensors(0.1 * k, qmul(q_BO, world.q_OI(0.1 * k)), dcm(q_BO) @ world.w_OI_O())
               for k in range(80)]
-    fsw = FswCore({"mode_initial": 1, "acq_persistence": 2.0})
+    fsw = FswCore({"mode_initial": 1, "acq_persistence": 2.0, "fdir_wheels": False,   # tachometers at 0
+                   "mekf_tuning": 0, **MARGIN})   # converged within 2 s
     for u in inputs[:40]:
         fsw.put(u)
         fsw.step(0.1)
@@ -223,6 +230,10 @@ BAD_PARAMS = [
     ({"mekf_R": 0.0}, "mekf_R", "0", "> 0"),
     ({"mekf_Q_b": -1e-10}, "mekf_Q_b", "-1e-10", ">= 0"),
     ({"mekf_converged_deg": 0.0}, "mekf_converged_deg", "0", "> 0 deg"),
+    ({"mekf_tuning": 2}, "mekf_tuning", "2", "0 (mekf_Q_q, mekf_Q_b, mekf_R) or 1 (from the sensor specifications)"),
+    ({"spec_css_noise": 0.0}, "spec_css_noise", "0", "> 0"),
+    ({"spec_gyro_rrw": -1.0}, "spec_gyro_rrw", "-1", ">= 0 rad/s/sqrt(s)"),
+    ({"mag_cal_prior_nT": 0.0}, "mag_cal_prior_nT", "0", "> 0 nT"),
     ({"mekf_diverge_deg": 181.0}, "mekf_diverge_deg", "181", "0 < x <= 180 deg"),
     ({"fd_dtheta_deg": 1e-323}, "fd_dtheta_deg", "9.88131292e-324", "> 0 deg"),
     ({"quest_sigma_sun_deg": 1e-7}, "quest_sigma_sun_deg", "1e-07", "1e-6 to 180 deg"),
@@ -393,7 +404,9 @@ def test_gnss_outage_keeps_the_estimate_in_nominal():
     truth within 0.1 deg."""
     world = World()
     q_BO = quat_from_euler123((0.01, -0.02, 0.015))
-    fsw = FswCore({"mode_initial": 2})
+    # prescribed attitude, tachometers at 0; no bias calibration: a body fixed in the orbit frame
+    # leaves part of it unobserved
+    fsw = FswCore({"mode_initial": 2, "fdir_wheels": False, "mag_cal_on": False})
     for k in range(6100):
         t = 0.1 * k
         u = world.sensors(t, qmul(q_BO, world.q_OI(t)), dcm(q_BO) @ world.w_OI_O())

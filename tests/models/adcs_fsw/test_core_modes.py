@@ -18,7 +18,11 @@ def _run(params, t_end, q_BO_of_t=lambda t: np.array([0.0, 0.0, 0.0, 1.0]), extr
     """[(t, mode, outputs...)] for the prescribed attitude history (slowly varying)."""
     world = World()
     rows = []
-    fsw = FswCore(params)
+    # no wheel dynamics here (the tachometers read 0) and ideal sensors (a constant gyro): faults
+    # to the FDIR, which would keep the modes from what these tests check; the paper's entry (no
+    # eclipse look-ahead, which has its own tests in test_nominal_entry_eclipse.py)
+    fsw = FswCore({"fdir_wheels": False, "fdir_sensors": False, "acq_eclipse_margin": 0.0,
+                    **params})
     for k in range(round(t_end / H)):
         t = k * H
         q_BO = q_BO_of_t(t)
@@ -86,7 +90,9 @@ def test_no_chattering_with_pointing_error_around_threshold():
     def q(t):
         a = 31.0 if (t >= 60.0 or int(t // 10.0) % 2) else 29.0
         return quat_from_axis_angle((0.0, 1.0, 0.0), a * DEG)
-    rows = _run({"mode_initial": 2, "safe_persistence": 20.0, "acq_persistence": 1e4}, 100.0, q)
+    # the paper's tuning: the spec tuning's filter follows an attitude that jumps without any
+    # gyro rate more slowly
+    rows = _run({"mode_initial": 2, "safe_persistence": 20.0, "acq_persistence": 1e4, "mekf_tuning": 0}, 100.0, q)
     # 31 deg from t = 50 (the 50-60 odd window) and then for good: SAFE 20 s later, plus the
     # filter's lag in following the 2 deg jump across the threshold (a few cycles)
     (t_safe, mode), = _transitions(rows)

@@ -19,7 +19,8 @@ def _logic(mode0=md.STANDBY, sep=10.0, acq=300.0, safe=120.0):
 def _run(logic, n, **kw):
     """n cycles with the given flags; returns the list of modes."""
     args = dict(request=-1, rates_low=False, filter_converged=False, wheels=md.WHEELS_3AXIS,
-                pointing_fault=False, wheel_saturation=False, filter_fault=False, sensor_fault=False)
+                pointing_fault=False, wheel_saturation=False, filter_fault=False, sensor_fault=False,
+                eclipse_near=False)
     args.update(kw)
     return [logic.update(**args) for _ in range(n)]
 
@@ -50,6 +51,19 @@ def test_acquisition_waits_for_filter_convergence():
     lg = _logic(md.ACQUISITION)
     assert set(_run(lg, 5000, rates_low=True)) == {md.ACQUISITION}
     assert _run(lg, 1, rates_low=True, filter_converged=True) == [md.NOMINAL]
+
+
+def test_acquisition_waits_for_the_eclipse_without_restarting_the_persistence():
+    """An eclipse under way or predicted within acq_eclipse_margin (fsw.c) holds the entry back
+    like the filter does; the rate persistence keeps counting, so the entry comes on the first
+    cycle the eclipse no longer stands in the way."""
+    lg = _logic(md.ACQUISITION)
+    ready = dict(rates_low=True, filter_converged=True)
+    assert set(_run(lg, 5000, eclipse_near=True, **ready)) == {md.ACQUISITION}
+    assert _run(lg, 1, **ready) == [md.NOMINAL]
+    lg = _logic(md.ACQUISITION, acq=0.0)
+    assert _run(lg, 2, eclipse_near=True, wheels=md.WHEELS_XY, **ready) == [md.ACQUISITION] * 2
+    assert _run(lg, 1, wheels=md.WHEELS_XY, **ready) == [md.TWO_AXIS]
 
 
 def test_acquisition_with_z_wheel_failed_goes_two_axis_and_none_stays():

@@ -23,8 +23,10 @@ from support.builds import needs_fmus
 
 def test_the_scenarios_of_the_brief():
     s = {name: load_scenario(name) for name in scenario_paths()}
-    assert sorted(s) == ["conasat-acquisition", "conasat-nominal", "conasat-wheel-failure",
-                         "goliat-case1", "goliat-case2"]
+    faults = [f"conasat-{d}-{k}" for d in ("css", "gyro", "mag") for k in ("bias", "noise", "stuck", "zero")]
+    assert sorted(s) == sorted(["conasat-acquisition", "conasat-nominal", "conasat-wheel-failure", *faults,
+                                "conasat-wheel-failure-tc", "conasat-wheel-stuck", "conasat-wheel-degraded",
+                                "goliat-case1", "goliat-case2"])
     for sc in s.values():
         assert sc.parameter_set in PARAMETER_SETS and sc.description
         assert set(sc.kpis) <= set(KPIS) and sc.kpis
@@ -35,8 +37,10 @@ def test_the_scenarios_of_the_brief():
     acq = s["conasat-acquisition"]
     assert acq.stop_time >= 8 * 3600.0 and acq.parameters["adcs_fsw.mode_initial"] == 1
     assert sum(w * w for w in acq.parameters["plant.w0_BI_B_rpm"]) == pytest.approx(25.0)  # 5 rpm
-    fail = s["conasat-wheel-failure"]
-    assert [(e.time, e.values) for e in fail.events] == [
+    fail = s["conasat-wheel-failure"]         # found on board: no telecommand
+    assert [(e.time, e.values) for e in fail.events] == [(6000.0, {"plant.wheel_failed[3]": True})]
+    told = s["conasat-wheel-failure-tc"]
+    assert [(e.time, e.values) for e in told.events] == [
         (6000.0, {"plant.wheel_failed[3]": True, "adcs_fsw.wheel_failed_tc[3]": True})]
     table1 = {"goliat-case1": [-117.74, 172.71, -82.29], "goliat-case2": [131.62, -96.35, 109.76]}
     for name, angles in table1.items():

@@ -121,7 +121,8 @@ def test_every_same_name_pair_is_connected_and_nothing_else():
 
 def test_scenario_driven_inputs_are_exactly_the_documented_ones():
     got = {(c, v.name) for c, vs in ssp_gen.scenario_inputs().items() for v in vs}
-    assert got == {("plant", "wheel_failed"), ("sensors", "gnss_outage"),
+    assert got == {("plant", "wheel_failed"), ("plant", "wheel_stuck"), ("plant", "wheel_torque_scale"),
+                   ("sensors", "gnss_outage"),
                    *(("sensors", f"{s}_fault") for s in ("gyro", "mag", "css", "gnss", "tach", "st")),
                    ("adcs_fsw", "mode_request"), ("adcs_fsw", "wheel_failed_tc")}
 

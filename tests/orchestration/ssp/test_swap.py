@@ -60,7 +60,9 @@ def _scenario():
 def runs(ideal, tmp_path_factory):
     out = {}
     for label, replace in (("ours", {}), ("ideal", {"sensors": ideal})):
+        # the paper's determination: our sensors' bias then shows (calibrated, ours point as well)
         out[label] = run_scenario(_scenario(), stop_time=STOP, plots=False, replace=replace,
+                                  overrides={"adcs_fsw.mag_cal_on": False, "adcs_fsw.mekf_tuning": 0},
                                   out_dir=tmp_path_factory.mktemp(label))
     return out
 
