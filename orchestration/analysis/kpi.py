@@ -250,6 +250,28 @@ def eclipses(sig, opts, ctx) -> dict:
     return {"level": level, "intervals": intervals_below(sig["time"], sig["plant.illumination"], level)}
 
 
+HEALTH = ("wheel_health", "gyro_health", "mag_health", "css_health")
+
+
+def health(sig, opts, ctx) -> dict:
+    """The flight software's health flags (adcs_fsw.<item>_health: 0 ok, else the cause): when each
+    was first raised, its final code, and how many were raised that the scenario does not expect
+    (`expected`, e.g. ["wheel_health[3]"]: the faults its events inject)."""
+    t, names = sig["time"], sig.dtype.names
+    expected = set(opts.get("expected", []))
+    out, flagged = {}, []
+    for base in HEALTH:
+        cols = [n for n in names if n == f"adcs_fsw.{base}" or n.startswith(f"adcs_fsw.{base}[")]
+        if not cols:
+            continue
+        key = base.removesuffix("_health")
+        out[f"{key}_declared_s"] = [first_time(t, np.asarray(sig[c]) != 0) for c in cols]
+        out[f"{key}_code"] = [int(sig[c][-1]) for c in cols]
+        flagged += [c.removeprefix("adcs_fsw.") for c in cols if np.any(np.asarray(sig[c]) != 0)]
+    return {**out, "flagged": flagged, "flags": len(flagged),
+            "flags_other": len([f for f in flagged if f not in expected])}
+
+
 @dataclass(frozen=True)
 class Kpi:
     func: object
@@ -264,6 +286,7 @@ KPIS = {
     "gyro_bias": Kpi(gyro_bias, ["adcs_fsw.gyro_bias_est"]),
     "actuators": Kpi(actuators, ["plant.h_wheel", "plant.tau_wheel", "plant.m_B", "plant.tau_mtq_B"]),
     "eclipses": Kpi(eclipses, ["plant.illumination"]),
+    "health": Kpi(health, [f"adcs_fsw.{h}" for h in HEALTH]),
 }
 
 # Parameters the KPIs read from the initialised FMUs.

@@ -14,6 +14,7 @@ GROUPS = {
     "gyro_bias": "Gyro-bias estimation",
     "actuators": "Actuators",
     "eclipses": "Eclipses",
+    "health": "On-board failure detection: the health flags",
 }
 
 # field -> (name, unit); "{k}" is a vector's index, "{key}" the last part of a dict's key
@@ -57,6 +58,16 @@ _FIELDS = {
     "actuators.peak_mtq_torque_Nm": ("Peak magnetorquer torque, axis {k}", "N.m"),
     "actuators.peak_wheel_momentum_fraction": ("Peak momentum over capacity, wheel {k}", ""),
     "eclipses.level": ("Illumination taken as shadow below", ""),
+    "health.wheel_declared_s": ("Wheel {k} first flagged at", "s"),
+    "health.wheel_code": ("Wheel {k} health at the end (0 ok, 1 no torque, 2 stuck, 3 below half, 4 telecommand)", ""),
+    "health.gyro_declared_s": ("Gyro first flagged at", "s"),
+    "health.mag_declared_s": ("Magnetometer first flagged at", "s"),
+    "health.css_declared_s": ("Sun sensors first flagged at", "s"),
+    "health.gyro_code": ("Gyro health at the end (0 ok, 1 stuck, 2 zero, 3 bias jump, 4 noise increase)", ""),
+    "health.mag_code": ("Magnetometer health at the end (codes as the gyro's)", ""),
+    "health.css_code": ("Sun-sensor health at the end (codes as the gyro's)", ""),
+    "health.flags": ("Items flagged", ""),
+    "health.flags_other": ("Items flagged that no event made faulty", ""),
 }
 
 # longest suffix first: `_deg_h` before `_h`, `_Nms` before `_s`

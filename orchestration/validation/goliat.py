@@ -13,15 +13,32 @@ from orchestration.validation.runs import GOLIAT, Row, _fmt, _save, pointing_deg
 GOLIAT_CASES = {"goliat-case1": (-117.74, 172.71, -82.29), "goliat-case2": (131.62, -96.35, 109.76)}
 GOLIAT_TORQUE_MAX = GOLIAT["wheel_torque_max"][0]   # N.m
 
+# the old star-tracker handling, kept selectable: the MEKF takes the tracker's held sample again
+# on every cycle between its samples (fmus/adcs_fsw/README.md, "Star tracker"), with the paper's
+# tuning, whose gain (Q_q = 1e-4 /s) lets each held sample pull the estimate back
+HELD_SAMPLES = {"adcs_fsw.st_new_samples_only": False, "adcs_fsw.mekf_tuning": 0}
+
+
+def limit_switches(x, limit: float, fraction: float = 0.9) -> int:
+    """How often x goes from <= -fraction limit to >= +fraction limit or back (samples between
+    the two levels neither count nor reset)."""
+    level = np.where(x >= fraction * limit, 1, np.where(x <= -fraction * limit, -1, 0))
+    level = level[level != 0]
+    return int(np.count_nonzero(np.diff(level)))
+
+
 def goliat_metrics(sig) -> dict:
     t = sig["time"]
     err = pointing_deg(sig, lvlh=True)
     w = np.degrees(np.linalg.norm(kpi.vec(sig, "plant.w_BO_B"), axis=1))
-    tau = np.max(np.abs(kpi.vec(sig, "plant.tau_wheel")[:, :2]), axis=1)
+    tau_xy = kpi.vec(sig, "plant.tau_wheel")[:, :2]
+    tau = np.max(np.abs(tau_xy), axis=1)
     return {"final_error_deg": float(err[-1]), "final_rate_deg_s": float(w[-1]),
             "t_within_0.5deg_s": kpi.settle_time(t, err, 0.5), "peak_torque_Nm": float(tau.max()),
             "initial_rate_deg_s": float(w[0]),
-            "peak_dipole_Am2": float(np.max(np.abs(kpi.vec(sig, "plant.m_B"))))}
+            "peak_dipole_Am2": float(np.max(np.abs(kpi.vec(sig, "plant.m_B")))),
+            "switches": tuple(limit_switches(tau_xy[:, k], GOLIAT_TORQUE_MAX) for k in range(2)),
+            "saturated_samples": int(np.count_nonzero(tau >= 0.9 * GOLIAT_TORQUE_MAX))}
 
 
 def goliat_random(n: int, seed: int = 0):
@@ -32,10 +49,11 @@ def goliat_random(n: int, seed: int = 0):
 
 
 def validate(reuse=False, n_random=20):
-    rows, figs, results = [], [], {}
+    rows, figs, results, held = [], [], {}, {}
     for case, eul in GOLIAT_CASES.items():
         r = run(case, case, reuse=reuse)
         m = results[case] = goliat_metrics(r.sig)
+        held[case] = goliat_metrics(run(case, f"{case}-held-st", overrides=HELD_SAMPLES, reuse=reuse).sig)
         rows.append(Row(f"{case}: final error / rate at 100 s", "(0, 0, 0) and zero rate in 100 s; |T| <= 0.12 mN.m",
                         f"{m['final_error_deg']:.3f} deg, {m['final_rate_deg_s']:.4f} deg/s; within 0.5 deg from "
                         f"{_fmt(m['t_within_0.5deg_s'], ' s', 1)}; peak |T| {m['peak_torque_Nm'] * 1e3:.3f} mN.m; "
@@ -48,11 +66,13 @@ def validate(reuse=False, n_random=20):
         ms = goliat_metrics(sens.sig)
         rows.append(Row(f"{case} with the CONASAT suite instead of the star tracker", "(the paper assumes perfect knowledge)",
                         f"{ms['final_error_deg']:.3f} deg, {ms['final_rate_deg_s']:.4f} deg/s", "-", None, sens.command))
-    rand = []
+    rand, rand_held = [], []
     for k, q in enumerate(goliat_random(n_random)):
-        r = run("goliat-case1", f"goliat-random/{k:03d}", reuse=reuse,
-                overrides={"plant.att0_euler_seq": 0, "plant.q0": q})
+        start = {"plant.att0_euler_seq": 0, "plant.q0": q}
+        r = run("goliat-case1", f"goliat-random/{k:03d}", reuse=reuse, overrides=start)
         rand.append(goliat_metrics(r.sig))
+        rand_held.append(goliat_metrics(run("goliat-case1", f"goliat-random-held-st/{k:03d}", reuse=reuse,
+                                            overrides={**start, **HELD_SAMPLES}).sig))
     if rand:
         worst_e = max(m["final_error_deg"] for m in rand)
         worst_w = max(m["final_rate_deg_s"] for m in rand)
@@ -62,7 +82,28 @@ def validate(reuse=False, n_random=20):
                         f"{ok}/{n_random} below 0.5 deg and 0.01 deg/s at 100 s; worst {worst_e:.3f} deg, "
                         f"{worst_w:.4f} deg/s", f"{0.5 - worst_e:+.3f} deg", ok == n_random,
                         f"python -m orchestration.validation --only goliat --goliat-random {n_random}"))
+    rows.append(_switch_row(results, held, rand, rand_held, n_random))
     return rows, figs
+
+
+def _switch_row(results, held, rand, rand_held, n_random):
+    """Limit-to-limit switches of the x and y wheel torques: the star tracker's held samples
+    taken again (the old handling) against each sample once (the default)."""
+    def counts(by_case, rnd):
+        cases = "; ".join(f"{c.removeprefix('goliat-')} {m['switches'][0]}/{m['switches'][1]}"
+                          for c, m in by_case.items())
+        total = sum(sum(m["switches"]) for m in rnd)
+        most = max((sum(m["switches"]) for m in rnd), default=0)
+        sat = sum(m["saturated_samples"] for m in [*by_case.values(), *rnd])
+        return f"{cases}; {n_random} random: {total} in all (at most {most} in a run); {sat} samples at >= 0.9 limit"
+    after = sum(sum(m["switches"]) for m in [*results.values(), *rand])
+    return Row("limit-to-limit switches of the wheel torques (x/y; from <= -0.9 to >= +0.9 of 0.12 mN.m)",
+               "smooth torques (Figs. 3-4)",
+               f"each star-tracker sample once (default): {counts(results, rand)}. The held sample taken "
+               f"again every cycle with the paper's MEKF tuning (st_new_samples_only false, mekf_tuning 0): "
+               f"{counts(held, rand_held)}",
+               f"{after} switches", after == 0,
+               "python -m orchestration.validation --only goliat")
 
 
 def _goliat_figure(case, sig):

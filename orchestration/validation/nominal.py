@@ -11,6 +11,7 @@ from orchestration.analysis import kpi
 from orchestration.analysis.plots import pyplot
 from orchestration.validation.runs import (
     CONASAT,
+    OUT,
     Row,
     _fmt,
     _save,
@@ -26,8 +27,113 @@ from orchestration.validation.runs import (
 PAPER_ECLIPSES = ((2240.0, 2130.0), (8065.0, 2130.0), (13890.0, 2130.0))
 WHEEL_TORQUE_MAX = CONASAT["wheel_torque_max"][0]   # N.m
 WHEEL_H_MAX = CONASAT["wheel_h_max"][0]             # N.m.s
+# the paper's determination: the raw field into TRIAD, the MEKF tuned as Carrara et al. tune it
+PAPER_DETERMINATION = {"adcs_fsw.mag_cal_on": False, "adcs_fsw.mekf_tuning": 0}
+GOAL_FRACTION = 0.99                                # of the campaign within 2 deg after 300 s
+NEES_BAND = (0.2158, 9.3484)                        # chi-square, 3 dof: the 2.5 % and 97.5 % points
 
-def validate(reuse=False):
+def paper_determination_run(scenario, overrides, out_dir, *, stop_time=None, ssp=None, engine="inprocess"):
+    """A campaign run (montecarlo run_fn) with the paper's determination instead of the defaults."""
+    from orchestration.campaign.montecarlo import run_one
+    return run_one(scenario, {**overrides, **PAPER_DETERMINATION}, out_dir, stop_time=stop_time, ssp=ssp,
+                   engine=engine)
+
+
+def nominal_campaigns(runs: int, workers: int) -> dict:
+    """The campaign scenarios/conasat-nominal.toml declares, with the paper's determination
+    ("before") and the defaults ("after"): {case: worst pointing errors after 300 s, deg}."""
+    from orchestration.campaign.montecarlo import run_campaign, run_one
+    out = {}
+    for case, fn in (("before", paper_determination_run), ("after", run_one)):
+        res = run_campaign("conasat-nominal", runs, out_dir=OUT / f"nominal-campaign-{case}", workers=workers,
+                           run_fn=fn, progress=True)
+        out[case] = np.array([r["kpis"]["pointing"]["max_deg"] for _, r in sorted(res.records.items())
+                              if r["status"] == "ok"])
+    return out
+
+
+def campaign_row(worst: dict, runs: int) -> Row:
+    def dist(x):
+        return (f"{int(np.sum(x < 2.0))}/{len(x)} within 2 deg; worst error median {np.median(x):.2f}, "
+                f"90 % {np.percentile(x, 90):.2f}, max {x.max():.2f} deg")
+    after = worst["after"]
+    frac = float(np.mean(after < 2.0)) if len(after) else 0.0
+    return Row(f"Monte Carlo: {runs} runs of 6000 s, random attitude and rate, inertia, gyro bias and noise, "
+               "magnetometer bias", f"(beyond the paper) >= {GOAL_FRACTION * 100:.0f} % within 2 deg after 300 s",
+               f"with the magnetometer calibration and the spec tuning {dist(after)}; the paper's "
+               f"determination {dist(worst['before'])}", f"{(frac - GOAL_FRACTION) * 100:+.0f} %",
+               len(after) == runs and frac >= GOAL_FRACTION,
+               f"python -m orchestration.validation --only nominal --nominal-runs {runs}")
+
+
+def campaign_figure(worst: dict):
+    plt = pyplot()
+    fig, ax = plt.subplots(1, 1, figsize=(7, 3.6))
+    for case, label in (("before", "the paper's determination"), ("after", "magnetometer calibration, spec tuning")):
+        v = np.sort(worst[case])
+        ax.step(v, np.arange(1, len(v) + 1) / len(v), where="post", label=label)
+    ax.axvline(2.0, color="r", ls="--", lw=0.8, label="2 deg")
+    ax.set_xlabel("worst pointing error after 300 s (deg)")
+    ax.set_ylabel("fraction of runs")
+    ax.legend(fontsize=8)
+    return ("Nominal campaign: distribution of the worst pointing error after 300 s, before and after",
+            _save(fig, "nominal_campaign.png"))
+
+
+def nees(sig, after: float = 300.0) -> np.ndarray:
+    """The MEKF's normalised estimation error squared per sample from `after` on (NaN before):
+    e^T P^-1 e, e the rotation vector of q_est q_true^-1 (rad) and P the filter's attitude
+    covariance (adcs_fsw.P_att_diag, P_att_offdiag; rad2). 3 on average for a consistent filter."""
+    t = np.asarray(sig["time"])
+    e = kpi.rotation_vector(kpi.qmul(kpi.vec(sig, "adcs_fsw.q_BI_est"), kpi.qconj(kpi.vec(sig, "plant.q_BI"))))
+    d, o = kpi.vec(sig, "adcs_fsw.P_att_diag"), kpi.vec(sig, "adcs_fsw.P_att_offdiag")
+    P = np.zeros((len(t), 3, 3))
+    P[:, [0, 1, 2], [0, 1, 2]] = d
+    for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
+        P[:, i, j] = P[:, j, i] = o[:, k]
+    out = np.full(len(t), np.nan)
+    sel = t >= after
+    out[sel] = np.einsum("ni,ni->n", e[sel], np.linalg.solve(P[sel], e[sel][..., None])[..., 0])
+    return out
+
+
+def tuning_row(runs: dict) -> Row:
+    """The filter's consistency and errors with each tuning: {label: Run} of conasat-nominal."""
+    parts, fractions = [], []
+    for label, r in runs.items():
+        t, n = r.sig["time"], nees(r.sig)
+        sel, dark = t >= 300.0, np.asarray(r.sig["plant.illumination"]) < 0.5
+        inside = (n[sel] >= NEES_BAND[0]) & (n[sel] <= NEES_BAND[1])
+        fractions.append(float(inside.mean()))
+        est = estimation_deg(r.sig)[sel]
+        parts.append(f"{label}: NEES mean {np.mean(n[sel]):.2f} (sunlight {np.mean(n[sel & ~dark]):.2f}, eclipse "
+                     f"{np.mean(n[sel & dark]):.3f}), {100 * fractions[-1]:.1f} % in band; pointing max "
+                     f"{max_after(t, pointing_deg(r.sig), 300.0):.2f} deg, estimation max {est.max():.2f} "
+                     f"(rms {np.sqrt(np.mean(est ** 2)):.2f}) deg")
+    return Row("MEKF consistency over conasat-nominal, t >= 300 s (NEES, 3 degrees of freedom)",
+               f"(beyond the paper) NEES inside its 95 % band {NEES_BAND[0]:.3f}-{NEES_BAND[1]:.2f} at >= 95 % of "
+               "the samples", "; ".join(parts), f"{100 * (fractions[0] - 0.95):+.1f} %", fractions[0] >= 0.95,
+               " / ".join(r.command for r in runs.values()))
+
+
+def tuning_figure(runs: dict):
+    plt = pyplot()
+    fig, ax = plt.subplots(1, 1, figsize=(9, 3.6))
+    first = next(iter(runs.values())).sig
+    _shade(ax, first, first["time"] / 3600.0)
+    for label, r in runs.items():
+        ax.semilogy(r.sig["time"] / 3600.0, nees(r.sig), lw=0.5, label=label)
+    ax.axhspan(*NEES_BAND, color="g", alpha=0.12, label="95 % band (chi-square, 3 dof)")
+    ax.axhline(3.0, color="g", lw=0.8, ls="--", label="3, the expected mean")
+    ax.set_ylim(1e-4, 1e3)
+    ax.set_xlabel("time (h)")
+    ax.set_ylabel("NEES")
+    ax.legend(fontsize=7, loc="lower right")
+    return ("MEKF consistency: NEES with each tuning against its 95 % band (eclipses shaded)",
+            _save(fig, "nominal_nees.png"))
+
+
+def validate(reuse=False, runs=100, workers=2):
     on = run("conasat-nominal", "conasat-nominal", reuse=reuse)
     off = run("conasat-nominal", "conasat-nominal-nodump", overrides={"adcs_fsw.dump_on": False}, reuse=reuse)
     s, t = on.sig, on.sig["time"]
@@ -131,4 +237,12 @@ def validate(reuse=False):
     ax.set_ylabel("wheel momentum (mN.m.s)")
     ax.legend(fontsize=7, ncol=3)
     figs.append(("Wheel momentum with and without magnetic dumping (limits 11.8 mN.m.s)", _save(fig, "nominal_wheel_momentum.png")))
+    paper = run("conasat-nominal", "conasat-nominal-paper-determination", overrides=PAPER_DETERMINATION, reuse=reuse)
+    tunings = {"spec tuning, calibration (default)": on, "the paper's tuning, no calibration": paper}
+    rows.append(tuning_row(tunings))
+    figs.append(tuning_figure(tunings))
+    if runs:
+        worst = nominal_campaigns(runs, workers)
+        rows.append(campaign_row(worst, runs))
+        figs.append(campaign_figure(worst))
     return rows, figs

@@ -1,4 +1,4 @@
-"""The papers' validation report: run each section (nominal, acquisition, goliat, wheel_failure),
+"""The papers' validation report: run each section (nominal, acquisition, goliat, wheel_failure, faults),
 put the paper's number next to ours and write docs/validation.md, its prose from the Markdown
 templates in templates/ and its figures in docs/validation/.
 
@@ -13,11 +13,12 @@ import time
 from pathlib import Path
 from string import Template
 
-from orchestration.validation import acquisition, goliat, nominal, wheel_failure
+from orchestration.validation import acquisition, faults, goliat, nominal, wheel_failure
 from orchestration.validation.runs import DOCS
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
-SECTIONS = {"nominal": nominal, "acquisition": acquisition, "goliat": goliat, "wheel_failure": wheel_failure}
+SECTIONS = {"nominal": nominal, "acquisition": acquisition, "goliat": goliat, "wheel_failure": wheel_failure,
+            "faults": faults}
 HEADER = ("| item | paper | ours | margin | met |", "|---|---|---|---|---|")
 
 
@@ -59,8 +60,10 @@ def add_arguments(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
     ap.add_argument("--only", action="append", choices=list(SECTIONS), help="run only these sections")
     ap.add_argument("--reuse", action="store_true", help="reuse complete runs in out/validation")
     ap.add_argument("--runs", type=int, default=50, help="acquisition campaign runs (0: none)")
+    ap.add_argument("--nominal-runs", type=int, default=100, help="nominal campaign runs, before and after (0: none)")
     ap.add_argument("--workers", type=int, default=2, help="campaign worker processes")
     ap.add_argument("--goliat-random", type=int, default=20, help="random Goliat attitudes")
+    ap.add_argument("--false-alarm-runs", type=int, default=50, help="nominal campaign runs counting false alarms")
     return ap
 
 
@@ -74,7 +77,9 @@ def validate(args) -> int:
     t0 = time.perf_counter()
     chosen = args.only or list(SECTIONS)
     options = {"acquisition": {"runs": args.runs, "workers": args.workers},
-               "goliat": {"n_random": args.goliat_random}}
+               "nominal": {"runs": args.nominal_runs, "workers": args.workers},
+               "goliat": {"n_random": args.goliat_random},
+               "faults": {"runs": args.false_alarm_runs, "workers": args.workers}}
     sections = {}
     for key, section in SECTIONS.items():
         if key in chosen:

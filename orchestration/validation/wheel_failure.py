@@ -22,7 +22,8 @@ def validate(reuse=False):
     m = wheel_failure_metrics(r.sig, 6000.0)
     rows = [
         Row("z wheel fails at 6000 s: mode", "(beyond the papers) TWO_AXIS, no chattering",
-            f"{' -> '.join(m['modes'])}; switch at {_fmt(m['t_switch_s'], ' s', 1)} (telecommand)",
+            f"{' -> '.join(m['modes'])}; switch at {_fmt(m['t_switch_s'], ' s', 1)} (detected on board, "
+            "no telecommand)",
             f"{m['switches']} switch(es)", m["modes"] == ["NOMINAL", "TWO_AXIS"], r.command),
         Row("nadir pointing error after the failure", "< 10 deg",
             f"max {m['max_nadir_deg']:.2f} deg (attitude error vs orbit frame max {m['max_error_deg']:.2f} deg; "

@@ -14,8 +14,9 @@ from orchestration.ssp import generate as ssp_gen
 from orchestration.ssp.package import FMU_DIR, build_ssp
 from support.builds import needs_fmus
 
-SCENARIOS = ["conasat-acquisition", "conasat-nominal", "conasat-wheel-failure", "goliat-case1",
-             "goliat-case2"]
+FAULTS = [f"conasat-{s}-{k}" for s in ("css", "gyro", "mag") for k in ("bias", "noise", "stuck", "zero")]
+SCENARIOS = ["conasat-acquisition", *FAULTS, "conasat-nominal", "conasat-wheel-degraded", "conasat-wheel-failure-tc",
+             "conasat-wheel-failure", "conasat-wheel-stuck", "goliat-case1", "goliat-case2"]
 
 
 @pytest.fixture(scope="module")

@@ -230,14 +230,14 @@ def _free_space(monkeypatch, free: int):
 
 
 def test_a_recording_that_would_not_fit_on_the_disk_is_refused_before_the_run(monkeypatch, capsys, tmp_path):
-    """18000 rows of 80 columns at ~1.4 kB a row: about 26 MB, more than 10 MB free. The message
+    """18000 rows of 90 columns at ~1.4 kB a row: about 26 MB, more than 10 MB free. The message
     gives the estimate; the folder is not touched (an earlier run's files stay)."""
     _free_space(monkeypatch, 10_000_000)
     out = tmp_path / "out"
     out.mkdir()
     (out / "signals.csv").write_text("an earlier run\n")
     rc, _, err = cli(capsys, "run", "conasat-nominal", "--stop", "18000", "--ssp", SSP, "--out", out, "--quiet")
-    line = one_error_line(rc, err, "conasat-nominal.toml: --stop 18000", "signals.csv (18000 rows of 80 columns)",
+    line = one_error_line(rc, err, "conasat-nominal.toml: --stop 18000", "signals.csv (18000 rows of 90 columns)",
                           "would take about 2", " MB, more than the 10 MB free in", str(out), "--no-disk-check")
     estimate = float(line.split("would take about ")[1].split(" MB")[0])
     assert 23.0 < estimate < 29.0, line
@@ -248,7 +248,7 @@ def test_no_disk_check_runs_anyway(monkeypatch, capsys, tmp_path):
     _free_space(monkeypatch, 100)
     args = ("run", "conasat-nominal", "--stop", "2", "--ssp", SSP, "--quiet", "--no-plots")
     rc, _, err = cli(capsys, *args, "--out", tmp_path / "refused")
-    one_error_line(rc, err, "signals.csv (2 rows of 80 columns)", "more than the 100 B free")
+    one_error_line(rc, err, "signals.csv (2 rows of 90 columns)", "more than the 100 B free")
     rc, _, err = cli(capsys, *args, "--out", tmp_path / "out", "--no-disk-check")
     assert rc == 0, err
     assert summary(tmp_path / "out")["complete"] is True

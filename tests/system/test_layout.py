@@ -1,5 +1,7 @@
 """The code's layout (ARCHITECTURE.md): the layers call downward only, the import graph has no
-cycle, and no block of six or more lines is copied anywhere in the product's code."""
+cycle, no block of six or more lines is copied anywhere in the product's code, and no Python name
+is used that is not defined (code that only long runs reach, such as the validation's campaigns,
+would otherwise fail first in `make validate`)."""
 from __future__ import annotations
 
 import graphlib
@@ -9,6 +11,7 @@ import grimp
 import pytest
 from importlinter import cli as importlinter
 from pylint.checkers.symilar import Symilar
+from pylint.lint import Run as pylint_run
 
 ROOT = Path(__file__).resolve().parents[2]
 PRODUCT = ("orchestration", "fmus", "benchmarks", "tools")
@@ -50,3 +53,10 @@ def test_no_block_of_six_lines_is_copied(suffixes):
     copies = [f"{n} lines: " + ", ".join(sorted(f"{lines.name}:{start + 1}" for lines, start, _end in places))
               for n, places in finder._compute_sims()]
     assert not copies, "copied blocks:\n" + "\n".join(copies)
+
+
+def test_every_python_name_used_is_defined():
+    sources = [str(p.relative_to(ROOT)) for p in _sources((".py",))]
+    run = pylint_run(["--disable=all", "--enable=undefined-variable,used-before-assignment,undefined-all-variable",
+                      "--score=n", *sources], exit=False)
+    assert run.linter.msg_status == 0, "pylint: a name is used that is not defined (above)"

@@ -44,7 +44,8 @@ def test_stop_condition_needs_nominal_and_5_deg_held():
 
 def test_switches_to_nominal_once_and_points_within_5_deg(tmp_path):
     r = run_scenario("conasat-acquisition", stop_time=2000.0, plots=False, out_dir=tmp_path,
-                     overrides={"plant.w0_BI_B_rpm": [0.3, -0.3, 0.3]},
+                     overrides={"plant.w0_BI_B_rpm": [0.3, -0.3, 0.3],
+                                "adcs_fsw.acq_eclipse_margin": 0.0},   # the paper's entry, before the eclipse
                      stop_when=AcquisitionStop(hold=300.0))
     m = acquisition_metrics(r.signals)
     assert r.complete and r.summary["stopped_early_at"] is not None

@@ -7,7 +7,7 @@ import pytest
 from orchestration.analysis import kpi
 from orchestration.api import run_scenario
 from orchestration.scenario.definition import load_scenario
-from orchestration.validation.goliat import GOLIAT_CASES, GOLIAT_TORQUE_MAX, goliat_metrics
+from orchestration.validation.goliat import GOLIAT_CASES, GOLIAT_TORQUE_MAX, goliat_metrics, limit_switches
 
 
 @pytest.fixture(scope="module", params=sorted(GOLIAT_CASES))
@@ -40,3 +40,11 @@ def test_reaches_the_target_within_100_s_with_the_torque_limit(case):
     assert np.all(kpi.vec(r.signals, "plant.tau_wheel")[:, 2:] == 0.0)    # x and y wheels only
     assert set(np.asarray(r.signals["adcs_fsw.mode"]).astype(int)) == {3}       # TWO_AXIS throughout
     assert m["t_within_0.5deg_s"] is not None and m["t_within_0.5deg_s"] < 100.0
+    # each star-tracker sample taken once: the bang-bang profiles at 0.8 of the limit, no chatter
+    assert m["switches"] == (0, 0) and m["saturated_samples"] == 0, name
+
+
+def test_limit_switches_counts_limit_to_limit_changes_only():
+    x = np.array([0.0, 0.95, 0.5, 0.99, 0.0, -0.8, -0.91, -1.0, 0.3, 0.92, -0.95, 0.0])
+    assert limit_switches(x, 1.0) == 3                     # +lim -> -lim -> +lim -> -lim
+    assert limit_switches(0.85 * np.sin(np.arange(200.0)), 1.0) == 0    # never at the limits

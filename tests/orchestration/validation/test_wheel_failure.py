@@ -1,7 +1,7 @@
-"""Reduced issue-6 validation of conasat-wheel-failure: the z wheel fails (and is
-telecommanded as failed) at 600 s instead of 6000 s, after the initial slew; 1000 s after it
-the flight software must be in TWO_AXIS, never having chattered, with the nadir error below
-10 deg. The full 18000 s run is `make validate`."""
+"""Reduced issue-6 validation of conasat-wheel-failure: the z wheel fails at 600 s instead of
+6000 s, after the initial slew, with no telecommand; 1000 s after it the flight software must
+have found it and be in TWO_AXIS, never having chattered, with the nadir error below 10 deg. The
+full 18000 s run is `make validate`."""
 import numpy as np
 import pytest
 
@@ -22,10 +22,11 @@ def failure(tmp_path_factory):
     return r
 
 
-def test_switches_once_to_two_axis_at_the_telecommand(failure):
+def test_switches_once_to_two_axis_when_the_failure_is_detected(failure):
     m = wheel_failure_metrics(failure.signals, T_FAIL)
     assert m["modes"] == ["NOMINAL", "TWO_AXIS"]
-    assert m["t_switch_s"] == pytest.approx(T_FAIL, abs=1.0)
+    assert T_FAIL < m["t_switch_s"] <= T_FAIL + 120.0
+    assert list(failure.signals["adcs_fsw.wheel_health[3]"][-1:]) == [1]      # no torque
 
 
 def test_failed_wheel_delivers_no_torque_after_the_failure(failure):
