@@ -3,12 +3,24 @@
 import FmuRunner`: pyproject's pytest `pythonpath` puts this folder on sys.path)."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
 # the helpers' asserts (support.fmi_child.run, support.reliability_system.altered_ssp, ...) explained as the tests' own
 pytest.register_assert_rewrite("support")
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item, call):
+    """With ADCS_REQUIRE_SYSTEM_DEPS set (CI sets it), a test skipped for want of a Debian package
+    that tools/system-deps installs fails instead: CI would otherwise pass with the win64 and
+    browser checks silently skipped, as it did while the package list missed `wine`."""
+    report = yield
+    if report.skipped and os.environ.get("ADCS_REQUIRE_SYSTEM_DEPS") and "system-deps" in str(report.longrepr):
+        report.outcome = "failed"
+    return report
 
 
 @pytest.fixture(scope="session")
