@@ -34,6 +34,7 @@
    L), B body. Every check and message is the reference's (fmus/adcs_fsw/README.md, "Errors"). */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "frames.h"
@@ -70,6 +71,12 @@
    orbit to well under a metre over an hour), repeated every 60 s over the margin + 60 s */
 #define ECLIPSE_STEP 10.0
 #define ECLIPSE_REFRESH 60.0
+/* the periodic LQR's plan: the field predicted on a 20 s grid over three orbits (the Riccati
+   solution forgets its end value within one), its first orbit kept; planned again when it
+   runs out */
+#define LQR_STEP 20.0
+#define LQR_ORBITS 3.0
+#define LQR_RETRY 600.0
 
 static const double ZERO3[3] = {0.0, 0.0, 0.0};
 static const double E_X[3] = {1.0, 0.0, 0.0}, E_Y[3] = {0.0, 1.0, 0.0};
@@ -218,6 +225,61 @@ static int eclipse_near(ModelState *s, double tc)
     return s->ecl_next - tc < s->ecl_margin;
 }
 
+/* The periodic LQR's gains from tc on (lqr.c): the onboard orbit propagated from its state at
+   tc, and along it the onboard field model, the target frame's rate and the gravity-gradient
+   direction, in target-frame axes. A plan that cannot be made (an orbit that is not
+   elliptic, a prediction beyond the field model's years, a diverging Riccati solution) is an
+   event, not an error: the PD points until the next try, LQR_RETRY later. 1 only when out of
+   memory. */
+static int plan_lqr(ModelData *d, double tc, Report *r)
+{
+    ModelState *s = &d->m;
+    char t_text[NUM_TEXT];
+    const char *why = NULL;
+    s->lqr.n = 0;
+    s->lqr_retry = tc + LQR_RETRY;
+    const double a = 1.0 / (2.0 / rot_norm(s->r) - rot_dot(s->v, s->v) / MU_EARTH);
+    if (!(a > 0.0) || !(a < 1e9)) {
+        model_event(r, "periodic LQR at t = %s s: the onboard orbit is not elliptic; the PD points",
+                    fmt_repr(t_text, tc));
+        return 0;
+    }
+    const double T = orbit_period(a, MU_EARTH);
+    const int n_steps = (int)ceil(LQR_ORBITS * T / LQR_STEP), n_keep = (int)ceil(T / LQR_STEP) + 1;
+    const int n_store = n_keep < FSW_LQR_MAX_POINTS ? n_keep : FSW_LQR_MAX_POINTS;
+    double (*b)[3] = malloc(3 * (size_t)(n_steps + 1) * sizeof *b);
+    if (!b) return model_error(r, "periodic LQR at t = %s s: out of memory", fmt_repr(t_text, tc));
+    double (*w)[3] = b + n_steps + 1, (*u)[3] = w + n_steps + 1, rj[3], vj[3];
+    copy(rj, s->r, 3);
+    copy(vj, s->v, 3);
+    for (int j = 0; j <= n_steps && !why; j++) {
+        double B_I[3], c[9], w_I[3], f;
+        const double t = tc + (double)j * LQR_STEP, rn = rot_norm(rj);
+        if (geo_field_I(&s->field, rj, s->jd0 + t / SECONDS_PER_DAY, B_I)) {
+            why = "its prediction leaves the onboard field model's years";
+            break;
+        }
+        if (s->target == 0) frames_orbit_frame(rj, vj, c);
+        else frames_lvlh_frame(rj, vj, c);
+        rot_mv(c, B_I, b[j]);
+        rot_cross(rj, vj, w_I);
+        rot_scale(1.0 / (rn * rn), w_I, w_I);
+        rot_mv(c, w_I, w[j]);
+        f = sqrt(3.0 * MU_EARTH / (rn * rn * rn)) / rn;
+        rot_scale(f, rj, w_I);
+        rot_mv(c, w_I, u[j]);
+        orbit_rk4_step(rj, vj, LQR_STEP, s->onboard_j2, rj, vj);
+    }
+    if (!why && fsw_lqr_plan(&s->lqr, tc, LQR_STEP, n_steps, n_store, (const double (*)[3])b,
+                             (const double (*)[3])w, (const double (*)[3])u, s->J, s->J_inv, s->lqr_wn,
+                             s->lqr_zeta))
+        why = "its Riccati equation diverged";
+    free(b);
+    if (why) model_event(r, "periodic LQR at t = %s s: %s; the PD points for %g s", fmt_repr(t_text, tc), why,
+                         LQR_RETRY);
+    return 0;
+}
+
 /* ------------------------------------------------------------------ wheels */
 
 /* the wheel configuration of the failure flags `failed` (a bit per wheel): three-axis when
@@ -348,6 +410,21 @@ static void mekf_mag_pd(const ModelState *s, const double theta[3], const double
     for (int i = 0; i < 3; i++) w_BT[i] = w_gyro[i] - rq[i];
     fsw_mag_pd_dipole(theta, rot_rotation_angle(q_BT), w_BT, B_B, kp, kd, s->deadzone, s->projection, s->m_max,
                       s->clip_axes, bias, m, m_pd);
+}
+
+/* the periodic LQR on the MEKF's error theta and the gyro rate relative to the target frame,
+   plus the constant dipole `bias`, clipped; m_lqr the LQR's dipole before them */
+static void mekf_lqr(const ModelState *s, double tc, const double theta[3], const double w_gyro[3],
+                     const double w_OI_I[3], const double B_B[3], const double bias[3], double m[3],
+                     double m_lqr[3])
+{
+    double rq[3], w_BT[3], v[3];
+    rot_rotate(s->mekf.q, w_OI_I, rq);
+    for (int i = 0; i < 3; i++) w_BT[i] = w_gyro[i] - rq[i];
+    fsw_lqr_dipole(&s->lqr, tc, theta, w_BT, B_B, m_lqr);
+    for (int i = 0; i < 3; i++) v[i] = m_lqr[i] + bias[i];
+    if (s->clip_axes) fsw_clip_axes(v, s->m_max, m);
+    else fsw_clip_vector(v, s->m_max, 3, m);
 }
 
 /* TWO_AXIS: the wheel torques and the dipole (B_B NULL: no usable magnetorquer).
@@ -669,7 +746,15 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             if (s->mres_on)
                 for (int i = 0; i < 3; i++) bias_m[i] = bias_m[i] - s->mres.estimate[i];
             fsw_attitude_error(q_BT, theta);
-            mekf_mag_pd(s, theta, q_BT, w_gyro, w_OI_I, B_B, s->point_kp, s->point_kd, bias_m, m, m_pd);
+            /* the LQR within its linear reach (hysteresis 1 : 1.5), the PD outside it */
+            const double angle = rot_rotation_angle(q_BT);
+            s->lqr_on = s->point_law == 1 && angle < (s->lqr_on ? 1.5 : 1.0) * s->lqr_angle;
+            if (s->lqr_on && !fsw_lqr_covers(&s->lqr, tc) && tc >= s->lqr_retry && plan_lqr(d, tc, r)) return 1;
+            if (s->lqr_on && fsw_lqr_covers(&s->lqr, tc)) {
+                mekf_lqr(s, tc, theta, w_gyro, w_OI_I, B_B, bias_m, m, m_pd);
+            } else {
+                mekf_mag_pd(s, theta, q_BT, w_gyro, w_OI_I, B_B, s->point_kp, s->point_kd, bias_m, m, m_pd);
+            }
             fsw_dipole_integral_update(&s->dipole_int, m_pd, s->P);
             if (s->mres_on) {   /* it estimates what the calibration leaves over */
                 double m_left[3];
@@ -936,6 +1021,14 @@ int model_init(ModelData *d, double t0, Report *r)
     CHECK(acq_point_kd, x >= 0.0, ">= 0 (a gain)");
     s->point_kp = PARAM(acq_point_kp);
     s->point_kd = PARAM(acq_point_kd);
+    CHECK(acq_point_law, x == 0.0 || x == 1.0, "0 (PD, eq. 30) or 1 (periodic LQR)");
+    s->point_law = (int)PARAM(acq_point_law);
+    CHECK(acq_lqr_wn, x > 0.0 && x <= 0.1, "> 0 to 0.1 rad/s");
+    CHECK(acq_lqr_zeta, x > 0.0 && x <= 10.0, "> 0 to 10");
+    s->lqr_wn = PARAM(acq_lqr_wn);
+    s->lqr_zeta = PARAM(acq_lqr_zeta);
+    CHECK(acq_lqr_angle_deg, x > 0.0 && x <= 180.0, "> 0 to 180 deg");
+    s->lqr_angle = PARAM(acq_lqr_angle_deg) * FSW_DEG;
     CHECK(acq_law, 0.0 <= x && x <= 3.0,
           "0 .. 3 (0 the paper's, 1 bang-bang B-dot, 2 gyro w x B, 3 gyro box-optimal)");
     s->acq_law = (int)PARAM(acq_law);

@@ -10,6 +10,7 @@
                     estimator and the dipole integral
      modes.c        the operating-mode state machine
      fdir.c         failure detection and isolation of the wheels and sensors
+     lqr.c          the ACQUISITION pointing's periodic LQR on the predicted field
      fsw.c          parameters, the onboard orbit and references, the cycle, the outputs
 
    Conventions (project README): quaternions scalar last, q_BA the attitude of B relative to A
@@ -247,6 +248,27 @@ int fsw_sensor_fdir_update(FswSensorFdir *f, const FswSensorInputs *in);
 const char *fsw_sensor_health_name(int code);
 const char *fsw_sensor_name(int i);
 
+/* ------------------------------------------------------------------ lqr.c */
+#define FSW_LQR_MAX_POINTS 400   /* an orbit of 8000 s on the 20 s grid */
+
+/* the gain K = J^-1 (P_21, P_22) (3x6 row-major) at t0 + j h, j < n */
+typedef struct {
+    double t0, h;
+    int32_t n;
+    double K[FSW_LQR_MAX_POINTS][18];
+} FswLqr;
+
+/* the Riccati equation integrated backward over the n_steps + 1 grid points of the prediction
+   (b the field, w_O the target frame's rate, u = sqrt(3 mu / r^3) r_hat, all in T axes), the
+   first n_store gains kept; 0, or 1 (l unchanged) for a field of zero or a diverging P */
+int fsw_lqr_plan(FswLqr *l, double t0, double h, int n_steps, int n_store, const double (*b)[3],
+                 const double (*w_O)[3], const double (*u)[3], const double J[9], const double J_inv[9],
+                 double wn, double zeta);
+int fsw_lqr_covers(const FswLqr *l, double t);
+/* m = -B x (K(t) x), x = (theta, w): K interpolated linearly on the grid (unclipped) */
+void fsw_lqr_dipole(const FswLqr *l, double t, const double theta[3], const double w[3], const double B[3],
+                    double m[3]);
+
 /* ------------------------------------------------------------------ fsw.c */
 int64_t fsw_propagate_orbit(double r[3], double v[3], double dt_total, double P, int j2_on);
 
@@ -260,13 +282,14 @@ typedef struct {
     GeoField field;
     int64_t n_ref;
     int onboard_j2, method, sun_first, target, projection, clip_axes, ecl_mekf_pd, point_mekf, dump_on;
-    int mres_on, st_new_only, acq_law;
+    int mres_on, st_new_only, acq_law, point_law;
     double quest_w[2], css_min, css_normals[18], mag_min, var_sun, var_mag;
     double mekf_P0_q, mekf_P0_b, mekf_Q_q, mekf_Q_b, mekf_R, conv_deg, diverge;
     double one_vector_Q_q, gyroless_Q_q, gyroless_Q_b, gyroless_wn;   /* the MEKF's noise with a sensor left out */
     int mag_cal_on, spec_tuning;
     double spec_css, spec_field_var;      /* sun-sensor relative noise; field error variance (T^2) */
     double bdot_gain, mag_kp, mag_kd, deadzone, bdot_rate, m_comp[3], ecl_rate, point_kp, point_kd;
+    double lqr_wn, lqr_zeta, lqr_angle;
     double dump_gain, sat_fraction, kp_z, kd_z, xy_kp[2], xy_kd[2], xy_tmax[2];
     double rate_thr, safe_err, safe_err_2ax, ecl_margin;
     /* ---- the cycle's state */
@@ -293,6 +316,9 @@ typedef struct {
     FswDumping dumping;
     FswMres mres;
     FswDipoleIntegral dipole_int;
+    FswLqr lqr;                           /* ACQUISITION pointing's gains (n = 0: none planned) */
+    int lqr_on;                           /* the LQR points (else the PD) */
+    double lqr_retry;                     /* no plan before this time (one failed) */
     FswWheelFdir wheel_fdir;
     FswSensorFdir sensor_fdir;
     double tau_prev2[FSW_MAX_WHEELS];     /* the commands of the cycle before the last */

@@ -177,10 +177,30 @@ def pointing_campaign(runs: int, workers: int, name: str, extra: dict) -> list:
 POINTING_LAWS = {
     "paper": ("Carrara et al.: TRIAD + FD rate PD in sunlight, B-dot in eclipse (no gyro)",
               {"adcs_fsw.acq_law": 0, "adcs_fsw.acq_point_mekf": False}),
-    "mekf": ("safe-mode PD on the MEKF, wn = 0.85 n (gyro; the default)", {}),
+    "mekf": ("safe-mode PD on the MEKF, wn = 0.85 n (gyro)", {"adcs_fsw.acq_point_law": 0}),
     "mekf-wn1.2": ("the same, wn = 1.2 n, zeta = 1 (kp 9.2e-8, kd 1.43e-4)",
-                   {"adcs_fsw.acq_point_kp": 9.2e-8, "adcs_fsw.acq_point_kd": 1.43e-4}),
+                   {"adcs_fsw.acq_point_law": 0, "adcs_fsw.acq_point_kp": 9.2e-8, "adcs_fsw.acq_point_kd": 1.43e-4}),
+    "lqr": ("periodic LQR on the predicted field within 30 deg, the PD beyond (gyro; the default)", {}),
 }
+
+
+# the linear regime: each draw started 20 deg off the orbit frame (1-2-3 Euler (20, 10, -15) deg),
+# at rest in it, so that the laws are compared without the detumbling and the large-angle phase
+SMALL_START = {"plant.att0_euler_seq": 123, "plant.att0_euler_deg": (20.0, 10.0, -15.0),
+               "plant.w0_BI_B_rpm": (0.0, 0.0, 0.0), "plant.w0_relative_to_att0_frame": True}
+SMALL_START_LAWS = ("mekf", "lqr")
+
+
+def _pointing_row(rs, runs: int, what: str, label: str, cmd: str) -> Row:
+    t10 = [r.get("t_within_10deg_s") for r in rs]
+    ok = sum(1 for x in t10 if x is not None and x <= 8 * 3600.0)
+    late = [r["max_error_after_8h_deg"] for r in rs if r.get("max_error_after_8h_deg") is not None]
+    reached = [x for x in t10 if x is not None]
+    return Row(f"within 10 deg per axis by 8 h and after ({what}, {runs} draws): {label}",
+               "after about 8 h (goal: 95 % of the draws)",
+               f"{ok}/{runs} ({100.0 * ok / runs:.0f} %); {len(reached)}/{runs} within 10 deg by 10 h; "
+               f"worst error after 8 h: median {np.median(late):.1f} deg, p90 {np.percentile(late, 90):.1f} deg", "-",
+               ok >= 0.95 * runs, cmd)
 
 
 def _dist_h(x) -> str:
@@ -240,17 +260,12 @@ def pointing_section(runs: int, workers: int):
     cmd = f"python -m orchestration.validation --only acquisition --runs {runs}"
     rows, res = [], {}
     for name, (label, extra) in POINTING_LAWS.items():
-        rs = pointing_campaign(runs, workers, name, extra)
-        res[name] = rs
-        t10 = [r.get("t_within_10deg_s") for r in rs]
-        ok = sum(1 for x in t10 if x is not None and x <= 8 * 3600.0)
-        late = [r["max_error_after_8h_deg"] for r in rs if r.get("max_error_after_8h_deg") is not None]
-        reached = [x for x in t10 if x is not None]
-        rows.append(Row(f"within 10 deg per axis by 8 h and after (mode held, {runs} draws): {label}",
-                        "after about 8 h (goal: 95 % of the draws)",
-                        f"{ok}/{runs} ({100.0 * ok / runs:.0f} %); {len(reached)}/{runs} within 10 deg by 10 h; "
-                        f"worst error after 8 h: median {np.median(late):.0f} deg", "-",
-                        ok >= 0.95 * runs, cmd))
+        res[name] = pointing_campaign(runs, workers, name, extra)
+        rows.append(_pointing_row(res[name], runs, "mode held", label, cmd))
+    for name in SMALL_START_LAWS:
+        label, extra = POINTING_LAWS[name]
+        rs = pointing_campaign(runs, workers, f"{name}-from-20deg", {**extra, **SMALL_START})
+        rows.append(_pointing_row(rs, runs, "mode held, from 20 deg at rest", label, cmd))
     plt = pyplot()
     fig, ax = plt.subplots(1, 1, figsize=(7.5, 3.8))
     for name, (label, _) in POINTING_LAWS.items():

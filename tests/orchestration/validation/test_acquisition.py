@@ -9,7 +9,8 @@ import math
 import numpy as np
 
 from orchestration.api import run_scenario
-from orchestration.validation.acquisition import AcquisitionStop, _first_10deg, acquisition_metrics
+from orchestration.validation.acquisition import (SMALL_START, AcquisitionStop, _first_10deg, acquisition_metrics,
+                                                  euler_error_deg)
 
 
 class FakeMaster:
@@ -52,6 +53,24 @@ def test_switches_to_nominal_once_and_points_within_5_deg(tmp_path):
     assert m["switches"] == 1 and m["final_mode"] == 2
     assert 300.0 <= m["t_nominal_s"] <= 400.0       # the 300 s persistence, the filter converged
     assert m["t_within_5deg_s"] is not None and m["t_within_5deg_s"] < 1000.0
+
+
+def test_the_periodic_lqr_points_where_the_pd_does_not(tmp_path):
+    """Mode held in ACQUISITION (magnetic only), 20 deg off the orbit frame at rest in it, the
+    scenario's nominal values, 4 h: the periodic LQR (acq_point_law 1, the default) keeps every
+    axis within 3 deg from 2 h on (measured 2.17 deg) and ends within 0.5 deg (0.15); the PD
+    of eq. 30 on the same filter (acq_point_law 0) swings out to 138 deg and is still 30 deg
+    off after 2 h."""
+    worst = {}
+    for law in (1, 0):
+        r = run_scenario("conasat-acquisition", stop_time=4 * 3600.0, plots=False, out_dir=tmp_path / str(law),
+                         engine="inprocess",
+                         overrides={**SMALL_START, "adcs_fsw.mode_request": 1, "adcs_fsw.acq_point_law": law})
+        t, e = r.signals["time"], euler_error_deg(r.signals)
+        worst[law] = float(e[t >= 7200.0].max())
+        if law == 1:
+            assert e[-1] < 0.5
+    assert worst[1] < 3.0 and worst[0] > 10.0, worst
 
 
 def test_metrics_report_the_first_dip_below_10_deg_and_the_worst_error_after_it():
