@@ -399,28 +399,30 @@ static void sensor_fdir(ModelData *d, double tc, const double B_I[3], const doub
 
 /* ------------------------------------------------------------------ control */
 
-/* magnetic PD (eq. 30) on the error theta of the MEKF's q_BT with the gyro rate relative to
-   the target frame */
-static void mekf_mag_pd(const ModelState *s, const double theta[3], const double q_BT[4], const double w_gyro[3],
-                        const double w_OI_I[3], const double B_B[3], double kp, double kd, const double bias[3],
-                        double m[3], double m_pd[3])
+/* the body's rate relative to the target frame, w_BT = w - C(q_BI) w_TI_I (T turns with the
+   orbit frame, at w_OI_I) */
+static void rate_wrt_target(const double q_BI[4], const double w[3], const double w_OI_I[3], double w_BT[3])
 {
-    double rq[3], w_BT[3];
-    rot_rotate(s->mekf.q, w_OI_I, rq);
-    for (int i = 0; i < 3; i++) w_BT[i] = w_gyro[i] - rq[i];
+    double rq[3];
+    rot_rotate(q_BI, w_OI_I, rq);
+    for (int i = 0; i < 3; i++) w_BT[i] = w[i] - rq[i];
+}
+
+/* magnetic PD (eq. 30) on the error theta of the MEKF's q_BT with the gyro rate w_BT relative
+   to the target frame */
+static void mekf_mag_pd(const ModelState *s, const double theta[3], const double q_BT[4], const double w_BT[3],
+                        const double B_B[3], double kp, double kd, const double bias[3], double m[3], double m_pd[3])
+{
     fsw_mag_pd_dipole(theta, rot_rotation_angle(q_BT), w_BT, B_B, kp, kd, s->deadzone, s->projection, s->m_max,
                       s->clip_axes, bias, m, m_pd);
 }
 
-/* the periodic LQR on the MEKF's error theta and the gyro rate relative to the target frame,
-   plus the constant dipole `bias`, clipped; m_lqr the LQR's dipole before them */
-static void mekf_lqr(const ModelState *s, double tc, const double theta[3], const double w_gyro[3],
-                     const double w_OI_I[3], const double B_B[3], const double bias[3], double m[3],
-                     double m_lqr[3])
+/* the periodic LQR on the MEKF's error theta and the gyro rate w_BT relative to the target
+   frame, plus the constant dipole `bias`, clipped; m_lqr the LQR's dipole before them */
+static void mekf_lqr(const ModelState *s, double tc, const double theta[3], const double w_BT[3],
+                     const double B_B[3], const double bias[3], double m[3], double m_lqr[3])
 {
-    double rq[3], w_BT[3], v[3];
-    rot_rotate(s->mekf.q, w_OI_I, rq);
-    for (int i = 0; i < 3; i++) w_BT[i] = w_gyro[i] - rq[i];
+    double v[3];
     fsw_lqr_dipole(&s->lqr, tc, theta, w_BT, B_B, m_lqr);
     for (int i = 0; i < 3; i++) v[i] = m_lqr[i] + bias[i];
     if (s->clip_axes) fsw_clip_axes(v, s->m_max, m);
@@ -742,7 +744,8 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         if (!meas && s->ecl_rate > 0.0)
             s->ecl_bdot = w_gyro_max > (s->ecl_bdot ? s->ecl_rate : 2.0 * s->ecl_rate);
         if (s->point_mekf && mekf_on) {
-            double theta[3];
+            double theta[3], w_BT[3];
+            rate_wrt_target(s->mekf.q, w_gyro, w_OI_I, w_BT);
             if (s->mres_on)
                 for (int i = 0; i < 3; i++) bias_m[i] = bias_m[i] - s->mres.estimate[i];
             fsw_attitude_error(q_BT, theta);
@@ -751,9 +754,9 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             s->lqr_on = s->point_law == 1 && angle < (s->lqr_on ? 1.5 : 1.0) * s->lqr_angle;
             if (s->lqr_on && !fsw_lqr_covers(&s->lqr, tc) && tc >= s->lqr_retry && plan_lqr(d, tc, r)) return 1;
             if (s->lqr_on && fsw_lqr_covers(&s->lqr, tc)) {
-                mekf_lqr(s, tc, theta, w_gyro, w_OI_I, B_B, bias_m, m, m_pd);
+                mekf_lqr(s, tc, theta, w_BT, B_B, bias_m, m, m_pd);
             } else {
-                mekf_mag_pd(s, theta, q_BT, w_gyro, w_OI_I, B_B, s->point_kp, s->point_kd, bias_m, m, m_pd);
+                mekf_mag_pd(s, theta, q_BT, w_BT, B_B, s->point_kp, s->point_kd, bias_m, m, m_pd);
             }
             fsw_dipole_integral_update(&s->dipole_int, m_pd, s->P);
             if (s->mres_on) {   /* it estimates what the calibration leaves over */
@@ -786,9 +789,10 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         } else if (!meas && !s->ecl_bdot) {
             /* eclipse at low rates: keep the attitude instead of B-dot's spin-up to ~2n */
             if (s->ecl_mekf_pd && mekf_on) {
-                double theta[3];
+                double theta[3], w_BT[3];
                 rot_euler_from_quat(123, q_BT, theta);
-                mekf_mag_pd(s, theta, q_BT, w_gyro, w_OI_I, B_B, s->mag_kp, s->mag_kd, bias_m, m, m_pd);
+                rate_wrt_target(s->mekf.q, w_gyro, w_OI_I, w_BT);
+                mekf_mag_pd(s, theta, q_BT, w_BT, B_B, s->mag_kp, s->mag_kd, bias_m, m, m_pd);
             } else {
                 fsw_clip_axes(bias_m, s->m_max, m);
             }
@@ -801,9 +805,8 @@ static int cycle(ModelData *d, int64_t k, Report *r)
            frame (zero when pointing steadily), allocated to the active wheels; the
            momentum-dumping dipole when dumping */
         const int dump = s->dump_on && use_mtq && fsw_dumping_update(&s->dumping, frac);
-        double rq[3], w_BT[3], torque[3];
-        rot_rotate(q_att, w_OI_I, rq);
-        for (int i = 0; i < 3; i++) w_BT[i] = w_gyro[i] - rq[i];
+        double w_BT[3], torque[3];
+        rate_wrt_target(q_att, w_gyro, w_OI_I, w_BT);
         fsw_pid_command(&s->pid, att_err, w_BT, s->P, &s->alloc, torque);
         fsw_alloc_allocate(&s->alloc, torque, tau);
         if (dump) fsw_dump_dipole(h_B, B_B, s->dump_gain, s->m_max, m);
@@ -811,9 +814,8 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         if (!s->mtq && !s->xy_ok)   /* the reference has no planner here either (it fails) */
             return model_error(r, "TWO_AXIS at t = %s s: without magnetorquers it needs the x-y slew planner, "
                                "which needs a diagonal J_B and n_wheels >= 2", fmt_repr(t_text, tc));
-        double rq[3], w_BT[3];
-        rot_rotate(q_att, w_OI_I, rq);
-        for (int i = 0; i < 3; i++) w_BT[i] = w_gyro[i] - rq[i];
+        double w_BT[3];
+        rate_wrt_target(q_att, w_gyro, w_OI_I, w_BT);
         two_axis(s, tc, q_BT, w_BT, use_mtq ? B_B : NULL, h_k, tau, m);
     }
     if (s->mres_on && !mres_fed) fsw_mres_reset(&s->mres);   /* a block must not span unseen cycles */
