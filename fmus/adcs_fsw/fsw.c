@@ -63,6 +63,10 @@
 #define MRES_RATE_MAX 0.01
 #define MRES_MIN_BLOCKS 10
 #define MRES_FORGET 0.99
+/* rad/s: the MPC plans once every rate relative to the target is below this (back to the PD
+   above twice it, which damps faster): its RK4 steps of FSW_MPC_DT then turn the body by at
+   most 0.3 rad */
+#define MPC_RATE_MAX 0.005
 #define FD_MAX_INTERVAL 60.0    /* s, the longest wait of the finite-difference rate */
 /* deep sunlight for the sun sensors' zero test: 100 km outside the cylindrical shadow (the
    penumbra reaches ~35 km beyond it at CONASAT's height) */
@@ -429,6 +433,22 @@ static void mekf_lqr(const ModelState *s, double tc, const double theta[3], cons
     else fsw_clip_vector(v, s->m_max, 3, m);
 }
 
+/* the large-angle MPC on the MEKF's q_BT and the gyro rate w_BT relative to the target frame,
+   planned again every segment inside the box the constant dipole `bias` leaves, plus `bias`,
+   clipped; m_mpc the plan's dipole */
+static void mekf_mpc(ModelState *s, double tc, const double q_BT[4], const double w_BT[3], const double bias[3],
+                     double m[3], double m_mpc[3])
+{
+    double lim[3], v[3];
+    for (int i = 0; i < 3; i++) lim[i] = fmax(0.0, s->m_max[i] - fabs(bias[i]));
+    if (!s->mpc.valid || tc >= s->mpc.t_plan + FSW_MPC_SEGMENT_S - 0.5 * s->P)
+        fsw_mpc_plan(&s->mpc, &s->lqr, s->J, s->J_inv, lim, tc, q_BT, w_BT);
+    fsw_mpc_dipole(&s->mpc, lim, tc, m_mpc);
+    for (int i = 0; i < 3; i++) v[i] = m_mpc[i] + bias[i];
+    if (s->clip_axes) fsw_clip_axes(v, s->m_max, m);
+    else fsw_clip_vector(v, s->m_max, 3, m);
+}
+
 /* TWO_AXIS: the wheel torques and the dipole (B_B NULL: no usable magnetorquer).
 
    With magnetorquers: PD on x and y (wheels, the NOMINAL gains), PD on z made by the coils,
@@ -749,12 +769,19 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             if (s->mres_on)
                 for (int i = 0; i < 3; i++) bias_m[i] = bias_m[i] - s->mres.estimate[i];
             fsw_attitude_error(q_BT, theta);
-            /* the LQR within its linear reach (hysteresis 1 : 1.5), the PD outside it */
+            /* the LQR within its linear reach (hysteresis 1 : 1.5), outside it the MPC (law 2)
+               or the PD */
             const double angle = rot_rotation_angle(q_BT);
-            s->lqr_on = s->point_law == 1 && angle < (s->lqr_on ? 1.5 : 1.0) * s->lqr_angle;
-            if (s->lqr_on && !fsw_lqr_covers(&s->lqr, tc) && tc >= s->lqr_retry && plan_lqr(d, tc, r)) return 1;
+            s->lqr_on = s->point_law >= 1 && angle < (s->lqr_on ? 1.5 : 1.0) * s->lqr_angle;
+            s->mpc_slow = max_abs3(w_BT) < (s->mpc_slow ? 2.0 : 1.0) * MPC_RATE_MAX;
+            const int mpc_on = s->point_law == 2 && !s->lqr_on && s->mpc_slow;
+            if ((s->lqr_on || mpc_on) && !fsw_lqr_covers(&s->lqr, tc) && tc >= s->lqr_retry && plan_lqr(d, tc, r))
+                return 1;
+            if (!mpc_on) s->mpc.valid = 0;   /* a fresh plan each time it takes over */
             if (s->lqr_on && fsw_lqr_covers(&s->lqr, tc)) {
                 mekf_lqr(s, tc, theta, w_BT, B_B, bias_m, m, m_pd);
+            } else if (mpc_on && fsw_lqr_covers(&s->lqr, tc)) {
+                mekf_mpc(s, tc, q_BT, w_BT, bias_m, m, m_pd);
             } else {
                 mekf_mag_pd(s, theta, q_BT, w_BT, B_B, s->point_kp, s->point_kd, bias_m, m, m_pd);
             }
@@ -849,6 +876,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         copy(v + V_mag_bias_est, s->magcal.b, 3);
         for (int i = 0; i < 3; i++) v[V_P_mag_bias_diag + i] = s->magcal.P[4 * i];
     }
+    if (s->mres_on) copy(v + V_m_residual_est_B, s->mres.estimate, 3);
     copy(v + V_sun_B_est, s_B, 3);
     v[V_sun_valid] = sun_valid;
     v[V_eclipse] = ecl;
@@ -1023,7 +1051,8 @@ int model_init(ModelData *d, double t0, Report *r)
     CHECK(acq_point_kd, x >= 0.0, ">= 0 (a gain)");
     s->point_kp = PARAM(acq_point_kp);
     s->point_kd = PARAM(acq_point_kd);
-    CHECK(acq_point_law, x == 0.0 || x == 1.0, "0 (PD, eq. 30) or 1 (periodic LQR)");
+    CHECK(acq_point_law, x == 0.0 || x == 1.0 || x == 2.0,
+          "0 (PD, eq. 30), 1 (periodic LQR, the PD beyond) or 2 (periodic LQR, the MPC beyond)");
     s->point_law = (int)PARAM(acq_point_law);
     CHECK(acq_lqr_wn, x > 0.0 && x <= 0.1, "> 0 to 0.1 rad/s");
     CHECK(acq_lqr_zeta, x > 0.0 && x <= 10.0, "> 0 to 10");

@@ -146,6 +146,12 @@ int fsw_lqr_plan(FswLqr *l, double t0, double h, int n_steps, int n_store, const
         if (j < n_store) store_gain(l, j, P, J_inv);
         m1 = m2;
     }
+    for (int j = 0; j < n_store; j++)
+        for (int i = 0; i < 3; i++) {
+            l->b[j][i] = b[j][i];
+            l->w_O[j][i] = w_O[j][i];
+            l->u[j][i] = u[j][i];
+        }
     l->t0 = t0;
     l->h = h;
     l->n = n_store;

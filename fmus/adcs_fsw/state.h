@@ -256,6 +256,7 @@ typedef struct {
     double t0, h;
     int32_t n;
     double K[FSW_LQR_MAX_POINTS][18];
+    double b[FSW_LQR_MAX_POINTS][3], w_O[FSW_LQR_MAX_POINTS][3], u[FSW_LQR_MAX_POINTS][3];   /* the prediction */
 } FswLqr;
 
 /* the Riccati equation integrated backward over the n_steps + 1 grid points of the prediction
@@ -268,6 +269,25 @@ int fsw_lqr_covers(const FswLqr *l, double t);
 /* m = -B x (K(t) x), x = (theta, w): K interpolated linearly on the grid (unclipped) */
 void fsw_lqr_dipole(const FswLqr *l, double t, const double theta[3], const double w[3], const double B[3],
                     double m[3]);
+
+/* ------------------------------------------------------------------ mpc.c */
+#define FSW_MPC_SEGMENTS 10
+#define FSW_MPC_SEGMENT_S 240.0   /* s: a horizon of 2400 s, about 0.4 orbit */
+#define FSW_MPC_DT 30.0           /* s, the plan's RK4 step */
+
+/* the plan: dipoles scaled to the box m_lim, one per segment from t_plan */
+typedef struct {
+    double x[3 * FSW_MPC_SEGMENTS], t_plan, cost;
+    int32_t valid;
+} FswMpc;
+
+/* the cost of the scaled dipoles x from (q_BT, w_BT) at t along the LQR's prediction l */
+double fsw_mpc_cost(const FswLqr *l, const double J[9], const double J_inv[9], const double m_lim[3], double t,
+                    const double q0[4], const double w0[3], const double x[]);
+/* a new plan from (q_BT, w_BT) at t, warm-started from p's */
+void fsw_mpc_plan(FswMpc *p, const FswLqr *l, const double J[9], const double J_inv[9], const double m_lim[3],
+                  double t, const double q[4], const double w[3]);
+void fsw_mpc_dipole(const FswMpc *p, const double m_lim[3], double t, double m[3]);
 
 /* ------------------------------------------------------------------ fsw.c */
 int64_t fsw_propagate_orbit(double r[3], double v[3], double dt_total, double P, int j2_on);
@@ -317,7 +337,9 @@ typedef struct {
     FswMres mres;
     FswDipoleIntegral dipole_int;
     FswLqr lqr;                           /* ACQUISITION pointing's gains (n = 0: none planned) */
-    int lqr_on;                           /* the LQR points (else the PD) */
+    int lqr_on;                           /* the LQR points (else the PD or the MPC) */
+    FswMpc mpc;                           /* ACQUISITION pointing's large-angle plan */
+    int mpc_slow;                         /* the rates are low enough for the MPC */
     double lqr_retry;                     /* no plan before this time (one failed) */
     FswWheelFdir wheel_fdir;
     FswSensorFdir sensor_fdir;

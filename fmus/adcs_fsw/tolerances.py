@@ -21,6 +21,7 @@ TOLERANCES = {
     "P_bias_diag": {"kind": "close", "abs": 1e-20, "rel": REL},
     "P_att_offdiag": {"kind": "close", "abs": 1e-15, "rel": REL},
     "mag_bias_est": {"kind": "close", "abs": 1e-15, "rel": REL},        # T: 1e-6 nT
+    "m_residual_est_B": {"kind": "close", "abs": 1e-12, "rel": REL},    # A.m2, as m_cmd_B
     "P_mag_bias_diag": {"kind": "close", "abs": 1e-27, "rel": REL},     # T^2: (3e-5 nT)^2
     "sun_B_est": {"kind": "close", "abs": 1e-12, "rel": REL},
     "sun_valid": {"kind": "exact"},

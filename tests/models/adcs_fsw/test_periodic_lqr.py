@@ -30,7 +30,9 @@ WN, ZETA = 2.2e-3, 0.9
 
 
 class Lqr(Structure):
-    _fields_ = [("t0", c_double), ("h", c_double), ("n", c_int32), ("K", (c_double * 18) * MAX_POINTS)]
+    _fields_ = [("t0", c_double), ("h", c_double), ("n", c_int32), ("K", (c_double * 18) * MAX_POINTS),
+                ("b", (c_double * 3) * MAX_POINTS), ("w_O", (c_double * 3) * MAX_POINTS),
+                ("u", (c_double * 3) * MAX_POINTS)]
 
 
 def field_T(t):

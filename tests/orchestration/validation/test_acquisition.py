@@ -8,8 +8,10 @@ import math
 
 import numpy as np
 
+from fmus.plant.interface import PLANT
+from orchestration.analysis import kpi
 from orchestration.api import run_scenario
-from orchestration.validation.acquisition import (SMALL_START, AcquisitionStop, _first_10deg, acquisition_metrics,
+from orchestration.validation.acquisition import (SMALL_START, AcquisitionStop, _first_10deg, _phases_row, acquisition_metrics,
                                                   euler_error_deg)
 
 
@@ -57,20 +59,45 @@ def test_switches_to_nominal_once_and_points_within_5_deg(tmp_path):
 
 def test_the_periodic_lqr_points_where_the_pd_does_not(tmp_path):
     """Mode held in ACQUISITION (magnetic only), 20 deg off the orbit frame at rest in it, the
-    scenario's nominal values, 4 h: the periodic LQR (acq_point_law 1, the default) keeps every
+    scenario's nominal values, 4 h: the periodic LQR (acq_point_law 1, within 30 deg) keeps every
     axis within 3 deg from 2 h on (measured 2.17 deg) and ends within 0.5 deg (0.15); the PD
     of eq. 30 on the same filter (acq_point_law 0) swings out to 138 deg and is still 30 deg
-    off after 2 h."""
+    off after 2 h. The residual-dipole estimate it cancels (output m_residual_est_B) is zero
+    for the estimator's first 10 blocks of 60 s and then the plant's m_residual_B: within 3 %
+    from 1 h on (measured 1.5 %, 0.3 % at 4 h)."""
     worst = {}
     for law in (1, 0):
         r = run_scenario("conasat-acquisition", stop_time=4 * 3600.0, plots=False, out_dir=tmp_path / str(law),
                          engine="inprocess",
-                         overrides={**SMALL_START, "adcs_fsw.mode_request": 1, "adcs_fsw.acq_point_law": law})
+                         overrides={**SMALL_START, "adcs_fsw.mode_request": 1, "adcs_fsw.acq_point_law": law,
+                                    "adcs_fsw.acq_lqr_angle_deg": 30.0})
         t, e = r.signals["time"], euler_error_deg(r.signals)
         worst[law] = float(e[t >= 7200.0].max())
         if law == 1:
             assert e[-1] < 0.5
+            m_est, m_res = kpi.vec(r.signals, "adcs_fsw.m_residual_est_B"), np.array(PLANT.by_name["m_residual_B"].start)
+            assert not m_est[t < 600.0].any()
+            assert np.max(np.linalg.norm(m_est[t >= 3600.0] - m_res, axis=1)) < 0.03 * np.linalg.norm(m_res)
     assert worst[1] < 3.0 and worst[0] > 10.0, worst
+
+
+def test_the_mpc_turns_the_body_from_150_deg(tmp_path):
+    """Mode held, 1-2-3 Euler (150, 30, -60) deg off the orbit frame at rest in it, 5 h: the
+    default (acq_point_law 2: the MPC beyond 12 deg, the LQR within 8) is within 10 deg on every
+    axis from 1 h on (measured from 0.60 h) and within 1 deg after 2 h (0.43); the PD of eq. 30
+    (acq_point_law 0) is still 36 deg off after 2 h and the LQR with the PD beyond 45 deg
+    (law 1, acq_lqr_angle_deg 30) never within 10 deg."""
+    big = {**SMALL_START, "plant.att0_euler_deg": (150.0, 30.0, -60.0), "adcs_fsw.mode_request": 1}
+    after_2h = {}
+    for law, extra in ((2, {}), (0, {}), (1, {"adcs_fsw.acq_lqr_angle_deg": 30.0})):
+        r = run_scenario("conasat-acquisition", stop_time=5 * 3600.0, plots=False, out_dir=tmp_path / str(law),
+                         engine="inprocess", overrides={**big, "adcs_fsw.acq_point_law": law, **extra})
+        t, e = r.signals["time"], euler_error_deg(r.signals)
+        assert e[0] > 149.0
+        after_2h[law] = float(e[t >= 7200.0].max())
+        if law == 2:
+            assert e[t >= 3600.0].max() < 10.0
+    assert after_2h[2] < 1.0 and after_2h[0] > 20.0 and after_2h[1] > 20.0, after_2h
 
 
 def test_metrics_report_the_first_dip_below_10_deg_and_the_worst_error_after_it():
@@ -92,3 +119,18 @@ def test_metrics_report_the_first_dip_below_10_deg_and_the_worst_error_after_it(
     m = acquisition_metrics(sig)
     assert m["t_first_10deg_s"] is None and m["max_error_after_first_10deg_deg"] is None
     assert _first_10deg(m) == "never below 10 deg; 40.0 deg at 0.0 h"
+
+
+def test_the_phase_row_times_each_phase_over_the_draws_that_completed_it():
+    """Three draws (s): detumbled at 3600, 7200 and 10800, damped 1800 s later (the third never),
+    within 10 deg 7200 s after that (the second never): detumbling median 2 h; damping 0.5 h over
+    two draws; the slew 2 h over one; left: 8 h less the damping's 95th-percentile end (2.45 h)."""
+    h = 3600.0
+    rs = [{"t_detumble_s": 1 * h, "t_damped_s": 1.5 * h, "t_within_10deg_s": 3.5 * h},
+          {"t_detumble_s": 2 * h, "t_damped_s": 2.5 * h, "t_within_10deg_s": None},
+          {"t_detumble_s": 3 * h, "t_damped_s": None, "t_within_10deg_s": None}]
+    ours = _phases_row(rs, 3, "law", "cmd").ours
+    assert "detumbling to 1 rpm median 2.00 h, p90 2.80 h (3/3)" in ours
+    assert "orbit frame median 0.50 h, p90 0.50 h (2/3)" in ours
+    assert "slew to within 10 deg median 2.00 h, p90 2.00 h (1/3)" in ours
+    assert ours.endswith("damping's end: 5.55 h")
