@@ -144,6 +144,11 @@ def euler_error_deg(sig) -> np.ndarray:
     return np.degrees(np.max(np.abs(kpi.vec(sig, "plant.euler123_BO")), axis=1))
 
 
+# rad/s, about 3 n: every rate relative to the orbit frame below it ends the rate damping that
+# follows the detumbling (1 rpm is 35 n) and starts the slew to the orbit frame
+DAMPED = 3e-3
+
+
 def pointing_run(scenario, overrides, out_dir, *, stop_time=None, extra=None, ssp=None) -> dict:
     """A campaign run (montecarlo run_fn): the mode held in ACQUISITION for the scenario's 10 h,
     `extra` FMU overrides on top (a law's parameters); the per-axis error's settle times."""
@@ -157,8 +162,10 @@ def pointing_run(scenario, overrides, out_dir, *, stop_time=None, extra=None, ss
     s = r.signals
     t, err = s["time"], euler_error_deg(s)
     w = np.max(np.abs(kpi.vec(s, "plant.w_BI_B")), axis=1)
+    w_BO = np.max(np.abs(kpi.vec(s, "plant.w_BO_B")), axis=1)
     late = t >= 8 * 3600.0
-    return {"t_detumble_s": kpi.first_time(t, w < RPM), "t_within_10deg_s": kpi.settle_time(t, err, 10.0),
+    return {"t_detumble_s": kpi.first_time(t, w < RPM), "t_damped_s": kpi.first_time(t, w_BO < DAMPED),
+            "t_within_10deg_s": kpi.settle_time(t, err, 10.0),
             "max_error_after_8h_deg": float(err[late].max()) if late.any() else None,
             "final_error_deg": float(err[-1]), "reached_s": float(t[-1])}
 
@@ -180,7 +187,10 @@ POINTING_LAWS = {
     "mekf": ("safe-mode PD on the MEKF, wn = 0.85 n (gyro)", {"adcs_fsw.acq_point_law": 0}),
     "mekf-wn1.2": ("the same, wn = 1.2 n, zeta = 1 (kp 9.2e-8, kd 1.43e-4)",
                    {"adcs_fsw.acq_point_law": 0, "adcs_fsw.acq_point_kp": 9.2e-8, "adcs_fsw.acq_point_kd": 1.43e-4}),
-    "lqr": ("periodic LQR on the predicted field within 30 deg, the PD beyond (gyro; the default)", {}),
+    "lqr": ("periodic LQR on the predicted field within 30 deg, the PD beyond (gyro)",
+            {"adcs_fsw.acq_point_law": 1, "adcs_fsw.acq_lqr_angle_deg": 30.0}),
+    "mpc": ("the same LQR within 8 deg, the large-angle MPC beyond once the rates are low, the PD before "
+            "(gyro; the default)", {}),
 }
 
 
@@ -188,7 +198,7 @@ POINTING_LAWS = {
 # at rest in it, so that the laws are compared without the detumbling and the large-angle phase
 SMALL_START = {"plant.att0_euler_seq": 123, "plant.att0_euler_deg": (20.0, 10.0, -15.0),
                "plant.w0_BI_B_rpm": (0.0, 0.0, 0.0), "plant.w0_relative_to_att0_frame": True}
-SMALL_START_LAWS = ("mekf", "lqr")
+SMALL_START_LAWS = ("mekf", "lqr", "mpc")
 
 
 def _pointing_row(rs, runs: int, what: str, label: str, cmd: str) -> Row:
@@ -203,17 +213,36 @@ def _pointing_row(rs, runs: int, what: str, label: str, cmd: str) -> Row:
                ok >= 0.95 * runs, cmd)
 
 
+def _phases_row(rs, runs: int, label: str, cmd: str) -> Row:
+    """Where a campaign's 8 h go: detumbling (every rate below 1 rpm), rate damping (every rate
+    relative to the orbit frame below DAMPED) and the slew (to within 10 deg for good), each
+    phase's duration over the draws that completed it."""
+    def phase(a, b):
+        v = [(r[b] - (r[a] if a else 0.0)) / 3600.0 for r in rs if r.get(b) is not None and (not a or r.get(a) is not None)]
+        return f"median {np.median(v):.2f} h, p90 {np.percentile(v, 90):.2f} h ({len(v)}/{runs})" if v else "none"
+    damped = [r["t_damped_s"] / 3600.0 for r in rs if r.get("t_damped_s") is not None]
+    left = 8.0 - np.percentile(damped, 95) if damped else float("nan")
+    return Row(f"where the 8 h go, mode held ({runs} draws): {label}", "(about 8 h in all)",
+               f"detumbling to 1 rpm {phase(None, 't_detumble_s')}; rate damping to {DAMPED:g} rad/s "
+               f"(~3 n) relative to the orbit frame {phase('t_detumble_s', 't_damped_s')}; slew to within 10 deg "
+               f"{phase('t_damped_s', 't_within_10deg_s')}; left for the slew by 8 h at the 95th "
+               f"percentile of the damping's end: {left:.2f} h", "-", None, cmd)
+
+
 def _dist_h(x) -> str:
     v = np.asarray([np.inf if a is None else a for a in x], float) / 3600.0
     return f"median {np.median(v):.2f} h, p95 {np.percentile(v, 95):.2f} h, max {v.max():.2f} h"
 
 
-def _finish_distribution(ax, paper_h: float, xlabel: str):
+def _finish_distribution(ax, paper_h: float, xlabel: str, below: bool = False):
     """A cumulative distribution over the draws: the paper's time, the labels, the legend."""
     ax.axvline(paper_h, color="r", ls=":", lw=0.8, label=f"Carrara et al.: ~{paper_h:g} h")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("fraction of draws")
-    ax.legend(fontsize=6.5)
+    if below:   # long labels: under the axes, clear of the curves
+        ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.16))
+    else:
+        ax.legend(fontsize=6.5)
 
 
 def detumble_section(runs: int, workers: int):
@@ -262,19 +291,20 @@ def pointing_section(runs: int, workers: int):
     for name, (label, extra) in POINTING_LAWS.items():
         res[name] = pointing_campaign(runs, workers, name, extra)
         rows.append(_pointing_row(res[name], runs, "mode held", label, cmd))
+    rows.append(_phases_row(res["mpc"], runs, POINTING_LAWS["mpc"][0], cmd))
     for name in SMALL_START_LAWS:
         label, extra = POINTING_LAWS[name]
         rs = pointing_campaign(runs, workers, f"{name}-from-20deg", {**extra, **SMALL_START})
         rows.append(_pointing_row(rs, runs, "mode held, from 20 deg at rest", label, cmd))
     plt = pyplot()
-    fig, ax = plt.subplots(1, 1, figsize=(7.5, 3.8))
+    fig, ax = plt.subplots(1, 1, figsize=(7.5, 5.2))
     for name, (label, _) in POINTING_LAWS.items():
         v = sorted(r["t_within_10deg_s"] / 3600.0 for r in res[name] if r.get("t_within_10deg_s") is not None)
         ax.step([0.0, *v, 10.0], np.arange(len(v) + 2).clip(max=len(v)) / runs, where="post",
                 label=label if v else f"{label}: none")
     ax.axhline(0.95, color="r", ls="--", lw=0.8, label="goal: 95 %")
     ax.set_xlim(0.0, 10.0)
-    _finish_distribution(ax, 8.0, "time from which every axis stays within 10 deg (h)")
+    _finish_distribution(ax, 8.0, "time from which every axis stays within 10 deg (h)", below=True)
     return rows, (f"Magnetic-only pointing, mode held, {runs} draws: cumulative distribution of the settle time",
                   _save(fig, "acquisition_pointing.png"))
 
