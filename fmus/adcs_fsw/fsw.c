@@ -782,8 +782,9 @@ static int cycle(ModelData *d, int64_t k, Report *r)
                 mekf_lqr(s, tc, theta, w_BT, B_B, bias_m, m, m_pd);
             } else if (mpc_on && fsw_lqr_covers(&s->lqr, tc)) {
                 mekf_mpc(s, tc, q_BT, w_BT, bias_m, m, m_pd);
-            } else {
-                mekf_mag_pd(s, theta, q_BT, w_BT, B_B, s->point_kp, s->point_kd, bias_m, m, m_pd);
+            } else {   /* law 2: the PD damps the rate until the MPC can plan */
+                mekf_mag_pd(s, theta, q_BT, w_BT, B_B, s->point_kp, s->point_law == 2 ? s->damp_kd : s->point_kd,
+                            bias_m, m, m_pd);
             }
             fsw_dipole_integral_update(&s->dipole_int, m_pd, s->P);
             if (s->mres_on) {   /* it estimates what the calibration leaves over */
@@ -1054,6 +1055,8 @@ int model_init(ModelData *d, double t0, Report *r)
     CHECK(acq_point_law, x == 0.0 || x == 1.0 || x == 2.0,
           "0 (PD, eq. 30), 1 (periodic LQR, the PD beyond) or 2 (periodic LQR, the MPC beyond)");
     s->point_law = (int)PARAM(acq_point_law);
+    CHECK(acq_damp_kd, x >= 0.0, ">= 0 (a gain)");
+    s->damp_kd = PARAM(acq_damp_kd);
     CHECK(acq_lqr_wn, x > 0.0 && x <= 0.1, "> 0 to 0.1 rad/s");
     CHECK(acq_lqr_zeta, x > 0.0 && x <= 10.0, "> 0 to 10");
     s->lqr_wn = PARAM(acq_lqr_wn);

@@ -309,7 +309,7 @@ typedef struct {
     int mag_cal_on, spec_tuning;
     double spec_css, spec_field_var;      /* sun-sensor relative noise; field error variance (T^2) */
     double bdot_gain, mag_kp, mag_kd, deadzone, bdot_rate, m_comp[3], ecl_rate, point_kp, point_kd;
-    double lqr_wn, lqr_zeta, lqr_angle;
+    double lqr_wn, lqr_zeta, lqr_angle, damp_kd;
     double dump_gain, sat_fraction, kp_z, kd_z, xy_kp[2], xy_kd[2], xy_tmax[2];
     double rate_thr, safe_err, safe_err_2ax, ecl_margin;
     /* ---- the cycle's state */

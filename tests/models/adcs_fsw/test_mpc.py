@@ -125,3 +125,29 @@ def test_the_mpc_turns_a_rigid_body_from_150_deg_to_the_target():
     e = np.array(errors)
     assert e[e[:, 0] >= 1.5 * 3600.0, 1].max() < 10.0
     assert e[-1, 1] < 2.0
+
+
+def test_law_2_damps_with_its_own_gain_until_the_rates_are_low():
+    """ACQUISITION, the body 40 deg off the orbit frame (beyond the LQR's reach) and turning at
+    0.012 rad/s about its x (relative to the orbit frame above twice the MPC's 0.005 rad/s), the
+    ideal sensors following it for 3 s: law 2's PD takes acq_damp_kd, so doubling it changes the
+    dipole, while law 1's PD (acq_point_kd) ignores it."""
+    from support.adcs_fsw import FswCore, World, dcm
+    world = World()
+    C0 = Rotation.from_rotvec(np.radians(40.0) * np.array([0.0, 0.6, 0.8])).as_matrix().T @ dcm(world.q_OI(0.0))
+    w = np.array([0.012, 0.0, 0.0])
+
+    def inputs(t):
+        C_BI = Rotation.from_rotvec(w * t).as_matrix().T @ C0
+        return world.sensors(t, Rotation.from_matrix(C_BI.T).as_quat(), tuple(w))
+    m = {}
+    for law in (1, 2):
+        for kd in (1e-5, 2e-5):
+            fsw = FswCore({"mode_initial": 1, "acq_point_law": law, "acq_damp_kd": kd, "acq_mres_estimate": False,
+                           "fdir_sensors": False, "fdir_wheels": False}, inputs=inputs(0.0))
+            for k in range(30):
+                fsw.put(inputs(0.1 * k))
+                fsw.step(0.1)
+            m[law, kd] = fsw.vec("m_cmd_B")
+    assert m[1, 1e-5] == m[1, 2e-5]
+    assert m[2, 1e-5] != m[2, 2e-5] and max(abs(x) for x in m[2, 2e-5]) < 0.07, m
