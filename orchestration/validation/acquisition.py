@@ -271,14 +271,14 @@ def detumble_section(runs: int, workers: int):
                         _margin_h(2.0, float(np.median(v))),
                         bool(np.median(v) <= 7200.0 or ratio <= 1.05), cmd))
     plt = pyplot()
-    fig, ax = plt.subplots(1, 1, figsize=(7.5, 3.8))
+    fig, ax = plt.subplots(1, 1, figsize=(7.5, 5.0))
     n = len(T2)
     for law, (label, _) in DETUMBLE_LAWS.items():
         v = sorted(a / 3600.0 for a in times[law] if a is not None)
         ax.step(v, np.arange(1, len(v) + 1) / n, where="post", label=f"{law}: {label}")
     ax.step(sorted(T_box / 3600.0), np.arange(1, n + 1) / n, where="post", color="k", label="box optimum followed, T_box")
     ax.step(sorted(T2 / 3600.0), np.arange(1, n + 1) / n, where="post", color="k", ls="--", label="lower bound T2")
-    _finish_distribution(ax, 2.0, "time to every rate below 1 rpm (h)")
+    _finish_distribution(ax, 2.0, "time to every rate below 1 rpm (h)", below=True)
     return rows, (f"Detumbling from 5 rpm, {runs} draws, mode held: cumulative distribution per law and the bound",
                   _save(fig, "acquisition_detumble.png"))
 
