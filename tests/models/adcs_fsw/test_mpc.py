@@ -14,7 +14,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
-from models.adcs_fsw.test_periodic_lqr import J_PRINCIPAL, N_ORB, Lqr, f_nonlinear, field_T, plan
+from models.adcs_fsw.test_periodic_lqr import J_PRINCIPAL, N_ORB, Lqr, f_nonlinear, field_T, plan, rk4_step
 from support.adcs_fsw import darr, fn
 
 SEGMENTS, SEGMENT_S = 10, 240.0                  # state.h FSW_MPC_SEGMENTS, FSW_MPC_SEGMENT_S
@@ -112,11 +112,7 @@ def test_the_mpc_turns_a_rigid_body_from_150_deg_to_the_target():
         m = (c_double * 3)()
         DIPOLE(ctypes.byref(p), lim, t, m)
         m = np.array(m[:])
-        k1 = f_nonlinear(x, m, field_T(t), J_PRINCIPAL)
-        k2 = f_nonlinear(x + 0.5 * dt * k1, m, field_T(t + 0.5 * dt), J_PRINCIPAL)
-        k3 = f_nonlinear(x + 0.5 * dt * k2, m, field_T(t + 0.5 * dt), J_PRINCIPAL)
-        k4 = f_nonlinear(x + dt * k3, m, field_T(t + dt), J_PRINCIPAL)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(x, m, t, dt)
         a = np.linalg.norm(x[:3])
         if a > np.pi:                                # the same attitude, the shorter way round
             x[:3] *= 1.0 - 2.0 * np.pi / a

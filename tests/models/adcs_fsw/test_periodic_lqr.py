@@ -74,6 +74,15 @@ def f_nonlinear(x, m, b, J):
     return np.concatenate([thd, wd])
 
 
+def rk4_step(x, m, t, dt, J=J_PRINCIPAL):
+    """One RK4 step of f_nonlinear under the dipole m held over it, in the field_T along the orbit."""
+    k1 = f_nonlinear(x, m, field_T(t), J)
+    k2 = f_nonlinear(x + 0.5 * dt * k1, m, field_T(t + 0.5 * dt), J)
+    k3 = f_nonlinear(x + 0.5 * dt * k2, m, field_T(t + 0.5 * dt), J)
+    k4 = f_nonlinear(x + dt * k3, m, field_T(t + dt), J)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def jacobians(b, J):
     """A and G at x = 0, m = 0 by central differences."""
     eps = 1e-7
@@ -145,11 +154,7 @@ def test_the_law_brings_a_rigid_body_from_20_deg_to_the_target():
         m = (c_double * 3)()
         dipole(ctypes.byref(lqr), t % period, darr(x[:3]), darr(x[3:]), darr(b_B), m)
         m = np.array(m[:])
-        k1 = f_nonlinear(x, m, field_T(t), J_PRINCIPAL)
-        k2 = f_nonlinear(x + 0.5 * dt * k1, m, field_T(t + 0.5 * dt), J_PRINCIPAL)
-        k3 = f_nonlinear(x + 0.5 * dt * k2, m, field_T(t + 0.5 * dt), J_PRINCIPAL)
-        k4 = f_nonlinear(x + dt * k3, m, field_T(t + dt), J_PRINCIPAL)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(x, m, t, dt)
         t += dt
     errors.append(np.degrees(np.linalg.norm(x[:3])))
     assert errors[0] / errors[1] > 50.0 and errors[1] / errors[2] > 50.0, errors
