@@ -421,16 +421,21 @@ static void mekf_mag_pd(const ModelState *s, const double theta[3], const double
                       s->clip_axes, bias, m, m_pd);
 }
 
+/* m = law + bias, clipped as the magnetic laws clip (per axis or the whole vector) */
+static void add_clipped(const ModelState *s, const double law[3], const double bias[3], double m[3])
+{
+    const double v[3] = {law[0] + bias[0], law[1] + bias[1], law[2] + bias[2]};
+    if (s->clip_axes) fsw_clip_axes(v, s->m_max, m);
+    else fsw_clip_vector(v, s->m_max, 3, m);
+}
+
 /* the periodic LQR on the MEKF's error theta and the gyro rate w_BT relative to the target
    frame, plus the constant dipole `bias`, clipped; m_lqr the LQR's dipole before them */
 static void mekf_lqr(const ModelState *s, double tc, const double theta[3], const double w_BT[3],
                      const double B_B[3], const double bias[3], double m[3], double m_lqr[3])
 {
-    double v[3];
     fsw_lqr_dipole(&s->lqr, tc, theta, w_BT, B_B, m_lqr);
-    for (int i = 0; i < 3; i++) v[i] = m_lqr[i] + bias[i];
-    if (s->clip_axes) fsw_clip_axes(v, s->m_max, m);
-    else fsw_clip_vector(v, s->m_max, 3, m);
+    add_clipped(s, m_lqr, bias, m);
 }
 
 /* the large-angle MPC on the MEKF's q_BT and the gyro rate w_BT relative to the target frame,
@@ -439,14 +444,12 @@ static void mekf_lqr(const ModelState *s, double tc, const double theta[3], cons
 static void mekf_mpc(ModelState *s, double tc, const double q_BT[4], const double w_BT[3], const double bias[3],
                      double m[3], double m_mpc[3])
 {
-    double lim[3], v[3];
+    double lim[3];
     for (int i = 0; i < 3; i++) lim[i] = fmax(0.0, s->m_max[i] - fabs(bias[i]));
     if (!s->mpc.valid || tc >= s->mpc.t_plan + FSW_MPC_SEGMENT_S - 0.5 * s->P)
         fsw_mpc_plan(&s->mpc, &s->lqr, s->J, s->J_inv, lim, tc, q_BT, w_BT);
     fsw_mpc_dipole(&s->mpc, lim, tc, m_mpc);
-    for (int i = 0; i < 3; i++) v[i] = m_mpc[i] + bias[i];
-    if (s->clip_axes) fsw_clip_axes(v, s->m_max, m);
-    else fsw_clip_vector(v, s->m_max, 3, m);
+    add_clipped(s, m_mpc, bias, m);
 }
 
 /* TWO_AXIS: the wheel torques and the dipole (B_B NULL: no usable magnetorquer).
@@ -777,10 +780,11 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             const int mpc_on = s->point_law == 2 && !s->lqr_on && s->mpc_slow;
             if ((s->lqr_on || mpc_on) && !fsw_lqr_covers(&s->lqr, tc) && tc >= s->lqr_retry && plan_lqr(d, tc, r))
                 return 1;
+            const int planned = fsw_lqr_covers(&s->lqr, tc);
             if (!mpc_on) s->mpc.valid = 0;   /* a fresh plan each time it takes over */
-            if (s->lqr_on && fsw_lqr_covers(&s->lqr, tc)) {
+            if (s->lqr_on && planned) {
                 mekf_lqr(s, tc, theta, w_BT, B_B, bias_m, m, m_pd);
-            } else if (mpc_on && fsw_lqr_covers(&s->lqr, tc)) {
+            } else if (mpc_on && planned) {
                 mekf_mpc(s, tc, q_BT, w_BT, bias_m, m, m_pd);
             } else {   /* law 2: the PD damps the rate until the MPC can plan */
                 mekf_mag_pd(s, theta, q_BT, w_BT, B_B, s->point_kp, s->point_law == 2 ? s->damp_kd : s->point_kd,
