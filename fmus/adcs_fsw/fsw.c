@@ -511,22 +511,23 @@ static void diagonal(double x, double m[9])
    and the field direction's spec_field_var / |B|^2 normal to it, through TRIAD (either primary)
    or QUEST (attitude.c). R3, in quaternion components (a quarter of the attitude variance), is
    its mean over the axes: the full matrix made the filter overconfident about the sun axis
-   (fsw README). C is the attitude covariance (rad^2) the magnetometer-bias estimate's error
-   causes, the field error P_cal normal to the field, through TRIAD with the sun first: a
-   constant error no averaging removes (a consider term). Returns 0 where there is no attitude. */
+   (fsw README). G (quaternion components per T) maps the magnetometer-bias estimate's error p
+   into the attitude's (the MEKF's consider terms, mekf.c): the field error Q p / |B| normal to
+   the field b turns
+       TRIAD, the sun first:   -s n^T / (2 sin a |B|)                 (about the sun s only),
+       TRIAD, the field first: ([b x] - (cos a / sin a) b n^T) / (2 |B|),
+       QUEST:                  P [b x] / (2 var_B |B|),
+   n = unit(b1 x b2), a the angle between the vectors, P QUEST's covariance (attitude.c's
+   covariance formulas follow from the same perturbations). Returns 0 where there is no attitude. */
 static int measurement_covariance(const ModelState *s, const double css[6], const double s_B[3],
-                                  const double B_B[3], double R3[9], double C[9])
+                                  const double B_B[3], double R3[9], double G[9])
 {
-    double S_sun[9], S_B[9], P[9], b[3], Q[9], T[9];
-    static const double NONE[9] = {0.0};
+    double S_sun[9], S_B[9], P[9], b[3], k[3];
     if (!fsw_sun_covariance(css, s->css_normals, s->css_min, s->spec_css, S_sun)) return 0;
     rot_unit(B_B, b);
-    const double B2 = rot_dot(B_B, B_B), var_B = s->spec_field_var / B2;
+    const double B = rot_norm(B_B), var_B = s->spec_field_var / (B * B);
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            Q[3 * i + j] = (i == j ? 1.0 : 0.0) - b[i] * b[j];
-            S_B[3 * i + j] = var_B * Q[3 * i + j];
-        }
+        for (int j = 0; j < 3; j++) S_B[3 * i + j] = var_B * ((i == j ? 1.0 : 0.0) - b[i] * b[j]);
     int ok;
     if (s->method == 0) {
         ok = s->sun_first ? fsw_triad_covariance(s_B, S_sun, b, S_B, P) : fsw_triad_covariance(b, S_B, s_B, S_sun, P);
@@ -535,14 +536,21 @@ static int measurement_covariance(const ModelState *s, const double css[6], cons
         const double var[2] = {0.5 * (S_sun[0] + S_sun[4] + S_sun[8]), var_B};
         ok = fsw_quest_covariance(2, u, var, P);
     }
-    for (int i = 0; i < 9; i++) C[i] = 0.0;
-    if (ok && s->mag_cal_on) {
-        rot_mm(Q, s->magcal.P, T);
-        rot_mm(T, Q, S_B);
-        for (int i = 0; i < 9; i++) S_B[i] = S_B[i] / B2;
-        ok = fsw_triad_covariance(s_B, NONE, b, S_B, C);
-    }
     if (!ok) return 0;
+    const double bx[9] = {0.0, -b[2], b[1], b[2], 0.0, -b[0], -b[1], b[0], 0.0};   /* [b x] */
+    if (s->method == 0) {
+        double su[3];
+        rot_unit(s_B, su);
+        rot_cross(s->sun_first ? su : b, s->sun_first ? b : su, k);
+        const double sa = rot_norm(k), ca = rot_dot(su, b);
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                G[3 * i + j] = s->sun_first ? -su[i] * k[j] / (2.0 * sa * sa * B)
+                                            : (bx[3 * i + j] - ca * b[i] * k[j] / (sa * sa)) / (2.0 * B);
+    } else {
+        rot_mm(P, bx, G);
+        for (int i = 0; i < 9; i++) G[i] = G[i] / (2.0 * var_B * B);
+    }
     diagonal(0.25 * (P[0] + P[4] + P[8]) / 3.0, R3);
     return 1;
 }
@@ -589,7 +597,10 @@ static int cycle(ModelData *d, int64_t k, Report *r)
        from a magnetometer the FDIR has left out) */
     double B_B[3];
     copy(B_B, v + V_mag_B_B, 3);
+    const int consider = s->spec_tuning && s->mag_cal_on;   /* the MEKF's consider terms (mekf.c) */
+    int cal_solved = 0;
     if (s->mag_cal_on && mag_valid && sensor_ok(s, FSW_MAG)) {
+        cal_solved = 1;
         fsw_magcal_add(&s->magcal, B_B, rot_norm(B_I));
         if (fsw_magcal_solve(&s->magcal))
             return model_error(r, "the magnetometer-bias estimate at t = %s s: its normal matrix is singular",
@@ -597,7 +608,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         for (int i = 0; i < 3; i++) B_B[i] = B_B[i] - s->magcal.b[i];
     }
     int meas = 0;
-    double R3[9], C3[9];   /* the spec tuning's measurement covariance and consider term */
+    double R3[9], G3[9];   /* the spec tuning's measurement covariance and bias sensitivity */
     if (sun_valid && mag_valid && sensor_ok(s, FSW_MAG) && sensor_ok(s, FSW_CSS)) {
         if (s->method == 0) {
             meas = s->sun_first ? fsw_triad(s_B, B_B, s->sun_I, B_I, c) : fsw_triad(B_B, s_B, B_I, s->sun_I, c);
@@ -608,7 +619,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             if (meas) rot_dcm(tmp, c);
         }
         if (meas) rot_quat_from_dcm(c, q_meas);
-        if (meas && s->spec_tuning && !measurement_covariance(s, css, s_B, B_B, R3, C3)) meas = 0;
+        if (meas && s->spec_tuning && !measurement_covariance(s, css, s_B, B_B, R3, G3)) meas = 0;
     }
     /* sensor FDIR (fdir.c) while the MEKF runs: a faulty sensor is left out of determination */
     if (s->has_mekf) sensor_fdir(d, tc, B_I, meas ? q_meas : NULL, s_B, !ecl, r);
@@ -628,6 +639,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
            between single-vector updates (or, without the gyro, the rate) */
         if (!gyro_ok) fsw_mekf_set_noise(&s->mekf, s->gyroless_Q_q, s->gyroless_Q_b);
         else if (!mag_ok || !css_ok) fsw_mekf_set_noise(&s->mekf, s->one_vector_Q_q, s->mekf_Q_b);
+        if (consider && cal_solved) fsw_mekf_consider(&s->mekf, s->magcal.P);
         if (s->has_gyro_prev) fsw_mekf_propagate(&s->mekf, s->gyro_prev, s->P);
         double st[4];
         const double *q_upd = NULL;
@@ -646,23 +658,24 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             }
         } else if (meas) {
             q_upd = q_meas;
-            if (s->spec_tuning) {
-                copy(s->mekf.R, R3, 9);
-                copy(s->consider, C3, 9);
-            }
+            if (s->spec_tuning) copy(s->mekf.R, R3, 9);
         }
         if (q_upd) {
             rot_qconj(s->mekf.q, qc);
             rot_qmul(q_upd, qc, tmp);
             innovation = rot_rotation_angle(tmp);
-            fsw_mekf_update(&s->mekf, q_upd);
+            if (s->mekf.consider) fsw_mekf_update_consider(&s->mekf, q_upd, q_upd == q_meas ? G3 : NULL);
+            else fsw_mekf_update(&s->mekf, q_upd);
         } else if (!mag_ok && sun_valid) {          /* the sun alone */
-            fsw_mekf_update_vector(&s->mekf, s->sun_I, s_B, s->var_sun);
+            fsw_mekf_update_vector(&s->mekf, s->sun_I, s_B, s->var_sun, NULL);
         } else if ((!css_ok || !gyro_ok) && rot_norm(B_B) > s->mag_min) {   /* the field alone */
-            double b_I[3], b_B[3];
+            double b_I[3], b_B[3], Gb[9];
+            const double B = rot_norm(B_B);
             rot_unit(B_I, b_I);
             rot_unit(B_B, b_B);
-            fsw_mekf_update_vector(&s->mekf, b_I, b_B, s->var_mag);
+            for (int i = 0; i < 3; i++)   /* its error Q p / |B| normal to the field */
+                for (int j = 0; j < 3; j++) Gb[3 * i + j] = ((i == j ? 1.0 : 0.0) - b_B[i] * b_B[j]) / B;
+            fsw_mekf_update_vector(&s->mekf, b_I, b_B, s->var_mag, s->mekf.consider ? Gb : NULL);
         }
     }
     if (!mag_ok && mekf_on) {   /* the control's field: the onboard model in the estimated body axes */
@@ -747,7 +760,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         && (mode == FSW_NOMINAL || mode == FSW_TWO_AXIS || (mode == FSW_ACQUISITION && rates_low))) {
         /* the first update on the next cycle */
         fsw_mekf_init(&s->mekf, q_meas, ZERO3, s->mekf_P0_q, s->mekf_P0_b, s->mekf_Q_q, s->mekf_Q_b, s->mekf_R);
-        for (int i = 0; i < 9; i++) s->consider[i] = 0.0;
+        if (consider) fsw_mekf_consider(&s->mekf, s->magcal.P);
         s->has_mekf = 1;
     }
     /* 6. control */
@@ -866,16 +879,16 @@ static int cycle(ModelData *d, int64_t k, Report *r)
     copy(v + V_w_BI_B_est, w_est, 3);
     copy(v + V_gyro_bias_est, bias, 3);
     if (mekf_on) {
-        /* the filter's covariance, plus the bias estimate's consider term (spec tuning) */
-        v[V_P_att_diag] = 4.0 * s->mekf.A[0] + s->consider[0];
-        v[V_P_att_diag + 1] = 4.0 * s->mekf.A[4] + s->consider[4];
-        v[V_P_att_diag + 2] = 4.0 * s->mekf.A[8] + s->consider[8];
+        /* the filter's covariance (with the consider terms' share, mekf.c) */
+        v[V_P_att_diag] = 4.0 * s->mekf.A[0];
+        v[V_P_att_diag + 1] = 4.0 * s->mekf.A[4];
+        v[V_P_att_diag + 2] = 4.0 * s->mekf.A[8];
         v[V_P_bias_diag] = s->mekf.D[0];
         v[V_P_bias_diag + 1] = s->mekf.D[4];
         v[V_P_bias_diag + 2] = s->mekf.D[8];
-        v[V_P_att_offdiag] = 4.0 * s->mekf.A[1] + s->consider[1];
-        v[V_P_att_offdiag + 1] = 4.0 * s->mekf.A[2] + s->consider[2];
-        v[V_P_att_offdiag + 2] = 4.0 * s->mekf.A[5] + s->consider[5];
+        v[V_P_att_offdiag] = 4.0 * s->mekf.A[1];
+        v[V_P_att_offdiag + 1] = 4.0 * s->mekf.A[2];
+        v[V_P_att_offdiag + 2] = 4.0 * s->mekf.A[5];
     }
     if (s->mag_cal_on) {
         copy(v + V_mag_bias_est, s->magcal.b, 3);

@@ -43,6 +43,18 @@
    R = 1e-4 one of 0.02 rad (1.15 deg), Q_q = 1e-4 /s an angle random walk of 0.02 rad/sqrt(s).
    A gyro with white noise sigma_v per sample at period T corresponds to Q_q = sigma_v^2 T / 4.
 
+   Consider terms (Schmidt 1966; the spec tuning with the magnetometer calibration). The
+   calibrated field carries the error p of TWOSTEP's bias estimate (body axes, T; mag_cal.c), a
+   parameter the filter does not estimate but whose covariance Pp it takes from TWOSTEP. A
+   measurement is then z = H x + G p + v: the filter carries Xa = cov(de, p) and Xb = cov(db, p),
+   propagated like the state (Xa- = Lambda Xa + K* Xb, Xb- = Xb; p is constant), and updates with
+       S = H A H^T + H Xa G^T + G Xa^T H^T + G Pp G^T + R,   K = [A H^T + Xa G^T; B^T H^T + Xb G^T] S^-1,
+       P+ = P - K S K^T,   X+ = X - K (H Xa + G Pp),
+   so that A and D hold the part of the error that p's slow drift through the measurements puts
+   into the attitude and the gyro-bias estimate (no averaging removes it). As TWOSTEP adds
+   samples its estimate moves: its error becomes Pn Po^-1 (old error) plus new noise (recursive
+   least squares), so X is carried over as X Po^-1 Pn when Pp goes from Po to Pn.
+
    The 3x3 products are written out element by element in a fixed order (the reference's). */
 #include <math.h>
 
@@ -75,6 +87,7 @@ void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0
     diag3(P0_b, f->D);
     diag3(R, f->R);
     f->qd_dt = 0.0;
+    f->consider = 0;
 }
 
 /* P- = Phi~ P^ Phi~^T + Qd (eq. 17), Phi~ = [[Lambda, K*], [0, I]], blockwise: G = Lambda B,
@@ -191,6 +204,12 @@ void fsw_mekf_propagate(FswMekf *f, const double w_meas[3], double dt)
         }
     }
     propagated_blocks(lam, kst, f);
+    if (f->consider) {   /* Xa- = Lambda Xa + K* Xb */
+        double T[9], U[9];
+        rot_mm(lam, f->Xa, T);
+        rot_mm(kst, f->Xb, U);
+        for (int i = 0; i < 9; i++) f->Xa[i] = T[i] + U[i];
+    }
 }
 
 /* The 3-dimensional update (eq. 20 reduced): W = (A + R3)^-1 (symmetric, by cofactors), the
@@ -277,22 +296,27 @@ void fsw_mekf_set_noise(FswMekf *f, double Q_q, double Q_b)
     f->qd_dt = 0.0;
 }
 
-/* Process a measured q_BI (TRIAD, QUEST or the star tracker) with the constant R (eqs. 12, 20) */
-void fsw_mekf_update(FswMekf *f, const double q_meas[4])
+/* z = Xi^T(q-) q~ = vector part of q~ (x) q-^-1; sign from its scalar part */
+static void quaternion_residual(const FswMekf *f, const double q_meas[4], double z[3])
 {
     const double e1 = f->q[0], e2 = f->q[1], e3 = f->q[2], eta = f->q[3];
     const double m1 = q_meas[0], m2 = q_meas[1], m3 = q_meas[2], m4 = q_meas[3];
-    /* z = Xi^T(q-) q~ = vector part of q~ (x) q-^-1; sign from its scalar part */
-    double z1 = eta * m1 - m4 * e1 + (m2 * e3 - m3 * e2);
-    double z2 = eta * m2 - m4 * e2 + (m3 * e1 - m1 * e3);
-    double z3 = eta * m3 - m4 * e3 + (m1 * e2 - m2 * e1);
+    z[0] = eta * m1 - m4 * e1 + (m2 * e3 - m3 * e2);
+    z[1] = eta * m2 - m4 * e2 + (m3 * e1 - m1 * e3);
+    z[2] = eta * m3 - m4 * e3 + (m1 * e2 - m2 * e1);
     if (m4 * eta + m1 * e1 + m2 * e2 + m3 * e3 < 0.0) {
-        z1 = -z1;
-        z2 = -z2;
-        z3 = -z3;
+        z[0] = -z[0];
+        z[1] = -z[1];
+        z[2] = -z[2];
     }
-    double de[3];
-    updated_blocks(f, z1, z2, z3, de);
+}
+
+/* Process a measured q_BI (TRIAD, QUEST or the star tracker) with the constant R (eqs. 12, 20) */
+void fsw_mekf_update(FswMekf *f, const double q_meas[4])
+{
+    double z[3], de[3];
+    quaternion_residual(f, q_meas, z);
+    updated_blocks(f, z[0], z[1], z[2], de);
     apply_attitude(f, de);
 }
 
@@ -309,49 +333,52 @@ static void apply_attitude(FswMekf *f, const double de[3])
     f->q[0] = q1 * n; f->q[1] = q2 * n; f->q[2] = q3 * n; f->q[3] = q4 * n;
 }
 
-/* Process one measured unit direction b_meas (body axes: the sun or the field) of the
-   reference r_I, when the other vector is missing (sensor FDIR). With dq = (de, 1),
-   b = C(dq) C(q-) r_I = b^ - 2 de x b^ = b^ + 2 [b^ x] de to first order, so
-   z = b_meas - b^, H = [2 [b^ x], 0], R = var I3 (rad^2, the direction's noise per axis;
-   singular H A H^T along b^, regular with R): the standard vector update of the MEKF
-   (Lefferts, Markley and Shuster 1982), written in the reduced blocks A, B, D. */
-void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], double var)
+/* The update of z = H de + G p + v, cov(v) = Rm, in the reduced blocks (and the consider terms,
+   see above; G NULL: p does not enter this measurement) */
+static void general_update(FswMekf *f, const double H[9], const double *G, const double Rm[9],
+                           const double z[3])
 {
-    double bh[3], z[3], HA[9], HB[9], S[9], W[9], KA[9], KB[9], de[3], db[3];
-    rot_rotate(f->q, r_I, bh);
-    rot_sub(b_meas, bh, z);
-    const double H[9] = {0.0, -2.0 * bh[2], 2.0 * bh[1], 2.0 * bh[2], 0.0, -2.0 * bh[0],
-                         -2.0 * bh[1], 2.0 * bh[0], 0.0};
-    rot_mm(H, f->A, HA);
-    rot_mm(H, f->B, HB);
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            double x = i == j ? var : 0.0;
-            for (int k = 0; k < 3; k++) x += HA[3 * i + k] * H[3 * j + k];
-            S[3 * i + j] = x;
-        }
+    double Ht[9], Pa[9], Pb[9], Cz[9], S[9], W[9], Ka[9], Kb[9], T[9], U[9], de[3], db[3];
+    static const double ZERO[9] = {0.0};
+    const int x = f->consider;
+    if (!G) G = ZERO;
+    rot_transpose(H, Ht);
+    /* Pa = A H^T + Xa G^T = cov(de, z), Pb = B^T H^T + Xb G^T = cov(db, z), Cz = H Xa + G Pp = cov(z, p) */
+    rot_mm(f->A, Ht, Pa);
+    rot_transpose(f->B, T);
+    rot_mm(T, Ht, Pb);
+    if (x) {
+        rot_transpose(G, U);
+        rot_mm(f->Xa, U, T);
+        for (int i = 0; i < 9; i++) Pa[i] += T[i];
+        rot_mm(f->Xb, U, T);
+        for (int i = 0; i < 9; i++) Pb[i] += T[i];
+        rot_mm(H, f->Xa, Cz);
+        rot_mm(G, f->Pp, T);
+        for (int i = 0; i < 9; i++) Cz[i] += T[i];
+    }
+    /* S = H Pa + G Cz^T + R (= H A H^T + H Xa G^T + G Xa^T H^T + G Pp G^T + R) */
+    rot_mm(H, Pa, S);
+    if (x) {
+        rot_transpose(Cz, T);
+        rot_mm(G, T, U);
+        for (int i = 0; i < 9; i++) S[i] += U[i];
+    }
+    for (int i = 0; i < 9; i++) S[i] += Rm[i];
     rot_inv3(S, W);
-    /* gains: A H^T W = (H A)^T W, B^T H^T W = (H B)^T W */
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            double ka = 0.0, kb = 0.0;
-            for (int k = 0; k < 3; k++) {
-                ka += HA[3 * k + i] * W[3 * k + j];
-                kb += HB[3 * k + i] * W[3 * k + j];
-            }
-            KA[3 * i + j] = ka;
-            KB[3 * i + j] = kb;
-        }
-    rot_mv(KA, z, de);
-    rot_mv(KB, z, db);
+    rot_mm(Pa, W, Ka);
+    rot_mm(Pb, W, Kb);
+    rot_mv(Ka, z, de);
+    rot_mv(Kb, z, db);
+    /* P - K S K^T = P - K [Pa; Pb]^T, symmetrised on the diagonal blocks */
     double A[9], B[9], D[9];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
             double a = f->A[3 * i + j], b = f->B[3 * i + j], d = f->D[3 * i + j];
             for (int k = 0; k < 3; k++) {
-                a -= KA[3 * i + k] * HA[3 * k + j];
-                b -= KA[3 * i + k] * HB[3 * k + j];
-                d -= KB[3 * i + k] * HB[3 * k + j];
+                a -= Ka[3 * i + k] * Pa[3 * j + k];
+                b -= Ka[3 * i + k] * Pb[3 * j + k];
+                d -= Kb[3 * i + k] * Pb[3 * j + k];
             }
             A[3 * i + j] = a;
             B[3 * i + j] = b;
@@ -363,16 +390,81 @@ void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas
             f->B[3 * i + j] = B[3 * i + j];
             f->D[3 * i + j] = 0.5 * (D[3 * i + j] + D[3 * j + i]);
         }
+    if (x) {   /* X - K Cz */
+        rot_mm(Ka, Cz, T);
+        rot_mm(Kb, Cz, U);
+        for (int i = 0; i < 9; i++) {
+            f->Xa[i] -= T[i];
+            f->Xb[i] -= U[i];
+        }
+    }
     rot_add(f->b, db, f->b);
     apply_attitude(f, de);
 }
 
+/* As fsw_mekf_update, with the consider terms: G (quaternion components per T) maps the
+   bias estimate's error p into the measured q's error (z = de + G p + v, R3 = f->R; NULL: none) */
+void fsw_mekf_update_consider(FswMekf *f, const double q_meas[4], const double G[9])
+{
+    double z[3];
+    static const double I3[9] = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
+    quaternion_residual(f, q_meas, z);
+    general_update(f, I3, G, f->R, z);
+}
+
+/* Process one measured unit direction b_meas (body axes: the sun or the field) of the
+   reference r_I, when the other vector is missing (sensor FDIR). With dq = (de, 1),
+   b = C(dq) C(q-) r_I = b^ - 2 de x b^ = b^ + 2 [b^ x] de to first order, so
+   z = b_meas - b^, H = [2 [b^ x], 0], R = var I3 (rad^2, the direction's noise per axis;
+   singular H A H^T along b^, regular with R): the standard vector update of the MEKF
+   (Lefferts, Markley and Shuster 1982), written in the reduced blocks A, B, D. G: the
+   direction's error per T of the bias estimate's error (the calibrated field), or NULL. */
+void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], double var,
+                            const double G[9])
+{
+    double bh[3], z[3];
+    rot_rotate(f->q, r_I, bh);
+    rot_sub(b_meas, bh, z);
+    const double H[9] = {0.0, -2.0 * bh[2], 2.0 * bh[1], 2.0 * bh[2], 0.0, -2.0 * bh[0],
+                         -2.0 * bh[1], 2.0 * bh[0], 0.0};
+    const double Rm[9] = {var, 0.0, 0.0, 0.0, var, 0.0, 0.0, 0.0, var};
+    general_update(f, H, G, Rm, z);
+}
+
+/* The bias estimate's covariance Pp (T^2) from TWOSTEP, every cycle it solves: the first call
+   starts the consider terms (X = 0), later ones carry X over as X Po^-1 Pn */
+void fsw_mekf_consider(FswMekf *f, const double Pp[9])
+{
+    double Pi[9], M[9], T[9];
+    if (!f->consider) {
+        for (int i = 0; i < 9; i++) f->Xa[i] = f->Xb[i] = 0.0;
+    } else if (!rot_inv3(f->Pp, Pi)) {
+        rot_mm(Pi, Pp, M);
+        rot_mm(f->Xa, M, T);
+        for (int i = 0; i < 9; i++) f->Xa[i] = T[i];
+        rot_mm(f->Xb, M, T);
+        for (int i = 0; i < 9; i++) f->Xb[i] = T[i];
+    }
+    for (int i = 0; i < 9; i++) f->Pp[i] = Pp[i];
+    f->consider = 1;
+}
+
 /* the 3-sigma attitude uncertainty of every axis is below sigma3_deg: the attitude-angle
-   variances are 4 A_ii */
+   variances are 4 A_ii. With the consider terms, of the filter's own error only: the error is
+   x_n + S p with S = X Pp^-1 (x_n independent of p), so that part's covariance is
+   A - Xa Pp^-1 Xa^T; the rest is the bias estimate's error, TWOSTEP's to remove, not the filter's */
 int fsw_mekf_converged(const FswMekf *f, double sigma3_deg)
 {
-    double m = 4.0 * f->A[0];
-    if (4.0 * f->A[4] > m) m = 4.0 * f->A[4];
-    if (4.0 * f->A[8] > m) m = 4.0 * f->A[8];
+    double A[9], Pi[9], T[9], U[9];
+    for (int i = 0; i < 9; i++) A[i] = f->A[i];
+    if (f->consider && !rot_inv3(f->Pp, Pi)) {
+        rot_mm(f->Xa, Pi, T);
+        rot_transpose(f->Xa, U);
+        rot_mm(T, U, Pi);
+        for (int i = 0; i < 9; i++) A[i] -= Pi[i];
+    }
+    double m = 4.0 * A[0];
+    if (4.0 * A[4] > m) m = 4.0 * A[4];
+    if (4.0 * A[8] > m) m = 4.0 * A[8];
     return 3.0 * sqrt(m) < sigma3_deg * FSW_DEG;
 }

@@ -52,13 +52,18 @@ typedef struct {
     double q[4], b[3], A[9], B[9], D[9];
     double qd[9], qd_dt, w_meas[3];          /* Qd's diagonals for the step qd_dt (0: none yet) */
     double R[9], qq[3], qb[3];
+    int consider;                            /* Schmidt terms on: Xa = cov(de, p), Xb = cov(db, p), Pp = cov(p) */
+    double Xa[9], Xb[9], Pp[9];
 } FswMekf;
 
 void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0_q, double P0_b,
                    double Q_q, double Q_b, double R);
 void fsw_mekf_propagate(FswMekf *f, const double w_meas[3], double dt);
 void fsw_mekf_update(FswMekf *f, const double q_meas[4]);
-void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], double var);
+void fsw_mekf_update_consider(FswMekf *f, const double q_meas[4], const double G[9]);
+void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], double var,
+                            const double G[9]);
+void fsw_mekf_consider(FswMekf *f, const double Pp[9]);
 void fsw_mekf_set_noise(FswMekf *f, double Q_q, double Q_b);
 int fsw_mekf_converged(const FswMekf *f, double sigma3_deg);
 
@@ -323,7 +328,6 @@ typedef struct {
     int has_mekf, has_gyro_prev, has_B_prev, bdot_f_ok;
     FswMekf mekf;
     FswMagCal magcal;
-    double consider[9];                   /* the bias estimate's attitude covariance at the last update */
     double gyro_prev[3], B_prev[3], bdot_f[3], bdot_tau;
     double st_prev[4];                    /* the star-tracker sample the MEKF took last */
     int mode_prev, acq_bdot, ecl_bdot;

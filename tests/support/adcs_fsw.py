@@ -150,7 +150,8 @@ class Mekf(Structure):
     """state.h's FswMekf."""
     _fields_ = [("q", c_double * 4), ("b", c_double * 3), ("A", c_double * 9), ("B", c_double * 9),
                 ("D", c_double * 9), ("qd", c_double * 9), ("qd_dt", c_double), ("w_meas", c_double * 3),
-                ("R", c_double * 9), ("qq", c_double * 3), ("qb", c_double * 3)]
+                ("R", c_double * 9), ("qq", c_double * 3), ("qb", c_double * 3), ("consider", c_int),
+                ("Xa", c_double * 9), ("Xb", c_double * 9), ("Pp", c_double * 9)]
 
     def P_reduced(self) -> np.ndarray:
         a, b, d = (np.array(x[:]).reshape(3, 3) for x in (self.A, self.B, self.D))

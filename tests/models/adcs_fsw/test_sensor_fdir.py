@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from support import clib
+from support.adcs_fsw import Mekf
 
 D = POINTER(c_double)
 DEG_H = math.pi / 180.0 / 3600.0
@@ -39,12 +40,6 @@ class Inputs(Structure):
                 ("sun_residual", c_double), ("field_residual", c_double), ("B_model_norm", c_double), ("P", c_double), ("lit_model", c_int), ("css_lit", c_int), ("cube", c_int)]
 
 
-class Mekf(Structure):
-    _fields_ = [("q", c_double * 4), ("b", c_double * 3), ("A", c_double * 9), ("B", c_double * 9), ("D", c_double * 9),
-                ("qd", c_double * 9), ("qd_dt", c_double), ("w_meas", c_double * 3), ("R", c_double * 9),
-                ("qq", c_double * 3), ("qb", c_double * 3)]
-
-
 @pytest.fixture(scope="module")
 def lib():
     lib = clib.model("AdcsFsw")
@@ -53,7 +48,7 @@ def lib():
     lib.fsw_sensor_fdir_update.argtypes = [POINTER(SensorFdir), POINTER(Inputs)]
     lib.fsw_sensor_fdir_update.restype = c_int
     lib.fsw_mekf_init.argtypes = [POINTER(Mekf), D, D, c_double, c_double, c_double, c_double, c_double]
-    lib.fsw_mekf_update_vector.argtypes = [POINTER(Mekf), D, D, c_double]
+    lib.fsw_mekf_update_vector.argtypes = [POINTER(Mekf), D, D, c_double, D]
     return lib
 
 
@@ -211,7 +206,7 @@ def test_vector_update_is_the_kalman_update_of_its_linearisation(lib):
     r /= np.linalg.norm(r)
     b_meas = dcm(q0) @ r + np.array([0.01, -0.02, 0.005])
     var = (2 * math.pi / 180) ** 2
-    lib.fsw_mekf_update_vector(ctypes.byref(f), arr(r), arr(b_meas), var)
+    lib.fsw_mekf_update_vector(ctypes.byref(f), arr(r), arr(b_meas), var, None)
     bh = dcm(q0) @ r
     H = np.hstack([2.0 * cross(bh), np.zeros((3, 3))])
     K = Pm @ H.T @ np.linalg.inv(H @ Pm @ H.T + var * np.eye(3))
@@ -244,7 +239,7 @@ def test_two_vectors_in_turn_find_a_static_attitude(lib):
     for k in range(400):
         j = k % 2
         b = dcm(q_true) @ refs[j] + sig[j] * rng.standard_normal(3)
-        lib.fsw_mekf_update_vector(ctypes.byref(f), arr(refs[j]), arr(b / np.linalg.norm(b)), sig[j] ** 2)
+        lib.fsw_mekf_update_vector(ctypes.byref(f), arr(refs[j]), arr(b / np.linalg.norm(b)), sig[j] ** 2, None)
     qe = np.array(f.q)
     err = 2.0 * math.acos(min(1.0, abs(qe @ q_true)))
     sigma = math.sqrt(4.0 * (f.A[0] + f.A[4] + f.A[8]))
