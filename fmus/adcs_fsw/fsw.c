@@ -177,7 +177,10 @@ static int field_I(ModelData *d, int64_t k, double jd, double B[3], Report *r)
                                "IGRF-14 range %.0f .. %.0f", fmt_repr(t, (double)k * s->P),
                                ts_decimal_year(jd), GEO_YEAR_MIN, GEO_YEAR_MAX);
         }
-        sun_direction_I(jd, s->sun_I);
+        double r_sun[3];   /* from the spacecraft: the parallax (up to 4.7e-5 rad) is above the filter's sigma */
+        sun_position_I(jd, r_sun);
+        rot_sub(r_sun, s->r, r_sun);
+        rot_unit(r_sun, s->sun_I);
         if (n == 2) {            /* the older goes */
             s->ref_k[0] = s->ref_k[1];
             copy(s->ref_B[0], s->ref_B[1], 3);

@@ -267,7 +267,7 @@ class World:
         common = clib.common()
         self._jd = clib.fn(common, "ts_jd_from_iso", c_int, c_char_p, D)
         self._field = clib.fn(common, "geo_field_I", c_int, POINTER(GeoField), D, c_double, D)
-        self._sun = clib.fn(common, "sun_direction_I", None, c_double, D)
+        self._sun = clib.fn(common, "sun_position_I", None, c_double, D)
         self.geo = GeoField()
         clib.fn(common, "geo_init", c_int, POINTER(GeoField), c_int, c_int)(ctypes.byref(self.geo), 0, 13)
         jd = c_double()
@@ -300,7 +300,7 @@ class World:
         b, s = clib.zeros(3), clib.zeros(3)
         self._field(ctypes.byref(self.geo), darr(r), jd, b)
         self._sun(jd, s)
-        s_I = vec(s)
+        s_I = unit(vec(s) - r)   # seen from the spacecraft, as the plant's sun sensors see it
         rs = r @ s_I
         lit = rs > 0.0 or np.linalg.norm(r - rs * s_I) > R_EARTH
         return r, v, vec(b), s_I, lit
