@@ -20,16 +20,19 @@
    disturbance) is tested over a longer window. Then rho = D / C, the fraction delivered.
    rho < `ratio` fails the window, a tested window at or above it clears the count, and
    `persistence` failing windows in a row declare the wheel
-   failed, with the cause of the last window: stuck when its mean |Omega_tach| is below
-   `stuck_speed` (a rotor locked to the body), else no torque when rho < 1/4, else below half
-   its command. A declared failure holds (a ground decision clears it, not the software). */
+   failed, with the cause: stuck when the last window's mean |Omega_tach| is below
+   `stuck_speed` (a rotor locked to the body), else no torque when the fraction delivered over
+   the m failing windows together, rho_m = sum D sign(C) / sum |C| (one window's rho is known only
+   to 1/k), is within 3 sigma of zero, sigma = sqrt(m) sqrt(2) sigma_h / sum |C|, else below half
+   its command (a wheel delivering 30 % is then told from a dead one at the smallest tested
+   command with m = 3: 2.2 sigma from the threshold, not the 0.5 sigma of one window against 1/4). A declared failure holds (a ground decision clears it, not the software). */
 #include <math.h>
 
 #include "rotation.h"
 #include "state.h"
 
 #define H_MARGIN 0.98           /* of h_max: readings above it block the window */
-#define NO_TORQUE_RATIO 0.25    /* between no torque (rho ~ 0) and the half-command limit */
+#define NO_TORQUE_SIGMA 3.0     /* rho_m within this many sigma of zero: no torque */
 
 void fsw_wheel_fdir_init(FswWheelFdir *f, int on, int64_t n, int64_t n_max, int persistence, double sigma_h,
                          double k_sigma, double ratio, double stuck_speed)
@@ -38,7 +41,8 @@ void fsw_wheel_fdir_init(FswWheelFdir *f, int on, int64_t n, int64_t n_max, int 
     f->n = n;
     f->n_max = n_max;
     f->persistence = persistence;
-    f->c_min = k_sigma * sqrt(2.0) * sigma_h;
+    f->sigma_d = sqrt(2.0) * sigma_h;
+    f->c_min = k_sigma * f->sigma_d;
     f->ratio = ratio;
     f->stuck_speed = stuck_speed;
     for (int k = 0; k < FSW_MAX_WHEELS; k++) {
@@ -46,6 +50,7 @@ void fsw_wheel_fdir_init(FswWheelFdir *f, int on, int64_t n, int64_t n_max, int 
         f->open[k] = 0;
         f->fails[k] = 0;
         f->rho[k] = 1.0;
+        f->d_fail[k] = f->c_fail[k] = 0.0;
     }
 }
 
@@ -82,10 +87,17 @@ int fsw_wheel_fdir_update(FswWheelFdir *f, int n_w, const double h[], const doub
             f->rho[k] = D / C;
             if (f->rho[k] >= f->ratio) {
                 f->fails[k] = 0;
-            } else if (++f->fails[k] >= f->persistence) {
-                f->health[k] = f->speed[k] / (double)f->count[k] < f->stuck_speed ? FSW_WHEEL_STUCK
-                             : f->rho[k] < NO_TORQUE_RATIO ? FSW_WHEEL_NO_TORQUE : FSW_WHEEL_LOW_TORQUE;
-                declared |= 1 << k;
+                f->d_fail[k] = f->c_fail[k] = 0.0;
+            } else {
+                f->d_fail[k] += C > 0.0 ? D : -D;   /* the windows' rho weighted by |C| */
+                f->c_fail[k] += fabs(C);
+                if (++f->fails[k] >= f->persistence) {
+                    f->health[k] = f->speed[k] / (double)f->count[k] < f->stuck_speed ? FSW_WHEEL_STUCK
+                                 : f->d_fail[k] < NO_TORQUE_SIGMA * f->sigma_d * sqrt((double)f->fails[k])
+                                     ? FSW_WHEEL_NO_TORQUE
+                                 : FSW_WHEEL_LOW_TORQUE;
+                    declared |= 1 << k;
+                }
             }
         }
         start(f, k, h[k]);

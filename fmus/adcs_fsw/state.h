@@ -202,10 +202,11 @@ enum { FSW_WHEEL_OK, FSW_WHEEL_NO_TORQUE, FSW_WHEEL_STUCK, FSW_WHEEL_LOW_TORQUE,
 typedef struct {
     int on, persistence;
     int64_t n, n_max;                                 /* the shortest and the longest window */
-    double c_min, ratio, stuck_speed;                 /* the smallest commanded impulse tested */
+    double c_min, sigma_d, ratio, stuck_speed;        /* the smallest commanded impulse tested, D's noise */
     int health[FSW_MAX_WHEELS], open[FSW_MAX_WHEELS], blocked[FSW_MAX_WHEELS], fails[FSW_MAX_WHEELS];
     int64_t count[FSW_MAX_WHEELS];
     double h0[FSW_MAX_WHEELS], cmd[FSW_MAX_WHEELS], speed[FSW_MAX_WHEELS], rho[FSW_MAX_WHEELS];
+    double d_fail[FSW_MAX_WHEELS], c_fail[FSW_MAX_WHEELS];   /* sum of D sign(C) and of |C| over the failing run */
 } FswWheelFdir;
 
 void fsw_wheel_fdir_init(FswWheelFdir *f, int on, int64_t n, int64_t n_max, int persistence, double sigma_h,

@@ -23,9 +23,9 @@ D = POINTER(c_double)
 class WheelFdir(Structure):
     """fmus/adcs_fsw/state.h's FswWheelFdir."""
     _fields_ = [("on", c_int), ("persistence", c_int), ("n", c_int64), ("n_max", c_int64),
-                ("c_min", c_double), ("ratio", c_double), ("stuck_speed", c_double),
+                ("c_min", c_double), ("sigma_d", c_double), ("ratio", c_double), ("stuck_speed", c_double),
                 *[(f, c_int * 4) for f in ("health", "open", "blocked", "fails")], ("count", c_int64 * 4),
-                *[(f, c_double * 4) for f in ("h0", "cmd", "speed", "rho")]]
+                *[(f, c_double * 4) for f in ("h0", "cmd", "speed", "rho", "d_fail", "c_fail")]]
 
 
 @pytest.fixture(scope="module")
@@ -104,6 +104,18 @@ def test_each_fault_kind_is_declared_with_its_cause_within_four_windows(fdir, ki
     latency = declared[1] - k0
     print(f"{kind}: declared {latency * P:.1f} s after the fault")
     assert (PERSIST - 1) * N_WIN <= latency <= PERSIST * N_WIN
+
+
+@pytest.mark.parametrize("scale, code", [(0.3, 3), (0.0, 1)])
+def test_cause_at_the_smallest_tested_command(fdir, scale, code):
+    """A command whose 2 s impulse is just above the threshold (one window's rho known to 0.1):
+    over 40 noise seeds a wheel delivering 30 % is declared below half its command and a dead one
+    no torque, every time (the failing windows' rho together, against 3 sigma of zero)."""
+    tau = 1.05 * 10.0 * math.sqrt(2.0) * JW * SIGMA / (N_WIN * P)
+    for seed in range(40):
+        _, health, _ = simulate(fdir, lambda k: [tau, tau, tau], 2000, seed=seed,
+                                scale_of_k=lambda k: np.array([1.0, scale if k >= 500 else 1.0, 1.0]))
+        assert health == [0, code, 0], seed
 
 
 def test_wheel_above_half_its_command_is_not_declared(fdir):
