@@ -27,7 +27,7 @@
 #define C_W_END 5.2       /* ...and on the last (0.2 + 5) */
 #define C_Q_END 11.0      /* weight of (1 - eta^2) on the last segment (1 + 10) */
 #define FD_STEP 1e-4      /* of a dipole scaled to the box */
-#define ITERATIONS 40
+#define ITERATIONS 80
 
 /* the prediction at time t (linear between grid points, the orbit's pattern repeated) */
 static void predicted(const FswLqr *l, double t, double b[3], double w_O[3], double u[3])
