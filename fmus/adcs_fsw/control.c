@@ -230,9 +230,10 @@ void fsw_wheel_momentum(const double axes[][3], const double wheel_J[], const do
 
 /* ------------------------------------------------------------------ residual-dipole estimator */
 /* Least squares of the spacecraft's residual dipole m_res (constant in body axes) from the
-   gyro. Over a block of n cycles Euler's equation (Carrara et al., eq. 7, wheels not driven in
-   ACQUISITION) integrates to
-       J (w_end - w_start) - sum_i (m_i x B_i - w_i x (J w_i + h_i)) P = m_res x S,  S = sum_i B_i P
+   gyro. Over a block of n cycles Euler's equation (Carrara et al., eq. 7: d(J w + h)/dt =
+   m x B + m_res x B - w x (J w + h)) integrates to
+       J (w_end - w_start) + (h_end - h_start) - sum_i (m_i x B_i - w_i x (J w_i + h_i)) P = m_res x S,
+   S = sum_i B_i P
    (m_i, B_i, h_i: dipole commanded, field measured and wheel momentum on cycle i, held to the
    next), i.e. y = -[S x] m_res, whose normal equations accumulate M += |S|^2 I - S S^T and
    c += S x y, both first multiplied by `forget` per block (old blocks fade). A block with a rate
@@ -291,7 +292,7 @@ int fsw_mres_update(FswMres *e, const double w[3], const double m[3], const doub
             double dw[3], jdw[3], y[3];
             for (int i = 0; i < 3; i++) dw[i] = w[i] - e->w0[i];
             rot_mv(e->J, dw, jdw);
-            for (int i = 0; i < 3; i++) y[i] = jdw[i] - e->tau[i];
+            for (int i = 0; i < 3; i++) y[i] = jdw[i] + (h[i] - e->h0[i]) - e->tau[i];
             if (mres_accumulate(e, y, e->S)) return 1;
         }
         e->open = 0;
@@ -299,6 +300,7 @@ int fsw_mres_update(FswMres *e, const double w[3], const double m[3], const doub
     if (!e->open) {
         e->open = 1;
         memcpy(e->w0, w, sizeof e->w0);
+        memcpy(e->h0, h, sizeof e->h0);
         e->count = 0;
         memcpy(e->tau, ZERO3, sizeof e->tau);
         memcpy(e->S, ZERO3, sizeof e->S);

@@ -391,6 +391,7 @@ static void sensor_fdir(ModelData *d, double tc, const double B_I[3], const doub
         for (int i = 0; i < 9; i++) {
             s->mekf.B[i] = 0.0;
             s->mekf.D[i] = i % 4 == 0 ? s->mekf_P0_b : 0.0;
+            s->mekf.Xb[i] = 0.0;
             if (i < 3) s->mekf.b[i] = 0.0;
         }
         /* the wheel PID slowed to the estimated rate's pace: kp = J wn^2, kd = 2 zeta J wn,
@@ -558,6 +559,43 @@ static int measurement_covariance(const ModelState *s, const double css[6], cons
     return 1;
 }
 
+/* The rate without the gyro from the spacecraft's angular momentum H = J w + h (body axes, h the
+   tachometers' wheel momentum), Euler's equation (Carrara et al., eq. 7) integrated over the cycle:
+       H' = tau - w x H,   tau = (m + m_res) x B + 3 mu / |r|^5 (r_B x J r_B),   w = J^-1 (H - h)
+   with the last cycle's dipole m, the residual dipole m_res the estimator found while the gyro was
+   healthy, the measured field B, the gravity gradient on the onboard orbit r (r_B = C(q) r) and,
+   in w x H, the filter's corrected rate. It starts from the body turning with the orbit frame,
+   which NOMINAL holds; the MEKF's bias state is the error of this rate: the unmodelled torques
+   (aerodynamics, the residual dipole's error) integrated, far slower than the body's own motion,
+   which the wheels' torques explain. */
+static void momentum_rate(ModelState *s, const double *v, const double w_OI_I[3], const double B_B[3],
+                          const double h_B[3], double w[3])
+{
+    double Ji[9], x[3], y[3], tau[3], r_B[3], Jr[3];
+    rot_inv3(s->J, Ji);   /* J is symmetric positive definite (checked at the start) */
+    if (!s->H_on) {
+        rot_rotate(s->mekf.q, w_OI_I, x);
+        rot_mv(s->J, x, y);
+        rot_add(y, h_B, s->H_B);
+        s->H_on = 1;
+    } else {
+        for (int i = 0; i < 3; i++) x[i] = v[V_m_cmd_B + i] - s->m_comp[i] + (s->mres_on ? s->mres.estimate[i] : 0.0);
+        rot_cross(x, B_B, tau);
+        rot_rotate(s->mekf.q, s->r, r_B);
+        const double r2 = rot_dot(r_B, r_B), g = 3.0 * MU_EARTH / (r2 * r2 * sqrt(r2));
+        rot_mv(s->J, r_B, Jr);
+        rot_cross(r_B, Jr, y);
+        for (int i = 0; i < 3; i++) tau[i] += g * y[i];
+        rot_sub(s->H_B, h_B, y);
+        rot_mv(Ji, y, x);
+        rot_sub(x, s->mekf.b, x);
+        rot_cross(x, s->H_B, y);
+        for (int i = 0; i < 3; i++) s->H_B[i] += s->P * (tau[i] - y[i]);
+    }
+    rot_sub(s->H_B, h_B, y);
+    rot_mv(Ji, y, w);
+}
+
 /* ------------------------------------------------------------------ one cycle */
 
 static int cycle(ModelData *d, int64_t k, Report *r)
@@ -685,9 +723,13 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         rot_rotate(s->mekf.q, B_I, B_B);
         mag_valid = 1;
     }
-    if (!gyro_ok && mekf_on)   /* the rate without the gyro: the body turning with the orbit frame; the
-                                  filter's bias state, free to wander (gyroless_Q_b), is its error */
-        rot_rotate(s->mekf.q, w_OI_I, gyro);
+    double h_B[3], h_k[FSW_MAX_WHEELS] = {0.0};
+    fsw_wheel_momentum(s->axes, s->wheel_J, v + V_tach_w_wheel, s->n_w, h_B, h_k);
+    /* the rate without the gyro (the filter's bias state, gyroless_Q_b, is its error): from the
+       angular momentum, or the body turning with the orbit frame */
+    if (!gyro_ok && mekf_on && s->gyroless_rate == 1) momentum_rate(s, v, w_OI_I, B_B, h_B, gyro);
+    else if (!gyro_ok && mekf_on) rot_rotate(s->mekf.q, w_OI_I, gyro);
+    if (gyro_ok) s->H_on = 0;
     double bias[3], w_gyro[3];
     copy(bias, mekf_on ? s->mekf.b : ZERO3, 3);
     for (int i = 0; i < 3; i++) w_gyro[i] = gyro[i] - bias[i];
@@ -715,8 +757,6 @@ static int cycle(ModelData *d, int64_t k, Report *r)
     for (int i = 0; i < s->n_w; i++)
         if (v[V_wheel_failed_tc + i] != 0.0 || s->wheel_fdir.health[i] != FSW_WHEEL_OK) failed |= 1 << i;
     wheel_config(s, failed);
-    double h_B[3], h_k[FSW_MAX_WHEELS] = {0.0};
-    fsw_wheel_momentum(s->axes, s->wheel_J, v + V_tach_w_wheel, s->n_w, h_B, h_k);
     double frac = 0.0;
     for (int i = 0; i < s->n_w; i++)
         if (s->alloc.active & (1 << i)) {
@@ -858,6 +898,15 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         fsw_pid_command(&s->pid, att_err, w_BT, s->P, &s->alloc, torque);
         fsw_alloc_allocate(&s->alloc, torque, tau);
         if (dump) fsw_dump_dipole(h_B, B_B, s->dump_gain, s->m_max, m);
+        if (s->mres_on && gyro_ok && mag_valid) {   /* for the rate without the gyro (momentum_rate) */
+            double m_left[3];
+            for (int i = 0; i < 3; i++) m_left[i] = m[i] - s->m_comp[i];
+            if (fsw_mres_update(&s->mres, w_gyro, m_left, B_B, h_B))
+                return model_error(r, "the residual-dipole estimator at t = %s s: its normal equations "
+                                   "are singular (the field summed to zero over every block)",
+                                   fmt_repr(t_text, tc));
+            mres_fed = 1;
+        }
     } else if (mode == FSW_TWO_AXIS && att) {
         if (!s->mtq && !s->xy_ok)   /* the reference has no planner here either (it fails) */
             return model_error(r, "TWO_AXIS at t = %s s: without magnetorquers it needs the x-y slew planner, "
@@ -1163,6 +1212,8 @@ int model_init(ModelData *d, double t0, Report *r)
     s->one_vector_Q_q = PARAM(fdir_one_vector_Q_q);
     s->gyroless_Q_q = PARAM(fdir_gyroless_Q_q);
     s->gyroless_Q_b = PARAM(fdir_gyroless_Q_b);
+    CHECK(fdir_gyroless_rate, x == 0.0 || x == 1.0, "0 or 1");
+    s->gyroless_rate = (int)PARAM(fdir_gyroless_rate);
     CHECK(fdir_frozen_time, P <= x && x <= 1e4, "fsw_period to 1e4 s");
     CHECK(fdir_sensor_window, 3.0 * P <= x && x <= 1e4, "3 fsw_period to 1e4 s");
     CHECK(fdir_sensor_persistence, 1.0 <= x && x <= 1e6, "1 to 1e6 windows");

@@ -119,8 +119,8 @@ typedef struct {
     double J[9], P, forget, rate_max;
     int64_t n, min_blocks, blocks, count;
     double M[9], c[3], estimate[3];
-    int open, calm;                      /* a block is open (w0, count, tau, S hold it) */
-    double w0[3], tau[3], S[3];
+    int open, calm;                      /* a block is open (w0, h0, count, tau, S hold it) */
+    double w0[3], h0[3], tau[3], S[3];
 } FswMres;
 
 void fsw_mres_init(FswMres *e, const double J[9], double period, int64_t block_cycles, int64_t min_blocks,
@@ -312,6 +312,9 @@ typedef struct {
     double quest_w[2], css_min, css_normals[18], mag_min, var_sun, var_mag;
     double mekf_P0_q, mekf_P0_b, mekf_Q_q, mekf_Q_b, mekf_R, conv_deg, diverge;
     double one_vector_Q_q, gyroless_Q_q, gyroless_Q_b, gyroless_wn;   /* the MEKF's noise with a sensor left out */
+    int gyroless_rate;                    /* the rate without the gyro: 0 the orbit frame's, 1 from H */
+    int H_on;                             /* H_B is propagated (the gyro is left out) */
+    double H_B[3];                        /* the spacecraft's angular momentum J w + h, body axes */
     int mag_cal_on, spec_tuning;
     double spec_css, spec_field_var;      /* sun-sensor relative noise; field error variance (T^2) */
     double bdot_gain, mag_kp, mag_kd, deadzone, bdot_rate, m_comp[3], ecl_rate, point_kp, point_kd;

@@ -75,16 +75,26 @@ def _telecommand_row(reuse):
                f"{10 - k['pointing']['max_deg']:+.2f} deg", r.summary["verdict"]["all_met"], r.command)
 
 
+# the rate without the gyro as it was before the angular momentum (fdir_gyroless_rate 0), with its noise
+ORBIT_FRAME_RATE = {"adcs_fsw.fdir_gyroless_rate": 0, "adcs_fsw.fdir_gyroless_Q_b": 1e-6}
+
+
 def _gyro_eclipse_row(reuse):
-    """Without the gyro through the eclipse after the fault: not kept (an open point)."""
+    """Without the gyro through the eclipse after the fault: the rate from the angular momentum
+    (the default), and the body turning with the orbit frame for comparison."""
+    def describe(r):
+        k = r.summary["kpis"]
+        modes = " -> ".join(s["name"] for s in k["modes"]["segments"])
+        return k["pointing"]["max_deg"], f"max {k['pointing']['max_deg']:.1f} deg, modes {modes}"
     r = run("conasat-gyro-zero", "conasat-gyro-zero-eclipse", stop_time=12000.0, reuse=reuse)
-    k = r.summary["kpis"]
-    modes = " -> ".join(s["name"] for s in k["modes"]["segments"])
+    old = run("conasat-gyro-zero", "conasat-gyro-zero-eclipse-orbit-rate", stop_time=12000.0,
+              overrides=ORBIT_FRAME_RATE, reuse=reuse)
+    worst, text = describe(r)
     return Row("gyro left out (zero output at 6000 s), through the eclipse 8065-10200 s",
                "(beyond the papers) pointing < 10 deg",
-               f"max {k['pointing']['max_deg']:.1f} deg; modes {modes}: the magnetometer and the orbit-frame "
-               "rate alone do not hold the attitude in eclipse",
-               f"{10 - k['pointing']['max_deg']:+.1f} deg", k["pointing"]["max_deg"] < 10.0, r.command)
+               f"the rate from the angular momentum (default): {text}; the body turning with the orbit frame "
+               f"(fdir_gyroless_rate 0): {describe(old)[1]}",
+               f"{10 - worst:+.1f} deg", worst < 10.0, f"{r.command} / {old.command}")
 
 
 def _false_alarm_row(runs, workers):

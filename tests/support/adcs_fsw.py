@@ -181,7 +181,8 @@ class Mres(Structure):
     _fields_ = [("J", c_double * 9), ("P", c_double), ("forget", c_double), ("rate_max", c_double),
                 ("n", c_int64), ("min_blocks", c_int64), ("blocks", c_int64), ("count", c_int64),
                 ("M", c_double * 9), ("c", c_double * 3), ("estimate", c_double * 3), ("open", c_int),
-                ("calm", c_int), ("w0", c_double * 3), ("tau", c_double * 3), ("S", c_double * 3)]
+                ("calm", c_int), ("w0", c_double * 3), ("h0", c_double * 3), ("tau", c_double * 3),
+                ("S", c_double * 3)]
 
 
 class DipoleIntegral(Structure):

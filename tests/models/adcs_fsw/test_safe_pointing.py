@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import random
 
+import numpy as np
 import pytest
 
 from support.adcs_fsw import ResidualDipoleEstimator, attitude_error, defaults, mag_pd_dipole, rotate
@@ -242,3 +243,32 @@ def test_residual_dipole_estimator_block_restarts_after_a_gap():
     assert est.blocks == 0                          # the jump of w across the gap is not a block
     est.update((0.1, 0.0, 0.0), m, B, h)
     assert est.blocks == 1 and est.estimate == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+
+
+def test_residual_dipole_estimator_with_the_wheels_driven():
+    """NOMINAL feeds the estimator too (the rate without the gyro needs its estimate): there the
+    wheels trade momentum with the body, d(J w + h)/dt = (m + m_res) x B - w x (J w + h). A body
+    near the orbit rate with wheel torques of 2e-6 N.m (4 times the residual torque) and a field
+    turning at 2 n in the body: the estimate from w and h is within 1 % of m_res; without the
+    wheels' momentum change (h held) it is far off."""
+    Jm, m_res, dt, n = np.array(J), np.array(M_RES), 0.1, 1.07e-3
+    est, blind = (ResidualDipoleEstimator(J, dt, round(MRES_BLOCK_S / dt), MRES_MIN_BLOCKS, MRES_FORGET,
+                                          MRES_RATE_MAX) for _ in range(2))
+    w, h = np.array([1e-4, -n, 2e-4]), np.array([1e-3, -2e-3, 5e-4])
+    for k in range(round(3600.0 / dt)):
+        t = k * dt
+        B = 3e-5 * np.array([math.cos(2 * n * t), math.sin(2 * n * t) * 0.8, 0.6 * math.sin(2 * n * t)])
+        tau_w = 2e-6 * np.array([math.sin(t / 50.0), math.cos(t / 70.0), math.sin(t / 90.0 + 1.0)])
+        est.update(tuple(w), (0.0, 0.0, 0.0), tuple(B), tuple(h))
+        blind.update(tuple(w), (0.0, 0.0, 0.0), tuple(B), (0.0, 0.0, 0.0))
+
+        def f(x):   # (w, h) over the cycle, B and tau_w held
+            wx, hx = x[:3], x[3:]
+            return np.concatenate([np.linalg.solve(Jm, np.cross(m_res, B) - tau_w - np.cross(wx, Jm @ wx + hx)),
+                                   tau_w])
+        x = np.concatenate([w, h])
+        k1 = f(x); k2 = f(x + dt / 2 * k1); k3 = f(x + dt / 2 * k2); k4 = f(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        w, h = x[:3], x[3:]
+    assert np.linalg.norm(np.array(est.estimate) - m_res) < 0.01 * np.linalg.norm(m_res)    # measured 0.01 %
+    assert np.linalg.norm(np.array(blind.estimate) - m_res) > 0.5 * np.linalg.norm(m_res)   # measured 106 %
