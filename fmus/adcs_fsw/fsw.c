@@ -63,6 +63,7 @@
 #define MRES_RATE_MAX 0.01
 #define MRES_MIN_BLOCKS 10
 #define MRES_FORGET 0.99
+#define H_TRACK_S 100.0   /* s: the angular momentum follows the healthy gyro this slowly */
 /* rad/s: the MPC plans once every rate relative to the target is below this (back to the PD
    above twice it, which damps faster): its RK4 steps of FSW_MPC_DT then turn the body by at
    most 0.3 rad */
@@ -559,23 +560,34 @@ static int measurement_covariance(const ModelState *s, const double css[6], cons
     return 1;
 }
 
-/* The rate without the gyro from the spacecraft's angular momentum H = J w + h (body axes, h the
-   tachometers' wheel momentum), Euler's equation (Carrara et al., eq. 7) integrated over the cycle:
-       H' = tau - w x H,   tau = (m + m_res) x B + 3 mu / |r|^5 (r_B x J r_B),   w = J^-1 (H - h)
-   with the last cycle's dipole m, the residual dipole m_res the estimator found while the gyro was
-   healthy, the measured field B, the gravity gradient on the onboard orbit r (r_B = C(q) r) and,
-   in w x H, the filter's corrected rate. It starts from the body turning with the orbit frame,
-   which NOMINAL holds; the MEKF's bias state is the error of this rate: the unmodelled torques
-   (aerodynamics, the residual dipole's error) integrated, far slower than the body's own motion,
-   which the wheels' torques explain. */
-static void momentum_rate(ModelState *s, const double *v, const double w_OI_I[3], const double B_B[3],
-                          const double h_B[3], double w[3])
+/* The spacecraft's angular momentum H = J w + h (body axes, h the tachometers' wheel momentum),
+   for the rate without the gyro, w = J^-1 (H - h). Euler's equation (Carrara et al., eq. 7)
+   integrated over each cycle the MEKF runs:
+       H' = tau - w x H,   tau = (m + m_res) x B + 3 mu / |r|^5 (r_B x J r_B)
+   with the last cycle's dipole m, the residual dipole m_res estimated while the gyro is healthy,
+   the measured field B, the gravity gradient on the onboard orbit r (r_B = C(q) r) and the
+   filter's rate in w x H. While the gyro is healthy H is also pulled towards J (gyro - b) + h
+   with the time constant H_TRACK_S: a faulty gyro moves it only by its share over the seconds
+   before the FDIR declares it, and the body's motion in that time (a PID turning the wheels
+   against a biased rate) is in h, not in H. Without the gyro the MEKF's bias state is the error
+   of J^-1 (H - h): the unmodelled torques (aerodynamics, the residual dipole's error) integrated,
+   far slower than the body's own motion. Starts from the gyro's rate, or the body turning with
+   the orbit frame. Writes the rate to gyro when the gyro is left out. */
+static void momentum_update(ModelState *s, const double *v, int gyro_ok, const double w_OI_I[3],
+                            const double B_B[3], const double h_B[3], double gyro[3])
 {
-    double Ji[9], x[3], y[3], tau[3], r_B[3], Jr[3];
+    double Ji[9], w[3], x[3], y[3], tau[3], r_B[3], Jr[3];
     rot_inv3(s->J, Ji);   /* J is symmetric positive definite (checked at the start) */
+    if (gyro_ok) {
+        rot_sub(gyro, s->mekf.b, w);
+    } else {
+        rot_sub(s->H_B, h_B, y);
+        rot_mv(Ji, y, x);
+        rot_sub(x, s->mekf.b, w);
+    }
     if (!s->H_on) {
-        rot_rotate(s->mekf.q, w_OI_I, x);
-        rot_mv(s->J, x, y);
+        if (!gyro_ok) rot_rotate(s->mekf.q, w_OI_I, w);
+        rot_mv(s->J, w, y);
         rot_add(y, h_B, s->H_B);
         s->H_on = 1;
     } else {
@@ -585,15 +597,18 @@ static void momentum_rate(ModelState *s, const double *v, const double w_OI_I[3]
         const double r2 = rot_dot(r_B, r_B), g = 3.0 * MU_EARTH / (r2 * r2 * sqrt(r2));
         rot_mv(s->J, r_B, Jr);
         rot_cross(r_B, Jr, y);
-        for (int i = 0; i < 3; i++) tau[i] += g * y[i];
-        rot_sub(s->H_B, h_B, y);
-        rot_mv(Ji, y, x);
-        rot_sub(x, s->mekf.b, x);
-        rot_cross(x, s->H_B, y);
-        for (int i = 0; i < 3; i++) s->H_B[i] += s->P * (tau[i] - y[i]);
+        rot_cross(w, s->H_B, x);
+        for (int i = 0; i < 3; i++) s->H_B[i] += s->P * (tau[i] + g * y[i] - x[i]);
+        if (gyro_ok) {
+            rot_mv(s->J, w, y);
+            const double k = s->P / H_TRACK_S;
+            for (int i = 0; i < 3; i++) s->H_B[i] += k * (y[i] + h_B[i] - s->H_B[i]);
+        }
     }
-    rot_sub(s->H_B, h_B, y);
-    rot_mv(Ji, y, w);
+    if (!gyro_ok) {
+        rot_sub(s->H_B, h_B, y);
+        rot_mv(Ji, y, gyro);
+    }
 }
 
 /* ------------------------------------------------------------------ one cycle */
@@ -727,9 +742,9 @@ static int cycle(ModelData *d, int64_t k, Report *r)
     fsw_wheel_momentum(s->axes, s->wheel_J, v + V_tach_w_wheel, s->n_w, h_B, h_k);
     /* the rate without the gyro (the filter's bias state, gyroless_Q_b, is its error): from the
        angular momentum, or the body turning with the orbit frame */
-    if (!gyro_ok && mekf_on && s->gyroless_rate == 1) momentum_rate(s, v, w_OI_I, B_B, h_B, gyro);
+    if (mekf_on && s->gyroless_rate == 1) momentum_update(s, v, gyro_ok, w_OI_I, B_B, h_B, gyro);
     else if (!gyro_ok && mekf_on) rot_rotate(s->mekf.q, w_OI_I, gyro);
-    if (gyro_ok) s->H_on = 0;
+    if (!mekf_on) s->H_on = 0;
     double bias[3], w_gyro[3];
     copy(bias, mekf_on ? s->mekf.b : ZERO3, 3);
     for (int i = 0; i < 3; i++) w_gyro[i] = gyro[i] - bias[i];
@@ -898,7 +913,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         fsw_pid_command(&s->pid, att_err, w_BT, s->P, &s->alloc, torque);
         fsw_alloc_allocate(&s->alloc, torque, tau);
         if (dump) fsw_dump_dipole(h_B, B_B, s->dump_gain, s->m_max, m);
-        if (s->mres_on && gyro_ok && mag_valid) {   /* for the rate without the gyro (momentum_rate) */
+        if (s->mres_on && gyro_ok && mag_valid) {   /* for the rate without the gyro (momentum_update) */
             double m_left[3];
             for (int i = 0; i < 3; i++) m_left[i] = m[i] - s->m_comp[i];
             if (fsw_mres_update(&s->mres, w_gyro, m_left, B_B, h_B))

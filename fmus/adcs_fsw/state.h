@@ -313,7 +313,7 @@ typedef struct {
     double mekf_P0_q, mekf_P0_b, mekf_Q_q, mekf_Q_b, mekf_R, conv_deg, diverge;
     double one_vector_Q_q, gyroless_Q_q, gyroless_Q_b, gyroless_wn;   /* the MEKF's noise with a sensor left out */
     int gyroless_rate;                    /* the rate without the gyro: 0 the orbit frame's, 1 from H */
-    int H_on;                             /* H_B is propagated (the gyro is left out) */
+    int H_on;                             /* H_B is set (and propagated while the MEKF runs) */
     double H_B[3];                        /* the spacecraft's angular momentum J w + h, body axes */
     int mag_cal_on, spec_tuning;
     double spec_css, spec_field_var;      /* sun-sensor relative noise; field error variance (T^2) */

@@ -1,4 +1,4 @@
-"""Pointing without the gyro through an eclipse (fmus/adcs_fsw/fsw.c, momentum_rate): the gyro of
+"""Pointing without the gyro through an eclipse (fmus/adcs_fsw/fsw.c, momentum_update): the gyro of
 conasat-gyro-zero reads zero from 6000 s; the flight software leaves it out and takes the rate
 from the angular momentum J w + h, propagated by Euler's equation with the residual dipole it
 estimated while the gyro was healthy. Through the eclipse of 8065-10189 s the magnetometer alone
