@@ -33,6 +33,7 @@
 
 #define H_MARGIN 0.98           /* of h_max: readings above it block the window */
 #define NO_TORQUE_SIGMA 3.0     /* rho_m within this many sigma of zero: no torque */
+#define DRIFT_RISE_WINDOWS 60   /* the gyro drift test's: from half its threshold to beyond it */
 
 void fsw_wheel_fdir_init(FswWheelFdir *f, int on, int64_t n, int64_t n_max, int persistence, double sigma_h,
                          double k_sigma, double ratio, double stuck_speed)
@@ -165,6 +166,7 @@ void fsw_sensor_fdir_init(FswSensorFdir *f, int on, int64_t n_frozen, int64_t n_
     f->drift_tol = drift_tol;
     f->d_n = 0;
     f->d_sun = f->d_field = 0.0;
+    f->d_rise = 0;
 }
 
 /* a window's verdict: 1 declared (persistence reached) */
@@ -294,22 +296,28 @@ int fsw_sensor_fdir_update(FswSensorFdir *f, const FswSensorInputs *in)
     /* the gyro's drift: the measured sun and field directions against those of the converged
        filter's attitude, which the gyro carries between updates. A rotation of the estimate
        away from the body (a gyro bias) turns both away; a fault of one vector sensor, only its
-       own. Both residuals' means over n_drift cycles beyond drift_tol declare a bias jump. */
+       own. Both residuals' means over n_drift cycles beyond drift_tol declare a bias jump, if the
+       sun's mean was below half of it at most DRIFT_RISE_WINDOWS windows before: a jump that
+       matters turns the estimate within seconds, while a vector sensor's undeclared fault (a
+       magnetometer bias along no field direction yet) pulls the filter's estimate off the sun
+       over hundreds of seconds, and blaming the gyro then loses the attitude. */
     if (g->health == FSW_SENSOR_OK && vectors_ok && in->sun_residual >= 0.0 && in->field_residual >= 0.0) {
         f->d_sun += in->sun_residual;
         f->d_field += in->field_residual;
         if (++f->d_n >= f->n_drift) {
             const double n = (double)f->d_n;
-            if (f->d_sun / n > f->drift_tol && f->d_field / n > f->drift_tol) {
+            if (f->d_sun / n > f->drift_tol && f->d_field / n > f->drift_tol && f->d_rise <= DRIFT_RISE_WINDOWS) {
                 g->health = FSW_SENSOR_BIAS;
                 declared |= 1 << FSW_GYRO;
             }
+            f->d_rise = f->d_sun / n < 0.5 * f->drift_tol ? 0 : f->d_rise + 1;
             f->d_n = 0;
             f->d_sun = f->d_field = 0.0;
         }
     } else {
         f->d_n = 0;
         f->d_sun = f->d_field = 0.0;
+        f->d_rise = 0;
     }
     if (g->health == FSW_SENSOR_OK && vectors_ok && in->q_meas && in->w_prev && !f->g_open) {
         for (int j = 0; j < 4; j++) f->q_g[j] = in->q_meas[j];

@@ -236,6 +236,7 @@ typedef struct {
     double q_g[4];                            /* the gyro-propagated attitude of the open window */
     int64_t n_drift, d_n;                     /* the drift test's window and its samples so far */
     double drift_tol, d_sun, d_field;         /* its threshold; the summed residual angles (rad) */
+    int64_t d_rise;                           /* windows since the sun's mean was below half the threshold */
 } FswSensorFdir;
 
 /* one cycle's evidence; q_meas NULL without a single-frame attitude */

@@ -32,7 +32,7 @@ class SensorFdir(Structure):
                 ("g_n", c_int64), ("ratio", c_double), ("var6", c_double * 3), ("mag_norm_tol", c_double),
                 ("css_pair_tol", c_double), ("gyro_rate_tol", c_double), ("s", SensorTest * 3), ("q_g", c_double * 4),
                 ("n_drift", c_int64), ("d_n", c_int64), ("drift_tol", c_double), ("d_sun", c_double),
-                ("d_field", c_double)]
+                ("d_field", c_double), ("d_rise", c_int64)]
 
 
 class Inputs(Structure):
@@ -168,14 +168,19 @@ def test_gyro_drift_is_declared_when_both_vectors_turn_away_from_the_estimate(li
     """The drift test on given residual angles (rad) of the sun and the field against the filter's
     attitude: both growing at 1 deg/s declare a bias jump in the first 1 s window whose means are
     both above 2 deg (the window 2-3 s: means 2.45 deg, at cycle 29); one vector alone, however far
-    off (a vector sensor's own fault), or both just below, declare nothing."""
+    off (a vector sensor's own fault), both just below, or both rising from half the threshold to
+    beyond it over more than 60 s (0.01 deg/s: a filter pulled off by a vector sensor's
+    undeclared fault), declare nothing."""
     ramp = lambda k: math.radians(1.0) * k * P                                     # noqa: E731
     cases = {"both ramp": (lambda k: (ramp(k), ramp(k)), 3, 29),
              "the field alone": (lambda k: (math.radians(0.3), math.radians(20.0)), 0, None),
              "the sun alone": (lambda k: (math.radians(20.0), math.radians(0.3)), 0, None),
-             "both below": (lambda k: (0.99 * DRIFT_TOL, 0.99 * DRIFT_TOL), 0, None)}
+             "both below": (lambda k: (0.99 * DRIFT_TOL, 0.99 * DRIFT_TOL), 0, None),
+             # a vector sensor's fault pulling the estimate off over minutes: 1 to 2 deg in 100 s
+             "both slowly": (lambda k: (math.radians(0.01) * k * P, math.radians(0.01) * k * P), 0, None)}
     for name, (residuals, code, cycle) in cases.items():
-        health, declared = run(lib, 300, nominal(np.random.default_rng(3)), residuals=residuals)
+        n = 3000 if name == "both slowly" else 300   # the slow ramp passes 2 deg at 200 s
+        health, declared = run(lib, n, nominal(np.random.default_rng(3)), residuals=residuals)
         assert (health[GYRO], declared[GYRO]) == (code, cycle), name
         assert health[MAG] == health[CSS] == 0, name
 
