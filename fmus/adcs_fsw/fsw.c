@@ -611,6 +611,20 @@ static void momentum_update(ModelState *s, const double *v, int gyro_ok, const d
     }
 }
 
+/* One cycle of the residual-dipole estimator with the dipole commanded m: it estimates what the
+   calibration (m_comp) leaves over. 1 (an error reported) when its normal equations are singular. */
+static int feed_mres(ModelState *s, double tc, const double w[3], const double m[3], const double B_B[3],
+                     const double h_B[3], Report *r)
+{
+    double m_left[3];
+    char t_text[NUM_TEXT];
+    for (int i = 0; i < 3; i++) m_left[i] = m[i] - s->m_comp[i];
+    if (fsw_mres_update(&s->mres, w, m_left, B_B, h_B))
+        return model_error(r, "the residual-dipole estimator at t = %s s: its normal equations are singular "
+                           "(the field summed to zero over every block)", fmt_repr(t_text, tc));
+    return 0;
+}
+
 /* ------------------------------------------------------------------ one cycle */
 
 static int cycle(ModelData *d, int64_t k, Report *r)
@@ -862,13 +876,8 @@ static int cycle(ModelData *d, int64_t k, Report *r)
                             bias_m, m, m_pd);
             }
             fsw_dipole_integral_update(&s->dipole_int, m_pd, s->P);
-            if (s->mres_on) {   /* it estimates what the calibration leaves over */
-                double m_left[3];
-                for (int i = 0; i < 3; i++) m_left[i] = m[i] - s->m_comp[i];
-                if (fsw_mres_update(&s->mres, w_gyro, m_left, B_B, h_B))
-                    return model_error(r, "the residual-dipole estimator at t = %s s: its normal equations "
-                                       "are singular (the field summed to zero over every block)",
-                                       fmt_repr(t_text, tc));
+            if (s->mres_on) {
+                if (feed_mres(s, tc, w_gyro, m, B_B, h_B, r)) return 1;
                 mres_fed = 1;
             }
         } else if (s->acq_law == 1) {   /* detumbling laws other than the paper's, sunlight and eclipse */
@@ -914,12 +923,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         fsw_alloc_allocate(&s->alloc, torque, tau);
         if (dump) fsw_dump_dipole(h_B, B_B, s->dump_gain, s->m_max, m);
         if (s->mres_on && gyro_ok && mag_valid) {   /* for the rate without the gyro (momentum_update) */
-            double m_left[3];
-            for (int i = 0; i < 3; i++) m_left[i] = m[i] - s->m_comp[i];
-            if (fsw_mres_update(&s->mres, w_gyro, m_left, B_B, h_B))
-                return model_error(r, "the residual-dipole estimator at t = %s s: its normal equations "
-                                   "are singular (the field summed to zero over every block)",
-                                   fmt_repr(t_text, tc));
+            if (feed_mres(s, tc, w_gyro, m, B_B, h_B, r)) return 1;
             mres_fed = 1;
         }
     } else if (mode == FSW_TWO_AXIS && att) {
