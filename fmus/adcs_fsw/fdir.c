@@ -23,9 +23,11 @@
    failed, with the cause: stuck when the last window's mean |Omega_tach| is below
    `stuck_speed` (a rotor locked to the body), else no torque when the fraction delivered over
    the m failing windows together, rho_m = sum D sign(C) / sum |C| (one window's rho is known only
-   to 1/k), is within 3 sigma of zero, sigma = sqrt(m) sqrt(2) sigma_h / sum |C|, else below half
-   its command (a wheel delivering 30 % is then told from a dead one at the smallest tested
-   command with m = 3: 2.2 sigma from the threshold, not the 0.5 sigma of one window against 1/4). A declared failure holds (a ground decision clears it, not the software). */
+   to 1/k), is within 3 sigma of zero, sigma = sqrt(m) sqrt(2) sigma_h / sum |C| (so: sum D sign(C)
+   below 3 sqrt(m) sqrt(2) sigma_h), else below half its command (a wheel delivering 30 % is then
+   told from a dead one at the smallest tested command with m = 3: 2.2 sigma from the threshold,
+   not the 0.5 sigma of one window against 1/4). A declared failure holds (a ground decision
+   clears it, not the software). */
 #include <math.h>
 
 #include "rotation.h"
@@ -51,7 +53,7 @@ void fsw_wheel_fdir_init(FswWheelFdir *f, int on, int64_t n, int64_t n_max, int 
         f->open[k] = 0;
         f->fails[k] = 0;
         f->rho[k] = 1.0;
-        f->d_fail[k] = f->c_fail[k] = 0.0;
+        f->d_fail[k] = 0.0;
     }
 }
 
@@ -88,10 +90,9 @@ int fsw_wheel_fdir_update(FswWheelFdir *f, int n_w, const double h[], const doub
             f->rho[k] = D / C;
             if (f->rho[k] >= f->ratio) {
                 f->fails[k] = 0;
-                f->d_fail[k] = f->c_fail[k] = 0.0;
+                f->d_fail[k] = 0.0;
             } else {
-                f->d_fail[k] += C > 0.0 ? D : -D;   /* the windows' rho weighted by |C| */
-                f->c_fail[k] += fabs(C);
+                f->d_fail[k] += C > 0.0 ? D : -D;   /* sum |C| rho: the windows' rho weighted by |C| */
                 if (++f->fails[k] >= f->persistence) {
                     f->health[k] = f->speed[k] / (double)f->count[k] < f->stuck_speed ? FSW_WHEEL_STUCK
                                  : f->d_fail[k] < NO_TORQUE_SIGMA * f->sigma_d * sqrt((double)f->fails[k])

@@ -576,13 +576,12 @@ static int measurement_covariance(const ModelState *s, const double css[6], cons
 static void momentum_update(ModelState *s, const double *v, int gyro_ok, const double w_OI_I[3],
                             const double B_B[3], const double h_B[3], double gyro[3])
 {
-    double Ji[9], w[3], x[3], y[3], tau[3], r_B[3], Jr[3];
-    rot_inv3(s->J, Ji);   /* J is symmetric positive definite (checked at the start) */
+    double w[3], x[3], y[3], tau[3], r_B[3], Jr[3];
     if (gyro_ok) {
         rot_sub(gyro, s->mekf.b, w);
     } else {
         rot_sub(s->H_B, h_B, y);
-        rot_mv(Ji, y, x);
+        rot_mv(s->J_inv, y, x);
         rot_sub(x, s->mekf.b, w);
     }
     if (!s->H_on) {
@@ -607,7 +606,7 @@ static void momentum_update(ModelState *s, const double *v, int gyro_ok, const d
     }
     if (!gyro_ok) {
         rot_sub(s->H_B, h_B, y);
-        rot_mv(Ji, y, gyro);
+        rot_mv(s->J_inv, y, gyro);
     }
 }
 

@@ -455,13 +455,13 @@ void fsw_mekf_consider(FswMekf *f, const double Pp[9])
    A - Xa Pp^-1 Xa^T; the rest is the bias estimate's error, TWOSTEP's to remove, not the filter's */
 int fsw_mekf_converged(const FswMekf *f, double sigma3_deg)
 {
-    double A[9], Pi[9], T[9], U[9];
+    double A[9], Pi[9], T[9], Xt[9], share[9];
     for (int i = 0; i < 9; i++) A[i] = f->A[i];
-    if (f->consider && !rot_inv3(f->Pp, Pi)) {
+    if (f->consider && !rot_inv3(f->Pp, Pi)) {   /* share = Xa Pp^-1 Xa^T */
         rot_mm(f->Xa, Pi, T);
-        rot_transpose(f->Xa, U);
-        rot_mm(T, U, Pi);
-        for (int i = 0; i < 9; i++) A[i] -= Pi[i];
+        rot_transpose(f->Xa, Xt);
+        rot_mm(T, Xt, share);
+        for (int i = 0; i < 9; i++) A[i] -= share[i];
     }
     double m = 4.0 * A[0];
     if (4.0 * A[4] > m) m = 4.0 * A[4];

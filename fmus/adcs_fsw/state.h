@@ -206,7 +206,7 @@ typedef struct {
     int health[FSW_MAX_WHEELS], open[FSW_MAX_WHEELS], blocked[FSW_MAX_WHEELS], fails[FSW_MAX_WHEELS];
     int64_t count[FSW_MAX_WHEELS];
     double h0[FSW_MAX_WHEELS], cmd[FSW_MAX_WHEELS], speed[FSW_MAX_WHEELS], rho[FSW_MAX_WHEELS];
-    double d_fail[FSW_MAX_WHEELS], c_fail[FSW_MAX_WHEELS];   /* sum of D sign(C) and of |C| over the failing run */
+    double d_fail[FSW_MAX_WHEELS];                    /* sum of D sign(C) over the failing run */
 } FswWheelFdir;
 
 void fsw_wheel_fdir_init(FswWheelFdir *f, int on, int64_t n, int64_t n_max, int persistence, double sigma_h,

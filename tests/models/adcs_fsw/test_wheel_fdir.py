@@ -25,7 +25,7 @@ class WheelFdir(Structure):
     _fields_ = [("on", c_int), ("persistence", c_int), ("n", c_int64), ("n_max", c_int64),
                 ("c_min", c_double), ("sigma_d", c_double), ("ratio", c_double), ("stuck_speed", c_double),
                 *[(f, c_int * 4) for f in ("health", "open", "blocked", "fails")], ("count", c_int64 * 4),
-                *[(f, c_double * 4) for f in ("h0", "cmd", "speed", "rho", "d_fail", "c_fail")]]
+                *[(f, c_double * 4) for f in ("h0", "cmd", "speed", "rho", "d_fail")]]
 
 
 @pytest.fixture(scope="module")
