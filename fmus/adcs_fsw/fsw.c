@@ -709,7 +709,16 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         if (!gyro_ok) fsw_mekf_set_noise(&s->mekf, s->gyroless_Q_q, s->gyroless_Q_b);
         else if (!mag_ok || !css_ok) fsw_mekf_set_noise(&s->mekf, s->one_vector_Q_q, s->mekf_Q_b);
         if (consider && cal_solved) fsw_mekf_consider(&s->mekf, s->magcal.P);
-        if (s->has_gyro_prev) fsw_mekf_propagate(&s->mekf, s->gyro_prev, s->P);
+        if (s->has_gyro_prev) {
+            /* the rate over the cycle: the mean of its two gyro samples (the trapezoid rule, exact
+               for a rate changing linearly, as under a torque held over the cycle). The paper's
+               held sample (eq. 10) errs by P/2 times the rate's change, 0.3 deg after a 1 rpm
+               slew, which the bias estimate then took up and shed as 1/t. Without the gyro, its
+               substitute of the last cycle, held. */
+            double w_cycle[3];
+            for (int i = 0; i < 3; i++) w_cycle[i] = gyro_ok ? 0.5 * (s->gyro_prev[i] + gyro[i]) : s->gyro_prev[i];
+            fsw_mekf_propagate(&s->mekf, w_cycle, s->P);
+        }
         double st[4];
         const double *q_upd = NULL;
         if (v[V_st_valid] != 0.0) {

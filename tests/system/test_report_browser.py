@@ -31,12 +31,13 @@ def run_report(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def campaign_report(tmp_path_factory):
-    """Four runs of goliat-case1 from random attitudes, stopped at 40 s: some miss the 0.5 deg
-    requirement, so the report links failed runs as well as the worst ones."""
+    """Four runs of goliat-case1 from random attitudes, stopped at 30 s: some miss the 0.5 deg
+    requirement (at 40 s all four meet it), so the report links failed runs as well as the
+    worst ones."""
     from distributed import Client, LocalCluster
 
     from orchestration.campaign.montecarlo import run_campaign
-    table = {"runs": 4, "seed": 11, "stop_time": 40.0, "dispersions": {"attitude": {"kind": "uniform_so3"}}}
+    table = {"runs": 4, "seed": 11, "stop_time": 30.0, "dispersions": {"attitude": {"kind": "uniform_so3"}}}
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         result = run_campaign("goliat-case1", out_dir=tmp_path_factory.mktemp("campaign"), client=client,
