@@ -84,52 +84,6 @@ int fsw_triad(const double b1[3], const double b2[3], const double r1[3], const 
     return 1;
 }
 
-/* The covariance P (3x3, body axes) of TRIAD's attitude error phi, the small rotation from the
-   true to the estimated body frame (C_est = (I - [phi x]) C_true), when the unit vectors b1
-   (primary) and b2 carry errors e1, e2 (normal to them, independent) of covariances S1, S2.
-   To first order the primary is reproduced, e1 = b1 x phi, so phi's part normal to b1 is
-   e1 x b1; its part about b1 turns the triad's normal n = b1 x b2 / s (s = |b1 x b2|,
-   c = b1 . b2) by what the errors turn it: phi . b1 = (c (n . e1) - n . e2) / s. Hence
-       P = [b1 x] S1 [b1 x]^T + (n^T S2 n + c^2 n^T S1 n) / s^2 b1 b1^T - (c / s) (u b1^T + b1 u^T),
-   u = [b1 x] S1 n. With S_i = sigma_i^2 (I - b_i b_i^T) the error normal to b1 is sigma_1 and
-   about b1 sqrt(sigma_2^2 + c^2 sigma_1^2) / s (Shuster & Oh 1981). Returns 0 (P unset) for
-   vectors TRIAD refuses. */
-int fsw_triad_covariance(const double b1[3], const double S1[9], const double b2[3], const double S2[9],
-                         double P[9])
-{
-    double x[3], y[3], k[3], K[9], T[9], u[3], S1n[3], S2n[3];
-    if (!unit(b1, x) || !unit(b2, y)) return 0;
-    rot_cross(x, y, k);
-    const double s = rot_norm(k), c = rot_dot(x, y);
-    if (!(s > MIN_CROSS)) return 0;
-    const double n[3] = {k[0] / s, k[1] / s, k[2] / s};
-    const double xs[9] = {0.0, -x[2], x[1], x[2], 0.0, -x[0], -x[1], x[0], 0.0};   /* [b1 x] */
-    rot_mm(xs, S1, T);
-    rot_transpose(xs, K);
-    rot_mm(T, K, P);
-    rot_mv(S1, n, S1n);
-    rot_mv(S2, n, S2n);
-    rot_mv(xs, S1n, u);
-    const double along = (rot_dot(n, S2n) + c * c * rot_dot(n, S1n)) / (s * s), f = c / s;
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) P[3 * i + j] += along * x[i] * x[j] - f * (u[i] * x[j] + x[i] * u[j]);
-    return 1;
-}
-
-/* The covariance of the optimal (QUEST) attitude from n unit vectors b_i (rows of b) with
-   isotropic errors of variances var[i] normal to them (Shuster & Oh 1981):
-   P = (sum_i (I - b_i b_i^T) / var_i)^-1. Returns 0 (P unset) when the sum is singular. */
-int fsw_quest_covariance(int n, const double *b, const double *var, double P[9])
-{
-    double F[9] = {0.0}, u[3];
-    for (int k = 0; k < n; k++) {
-        if (!unit(b + 3 * k, u)) return 0;
-        for (int i = 0; i < 3; i++)
-            for (int j = 0; j < 3; j++) F[3 * i + j] += ((i == j ? 1.0 : 0.0) - u[i] * u[j]) / var[k];
-    }
-    return !rot_inv3(F, P);
-}
-
 /* Davenport's K as (S, z, sigma): K = [[S - sigma I, z], [z^T, sigma]] */
 static int davenport_k(int n, const double *b, const double *r, const double *w, double s[9], double z[3],
                        double *sigma)

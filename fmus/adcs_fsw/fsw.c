@@ -391,8 +391,8 @@ static void sensor_fdir(ModelData *d, double tc, const double B_I[3], const doub
     if (declared & (1 << FSW_GYRO)) {
         for (int i = 0; i < 9; i++) {
             s->mekf.B[i] = 0.0;
-            s->mekf.D[i] = i % 4 == 0 ? s->mekf_P0_b : 0.0;
-            s->mekf.Xb[i] = 0.0;
+            s->mekf.D[i] = i % 4 == 0 ? s->gyroless_P0_b : 0.0;
+            s->mekf.Xb[i] = s->mekf.Xcb[i] = 0.0;
             if (i < 3) s->mekf.b[i] = 0.0;
         }
         /* the wheel PID slowed to the estimated rate's pace: kp = J wn^2, kd = 2 zeta J wn,
@@ -503,7 +503,7 @@ static void two_axis(ModelState *s, double tc, const double q_BT[4], const doubl
     fsw_alloc_allocate(&s->alloc, u, tau);
 }
 
-/* ------------------------------------------------------------------ measurement covariance */
+/* ------------------------------------------------------------------ the MEKF's vector updates */
 
 static void diagonal(double x, double m[9])
 {
@@ -511,53 +511,33 @@ static void diagonal(double x, double m[9])
     m[0] = m[4] = m[8] = x;
 }
 
-/* The spec tuning's measurement covariance of the single-frame attitude from the sun vector s_B
-   and the calibrated field B_B: the sun vector's covariance from the currents (sun_sensing.c)
-   and the field direction's spec_field_var / |B|^2 normal to it, through TRIAD (either primary)
-   or QUEST (attitude.c). R3, in quaternion components (a quarter of the attitude variance), is
-   its mean over the axes: the full matrix made the filter overconfident about the sun axis
-   (fsw README). G (quaternion components per T) maps the magnetometer-bias estimate's error p
-   into the attitude's (the MEKF's consider terms, mekf.c): the field error Q p / |B| normal to
-   the field b turns
-       TRIAD, the sun first:   -s n^T / (2 sin a |B|)                 (about the sun s only),
-       TRIAD, the field first: ([b x] - (cos a / sin a) b n^T) / (2 |B|),
-       QUEST:                  P [b x] / (2 var_B |B|),
-   n = unit(b1 x b2), a the angle between the vectors, P QUEST's covariance (attitude.c's
-   covariance formulas follow from the same perturbations). Returns 0 where there is no attitude. */
-static int measurement_covariance(const ModelState *s, const double css[6], const double s_B[3],
-                                  const double B_B[3], double R3[9], double G[9])
+/* The MEKF's vector update of the sun direction s_B (unit, body axes) with the covariance R of its
+   error normal to it (mekf.c, fsw_mekf_update_vector). Along s_B the residual is of second order
+   and H has no column: R gets the mean of its normal variances there, so that it stays regular. */
+static void sun_update(ModelState *s, const double s_B[3], const double S[9])
 {
-    double S_sun[9], S_B[9], P[9], b[3], k[3];
-    if (!fsw_sun_covariance(css, s->css_normals, s->css_min, s->spec_css, S_sun)) return 0;
-    rot_unit(B_B, b);
-    const double B = rot_norm(B_B), var_B = s->spec_field_var / (B * B);
+    double R[9];
+    const double along = 0.5 * (S[0] + S[4] + S[8]);
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) S_B[3 * i + j] = var_B * ((i == j ? 1.0 : 0.0) - b[i] * b[j]);
-    int ok;
-    if (s->method == 0) {
-        ok = s->sun_first ? fsw_triad_covariance(s_B, S_sun, b, S_B, P) : fsw_triad_covariance(b, S_B, s_B, S_sun, P);
-    } else {
-        const double u[6] = {s_B[0], s_B[1], s_B[2], b[0], b[1], b[2]};
-        const double var[2] = {0.5 * (S_sun[0] + S_sun[4] + S_sun[8]), var_B};
-        ok = fsw_quest_covariance(2, u, var, P);
-    }
-    if (!ok) return 0;
-    const double bx[9] = {0.0, -b[2], b[1], b[2], 0.0, -b[0], -b[1], b[0], 0.0};   /* [b x] */
-    if (s->method == 0) {
-        double su[3];
-        rot_unit(s_B, su);
-        rot_cross(s->sun_first ? su : b, s->sun_first ? b : su, k);
-        const double sa = rot_norm(k), ca = rot_dot(su, b);
-        for (int i = 0; i < 3; i++)
-            for (int j = 0; j < 3; j++)
-                G[3 * i + j] = s->sun_first ? -su[i] * k[j] / (2.0 * sa * sa * B)
-                                            : (bx[3 * i + j] - ca * b[i] * k[j] / (sa * sa)) / (2.0 * B);
-    } else {
-        rot_mm(P, bx, G);
-        for (int i = 0; i < 9; i++) G[i] = G[i] / (2.0 * var_B * B);
-    }
-    diagonal(0.25 * (P[0] + P[4] + P[8]) / 3.0, R3);
-    return 1;
+        for (int j = 0; j < 3; j++) R[3 * i + j] = S[3 * i + j] + along * s_B[i] * s_B[j];
+    fsw_mekf_update_vector(&s->mekf, s->sun_I, s_B, R, NULL, NULL);
+}
+
+/* The MEKF's vector update of the calibrated field direction, var (rad^2) per axis normal to it;
+   with the consider terms, its error (I - b b^T) e / |B| from an error e of the field in body
+   axes: e = p, the magnetometer-bias estimate's error, and e = C(q-) c, the field model's (mekf.c) */
+static void field_update(ModelState *s, const double B_I[3], const double B_B[3], double var)
+{
+    double b_I[3], b_B[3], G[9], Gc[9], C[9], R[9];
+    const double B = rot_norm(B_B);
+    rot_unit(B_I, b_I);
+    rot_unit(B_B, b_B);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) G[3 * i + j] = ((i == j ? 1.0 : 0.0) - b_B[i] * b_B[j]) / B;
+    rot_dcm(s->mekf.q, C);
+    rot_mm(G, C, Gc);
+    diagonal(var, R);
+    fsw_mekf_update_vector(&s->mekf, b_I, b_B, R, s->mekf.consider ? G : NULL, s->mekf.field_consider ? Gc : NULL);
 }
 
 /* The spacecraft's angular momentum H = J w + h (body axes, h the tachometers' wheel momentum),
@@ -677,7 +657,6 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         for (int i = 0; i < 3; i++) B_B[i] = B_B[i] - s->magcal.b[i];
     }
     int meas = 0;
-    double R3[9], G3[9];   /* the spec tuning's measurement covariance and bias sensitivity */
     if (sun_valid && mag_valid && sensor_ok(s, FSW_MAG) && sensor_ok(s, FSW_CSS)) {
         if (s->method == 0) {
             meas = s->sun_first ? fsw_triad(s_B, B_B, s->sun_I, B_I, c) : fsw_triad(B_B, s_B, B_I, s->sun_I, c);
@@ -688,7 +667,6 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             if (meas) rot_dcm(tmp, c);
         }
         if (meas) rot_quat_from_dcm(c, q_meas);
-        if (meas && s->spec_tuning && !measurement_covariance(s, css, s_B, B_B, R3, G3)) meas = 0;
     }
     /* sensor FDIR (fdir.c) while the MEKF runs: a faulty sensor is left out of determination */
     if (s->has_mekf) sensor_fdir(d, tc, B_I, meas ? q_meas : NULL, s_B, !ecl, r);
@@ -736,24 +714,34 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             }
         } else if (meas) {
             q_upd = q_meas;
-            if (s->spec_tuning) copy(s->mekf.R, R3, 9);
         }
         if (q_upd) {
             rot_qconj(s->mekf.q, qc);
             rot_qmul(q_upd, qc, tmp);
             innovation = rot_rotation_angle(tmp);
-            if (s->mekf.consider) fsw_mekf_update_consider(&s->mekf, q_upd, q_upd == q_meas ? G3 : NULL);
+        }
+        if (q_upd == q_meas && s->spec_tuning) {
+            /* the spec tuning: the two directions in turn, each with the covariance of its own
+               error (the field's white part; the model's correlated error is the consider
+               parameter c), not the attitude TRIAD or QUEST makes of them. Where a cell's current
+               nears zero the sun's covariance vanishes in one direction; the TRIAD attitude's
+               error there is of second order (the field's error composed with the filter's),
+               which the filter then took as exact, and through its correlations it lost the
+               attitude about the sun (NEES 23 over conasat-nominal with TRIAD's covariance as R) */
+            double S_sun[9];
+            fsw_sun_covariance(css, s->css_normals, s->css_min, s->spec_css, S_sun);
+            sun_update(s, s_B, S_sun);
+            field_update(s, B_I, B_B, s->spec_field_var / rot_dot(B_B, B_B));
+        } else if (q_upd) {
+            if (s->mekf.consider || s->mekf.field_consider) fsw_mekf_update_consider(&s->mekf, q_upd, NULL);
             else fsw_mekf_update(&s->mekf, q_upd);
-        } else if (!mag_ok && sun_valid) {          /* the sun alone */
-            fsw_mekf_update_vector(&s->mekf, s->sun_I, s_B, s->var_sun, NULL);
+        } else if (!mag_ok && sun_valid) {          /* the sun alone, var_sun per axis */
+            double S[9];
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) S[3 * i + j] = s->var_sun * ((i == j ? 1.0 : 0.0) - s_B[i] * s_B[j]);
+            sun_update(s, s_B, S);
         } else if ((!css_ok || !gyro_ok) && rot_norm(B_B) > s->mag_min) {   /* the field alone */
-            double b_I[3], b_B[3], Gb[9];
-            const double B = rot_norm(B_B);
-            rot_unit(B_I, b_I);
-            rot_unit(B_B, b_B);
-            for (int i = 0; i < 3; i++)   /* its error Q p / |B| normal to the field */
-                for (int j = 0; j < 3; j++) Gb[3 * i + j] = ((i == j ? 1.0 : 0.0) - b_B[i] * b_B[j]) / B;
-            fsw_mekf_update_vector(&s->mekf, b_I, b_B, s->var_mag, s->mekf.consider ? Gb : NULL);
+            field_update(s, B_I, B_B, s->var_mag);
         }
     }
     if (!mag_ok && mekf_on) {   /* the control's field: the onboard model in the estimated body axes */
@@ -840,6 +828,8 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         && (mode == FSW_NOMINAL || mode == FSW_TWO_AXIS || (mode == FSW_ACQUISITION && rates_low))) {
         /* the first update on the next cycle */
         fsw_mekf_init(&s->mekf, q_meas, ZERO3, s->mekf_P0_q, s->mekf_P0_b, s->mekf_Q_q, s->mekf_Q_b, s->mekf_R);
+        if (s->spec_tuning && s->field_tau > 0.0 && s->field_sigma > 0.0)
+            fsw_mekf_field_error(&s->mekf, s->field_sigma * s->field_sigma, s->field_tau);
         if (consider) fsw_mekf_consider(&s->mekf, s->magcal.P);
         s->has_mekf = 1;
     }
@@ -1072,6 +1062,9 @@ int model_init(ModelData *d, double t0, Report *r)
     s->mekf_R = PARAM(mekf_R);
     s->mekf_P0_q = PARAM(mekf_P0_q);
     s->mekf_P0_b = PARAM(mekf_P0_b);
+    /* with the gyro left out the bias state becomes the error of its substitute, no gyro's bias:
+       the paper's wide P0_b in either tuning */
+    s->gyroless_P0_b = s->mekf_P0_b;
     s->mekf_Q_q = PARAM(mekf_Q_q);
     s->mekf_Q_b = PARAM(mekf_Q_b);
     CHECK(mekf_tuning, is_01(x), "0 (mekf_Q_q, mekf_Q_b, mekf_R) or 1 (from the sensor specifications)");
@@ -1079,6 +1072,7 @@ int model_init(ModelData *d, double t0, Report *r)
     CHECK(spec_gyro_noise_deg_h, x >= 0.0, ">= 0 deg/h");
     CHECK(spec_gyro_arw, x >= 0.0, ">= 0 rad/sqrt(s)");
     CHECK(spec_gyro_rrw, x >= 0.0, ">= 0 rad/s/sqrt(s)");
+    CHECK(spec_gyro_bias_deg_h, x > 0.0, "> 0 deg/h");
     /* a positive sun-sensor or field error: the measurement covariance must not vanish */
     CHECK(spec_css_noise, x > 0.0, "> 0");
     CHECK(spec_mag_noise_nT, x > 0.0, "> 0 nT");
@@ -1090,13 +1084,21 @@ int model_init(ModelData *d, double t0, Report *r)
         const double sv = PARAM(spec_gyro_noise_deg_h) * FSW_DEG / 3600.0, arw = PARAM(spec_gyro_arw);
         s->mekf_Q_q = 0.25 * (sv * sv * P + arw * arw);
         s->mekf_Q_b = py_pow(PARAM(spec_gyro_rrw), 2.0);
+        /* the bias before any estimate: the gyro's specified bias as a 1-sigma. The paper's
+           P0_b (0.001 rad2/s2, 6500 deg/h) lets the attitude about the sun, which only the field
+           observes, wander while the magnetometer is not yet calibrated */
+        const double sb = PARAM(spec_gyro_bias_deg_h) * FSW_DEG / 3600.0;
+        s->mekf_P0_b = sb * sb;
     }
     s->spec_css = PARAM(spec_css_noise);
-    {   /* the field error per cycle: the white noise, plus the model's correlated error as the
-           white noise of the same low-frequency power, sigma_c^2 (2 tau_c / P) */
+    {   /* the field error per cycle: the white noise; the model's correlated error is the MEKF's
+           consider parameter c (mekf.c), or white when uncorrelated (tau_c = 0). TWOSTEP takes it
+           as the white noise of the same low-frequency power, sigma_c^2 (2 tau_c / P) */
         const double sm = PARAM(spec_mag_noise_nT) * 1e-9, sc = PARAM(spec_field_model_nT) * 1e-9;
         const double var_c = sc * sc * 2.0 * PARAM(spec_field_model_corr_s) / P;
-        s->spec_field_var = sm * sm + var_c;
+        s->field_sigma = sc;
+        s->field_tau = PARAM(spec_field_model_corr_s);
+        s->spec_field_var = sm * sm + (s->field_tau > 0.0 ? 0.0 : sc * sc);
         s->mag_cal_on = PARAM(mag_cal_on) != 0.0;
         CHECK(mag_cal_prior_nT, x > 0.0, "> 0 nT");
         fsw_magcal_init(&s->magcal, sm, sqrt(var_c), PARAM(mag_cal_prior_nT) * 1e-9);

@@ -55,6 +55,20 @@
    samples its estimate moves: its error becomes Pn Po^-1 (old error) plus new noise (recursive
    least squares), so X is carried over as X Po^-1 Pn when Pp goes from Po to Pn.
 
+   The field model's error (the spec tuning). The onboard field model errs by c (inertial axes,
+   T) along the orbit, an error correlated over minutes (IGRF degree 8 against the truth's 13:
+   30 nT per axis, a correlation time of 150 s), which no white noise describes: white noise of the
+   same low-frequency power (sigma^2 2 tau / dt per sample) overstates the error of a short
+   average, while a white noise of the same variance lets the filter average it away. c is a
+   second consider parameter, a first-order Gauss-Markov process c_k+1 = phi c_k + w_k,
+   phi = 1 / (1 + dt / tau_c) (exp(-dt / tau_c) to (dt / tau_c)^2, 4e-7 at 0.1 s and 150 s, in
+   the basic operations: the hosts' libms round exp differently, by an ulp the covariance
+   carries into every output), stationary with cov(c) = var_c I (Bryson and Henrikson 1968: coloured
+   measurement noise as a state; here considered, not estimated). It enters a field direction
+   measurement as G_c c with G_c = (I - b b^T) C(q-) / |B|; its cross-covariances are propagated
+   as Xca- = (Lambda Xca + K* Xcb) phi, Xcb- = Xcb phi, and updated as Xa, Xb are, with
+   Czc = H Xca + var_c G_c in place of H Xa + G Pp. p and c are taken as independent.
+
    The 3x3 products are written out element by element in a fixed order (the reference's). */
 #include <math.h>
 
@@ -88,6 +102,16 @@ void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0
     diag3(R, f->R);
     f->qd_dt = 0.0;
     f->consider = 0;
+    f->field_consider = 0;
+}
+
+/* Start the field model's error terms (X = 0): cov(c) = var_c I (T^2), time constant tau_c > 0 */
+void fsw_mekf_field_error(FswMekf *f, double var_c, double tau_c)
+{
+    for (int i = 0; i < 9; i++) f->Xca[i] = f->Xcb[i] = 0.0;
+    f->var_c = var_c;
+    f->tau_c = tau_c;
+    f->field_consider = 1;
 }
 
 /* P- = Phi~ P^ Phi~^T + Qd (eq. 17), Phi~ = [[Lambda, K*], [0, I]], blockwise: G = Lambda B,
@@ -209,6 +233,16 @@ void fsw_mekf_propagate(FswMekf *f, const double w_meas[3], double dt)
         rot_mm(lam, f->Xa, T);
         rot_mm(kst, f->Xb, U);
         for (int i = 0; i < 9; i++) f->Xa[i] = T[i] + U[i];
+    }
+    if (f->field_consider) {   /* Xca- = (Lambda Xca + K* Xcb) phi, Xcb- = Xcb phi */
+        double T[9], U[9];
+        const double phi = 1.0 / (1.0 + dt / f->tau_c);   /* exp(-dt / tau_c) to (dt / tau_c)^2 */
+        rot_mm(lam, f->Xca, T);
+        rot_mm(kst, f->Xcb, U);
+        for (int i = 0; i < 9; i++) {
+            f->Xca[i] = (T[i] + U[i]) * phi;
+            f->Xcb[i] = f->Xcb[i] * phi;
+        }
     }
 }
 
@@ -333,37 +367,56 @@ static void apply_attitude(FswMekf *f, const double de[3])
     f->q[0] = q1 * n; f->q[1] = q2 * n; f->q[2] = q3 * n; f->q[3] = q4 * n;
 }
 
-/* The update of z = H de + G p + v, cov(v) = Rm, in the reduced blocks (and the consider terms,
-   see above; G NULL: p does not enter this measurement) */
-static void general_update(FswMekf *f, const double H[9], const double *G, const double Rm[9],
+/* Pa += Xp G^T, Pb += Xq G^T (Xp, Xq = cov(de, .), cov(db, .) of one consider parameter) and
+   Cz = H Xp + G Pp = cov(z, parameter) */
+static void consider_terms(const double H[9], const double G[9], const double Xp[9], const double Xq[9],
+                           const double Pp[9], double Pa[9], double Pb[9], double Cz[9])
+{
+    double T[9], U[9];
+    rot_transpose(G, U);
+    rot_mm(Xp, U, T);
+    for (int i = 0; i < 9; i++) Pa[i] += T[i];
+    rot_mm(Xq, U, T);
+    for (int i = 0; i < 9; i++) Pb[i] += T[i];
+    rot_mm(H, Xp, Cz);
+    rot_mm(G, Pp, T);
+    for (int i = 0; i < 9; i++) Cz[i] += T[i];
+}
+
+/* S += G Cz^T */
+static void add_consider_share(const double G[9], const double Cz[9], double S[9])
+{
+    double T[9], U[9];
+    rot_transpose(Cz, T);
+    rot_mm(G, T, U);
+    for (int i = 0; i < 9; i++) S[i] += U[i];
+}
+
+/* The update of z = H de + G p + G_c c + v, cov(v) = Rm, in the reduced blocks (and the consider
+   terms, see above; G or Gc NULL: p or c does not enter this measurement) */
+static void general_update(FswMekf *f, const double H[9], const double *G, const double *Gc, const double Rm[9],
                            const double z[3])
 {
-    double Ht[9], Pa[9], Pb[9], Cz[9], S[9], W[9], Ka[9], Kb[9], T[9], U[9], de[3], db[3];
+    double Ht[9], Pa[9], Pb[9], Cz[9], Czc[9], S[9], W[9], Ka[9], Kb[9], T[9], U[9], de[3], db[3];
     static const double ZERO[9] = {0.0};
-    const int x = f->consider;
+    const int x = f->consider, xc = f->field_consider;
     if (!G) G = ZERO;
+    if (!Gc) Gc = ZERO;
     rot_transpose(H, Ht);
-    /* Pa = A H^T + Xa G^T = cov(de, z), Pb = B^T H^T + Xb G^T = cov(db, z), Cz = H Xa + G Pp = cov(z, p) */
+    /* Pa = A H^T + Xa G^T + Xca Gc^T = cov(de, z), Pb = B^T H^T + Xb G^T + Xcb Gc^T = cov(db, z) */
     rot_mm(f->A, Ht, Pa);
     rot_transpose(f->B, T);
     rot_mm(T, Ht, Pb);
-    if (x) {
-        rot_transpose(G, U);
-        rot_mm(f->Xa, U, T);
-        for (int i = 0; i < 9; i++) Pa[i] += T[i];
-        rot_mm(f->Xb, U, T);
-        for (int i = 0; i < 9; i++) Pb[i] += T[i];
-        rot_mm(H, f->Xa, Cz);
-        rot_mm(G, f->Pp, T);
-        for (int i = 0; i < 9; i++) Cz[i] += T[i];
+    if (x) consider_terms(H, G, f->Xa, f->Xb, f->Pp, Pa, Pb, Cz);
+    if (xc) {
+        double Pc[9];
+        diag3(f->var_c, Pc);
+        consider_terms(H, Gc, f->Xca, f->Xcb, Pc, Pa, Pb, Czc);
     }
-    /* S = H Pa + G Cz^T + R (= H A H^T + H Xa G^T + G Xa^T H^T + G Pp G^T + R) */
+    /* S = H Pa + G Cz^T + Gc Czc^T + R (= H A H^T + H Xa G^T + G Xa^T H^T + G Pp G^T + (c's) + R) */
     rot_mm(H, Pa, S);
-    if (x) {
-        rot_transpose(Cz, T);
-        rot_mm(G, T, U);
-        for (int i = 0; i < 9; i++) S[i] += U[i];
-    }
+    if (x) add_consider_share(G, Cz, S);
+    if (xc) add_consider_share(Gc, Czc, S);
     for (int i = 0; i < 9; i++) S[i] += Rm[i];
     rot_inv3(S, W);
     rot_mm(Pa, W, Ka);
@@ -398,6 +451,14 @@ static void general_update(FswMekf *f, const double H[9], const double *G, const
             f->Xb[i] -= U[i];
         }
     }
+    if (xc) {
+        rot_mm(Ka, Czc, T);
+        rot_mm(Kb, Czc, U);
+        for (int i = 0; i < 9; i++) {
+            f->Xca[i] -= T[i];
+            f->Xcb[i] -= U[i];
+        }
+    }
     rot_add(f->b, db, f->b);
     apply_attitude(f, de);
 }
@@ -409,26 +470,25 @@ void fsw_mekf_update_consider(FswMekf *f, const double q_meas[4], const double G
     double z[3];
     static const double I3[9] = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
     quaternion_residual(f, q_meas, z);
-    general_update(f, I3, G, f->R, z);
+    general_update(f, I3, G, NULL, f->R, z);
 }
 
 /* Process one measured unit direction b_meas (body axes: the sun or the field) of the
-   reference r_I, when the other vector is missing (sensor FDIR). With dq = (de, 1),
-   b = C(dq) C(q-) r_I = b^ - 2 de x b^ = b^ + 2 [b^ x] de to first order, so
-   z = b_meas - b^, H = [2 [b^ x], 0], R = var I3 (rad^2, the direction's noise per axis;
-   singular H A H^T along b^, regular with R): the standard vector update of the MEKF
-   (Lefferts, Markley and Shuster 1982), written in the reduced blocks A, B, D. G: the
-   direction's error per T of the bias estimate's error (the calibrated field), or NULL. */
-void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], double var,
-                            const double G[9])
+   reference r_I. With dq = (de, 1), b = C(dq) C(q-) r_I = b^ - 2 de x b^ = b^ + 2 [b^ x] de to
+   first order, so z = b_meas - b^, H = [2 [b^ x], 0] and Rm the covariance of b_meas's error
+   (rad^2, body axes; H A H^T is singular along b^, so Rm must be regular there): the standard
+   vector update of the MEKF (Lefferts, Markley and Shuster 1982), written in the reduced blocks
+   A, B, D. G, Gc: the direction's error per T of the bias estimate's error and of the field
+   model's (the field), or NULL. */
+void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], const double Rm[9],
+                            const double G[9], const double Gc[9])
 {
     double bh[3], z[3];
     rot_rotate(f->q, r_I, bh);
     rot_sub(b_meas, bh, z);
     const double H[9] = {0.0, -2.0 * bh[2], 2.0 * bh[1], 2.0 * bh[2], 0.0, -2.0 * bh[0],
                          -2.0 * bh[1], 2.0 * bh[0], 0.0};
-    const double Rm[9] = {var, 0.0, 0.0, 0.0, var, 0.0, 0.0, 0.0, var};
-    general_update(f, H, G, Rm, z);
+    general_update(f, H, G, Gc, Rm, z);
 }
 
 /* The bias estimate's covariance Pp (T^2) from TWOSTEP, every cycle it solves: the first call

@@ -42,9 +42,6 @@ int fsw_sun_covariance(const double css[6], const double normals[18], double min
 int fsw_triad_frame(const double v1[3], const double v2[3], double s[9]);
 int fsw_triad(const double b1[3], const double b2[3], const double r1[3], const double r2[3], double c[9]);
 int fsw_quest(int n, const double b[], const double r[], const double w[], double q[4]);
-int fsw_triad_covariance(const double b1[3], const double S1[9], const double b2[3], const double S2[9],
-                         double P[9]);
-int fsw_quest_covariance(int n, const double *b, const double *var, double P[9]);
 
 /* ------------------------------------------------------------------ mekf.c */
 /* the filter: what propagate and update change, then its constants; 3x3 blocks row-major */
@@ -54,6 +51,8 @@ typedef struct {
     double R[9], qq[3], qb[3];
     int consider;                            /* Schmidt terms on: Xa = cov(de, p), Xb = cov(db, p), Pp = cov(p) */
     double Xa[9], Xb[9], Pp[9];
+    int field_consider;                      /* and for the field model's error c: Xca = cov(de, c), Xcb = cov(db, c), */
+    double Xca[9], Xcb[9], var_c, tau_c;     /* cov(c) = var_c I, Gauss-Markov with the time constant tau_c */
 } FswMekf;
 
 void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0_q, double P0_b,
@@ -61,8 +60,9 @@ void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0
 void fsw_mekf_propagate(FswMekf *f, const double w_meas[3], double dt);
 void fsw_mekf_update(FswMekf *f, const double q_meas[4]);
 void fsw_mekf_update_consider(FswMekf *f, const double q_meas[4], const double G[9]);
-void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], double var,
-                            const double G[9]);
+void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], const double Rm[9],
+                            const double G[9], const double Gc[9]);
+void fsw_mekf_field_error(FswMekf *f, double var_c, double tau_c);
 void fsw_mekf_consider(FswMekf *f, const double Pp[9]);
 void fsw_mekf_set_noise(FswMekf *f, double Q_q, double Q_b);
 int fsw_mekf_converged(const FswMekf *f, double sigma3_deg);
@@ -313,11 +313,13 @@ typedef struct {
     double quest_w[2], css_min, css_normals[18], mag_min, var_sun, var_mag;
     double mekf_P0_q, mekf_P0_b, mekf_Q_q, mekf_Q_b, mekf_R, conv_deg, diverge;
     double one_vector_Q_q, gyroless_Q_q, gyroless_Q_b, gyroless_wn;   /* the MEKF's noise with a sensor left out */
+    double gyroless_P0_b;                 /* the bias state's variance when the gyro is left out */
     int gyroless_rate;                    /* the rate without the gyro: 0 the orbit frame's, 1 from H */
     int H_on;                             /* H_B is set (and propagated while the MEKF runs) */
     double H_B[3];                        /* the spacecraft's angular momentum J w + h, body axes */
     int mag_cal_on, spec_tuning;
     double spec_css, spec_field_var;      /* sun-sensor relative noise; field error variance (T^2) */
+    double field_sigma, field_tau;        /* the field model's error: sigma per axis (T), correlation time (s) */
     double bdot_gain, mag_kp, mag_kd, deadzone, bdot_rate, m_comp[3], ecl_rate, point_kp, point_kd;
     double lqr_wn, lqr_zeta, lqr_angle, damp_kd;
     double dump_gain, sat_fraction, kp_z, kd_z, xy_kp[2], xy_kd[2], xy_tmax[2];

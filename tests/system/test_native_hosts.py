@@ -2,7 +2,8 @@
 the libcosimpy wheel), one of our own (tests/support/native/mini_host.c), give the same outputs as fmpy
 bit for bit; libcosim runs the SSP's closed loop from a C program; an FMU error is fmi2Error
 there too; and the win64 binaries, run under wine by the same host built with mingw-w64, give
-linux64's outputs for 600 s of recorded closed-loop inputs to 1e-12 relative.
+linux64's outputs for 600 s of recorded closed-loop inputs to 1e-12 of each signal's range (the
+flight software to 1e-9: see WIN64_TOLERANCE).
 """
 from __future__ import annotations
 
@@ -247,6 +248,14 @@ def recorded_inputs(seconds: float) -> dict[str, list[tuple[list[tuple[str, int]
     return {c.name: ([e for e, _, _ in links[c.name]], rows[c.name]) for c in ssp_gen.COMPONENTS}
 
 
+# glibc and mingw-w64's CRT round the transcendental functions differently by an ulp now and then
+# (in the flight software first at 16.6 s, in the attitude error's atan2/asin); the plant and the
+# sensors keep such an ulp at that size, while the MEKF's covariance, updated with sun-sensor
+# directions whose variance nears zero where a cell's current does, carries it to 1.3e-10 of a
+# signal's range within the 600 s (measured)
+WIN64_TOLERANCE = {"adcs_fsw": 1e-9}
+
+
 @pytest.mark.skipif(MINGW is None or WINE is None, reason="needs mingw-w64 and wine (tools/system-deps --test)")
 def test_win64_binaries_under_wine_give_linux64s_outputs(hosts, tmp_path):
     exe = tmp_path / "mini_host.exe"
@@ -269,5 +278,6 @@ def test_win64_binaries_under_wine_give_linux64s_outputs(hosts, tmp_path):
         assert a.shape == b.shape == (len(rows) + 1, 1 + len(fmu.outputs))
         scale = np.maximum(np.max(np.abs(a), axis=0), 1e-300)      # each signal's own magnitude
         rel = np.max(np.abs(a - b) / scale, axis=0)
-        assert np.max(rel) <= 1e-12, (comp.name, [fmu.outputs[k - 1].name for k in np.argsort(rel)[-3:]], np.max(rel))
+        assert np.max(rel) <= WIN64_TOLERANCE.get(comp.name, 1e-12), \
+            (comp.name, [fmu.outputs[k - 1].name for k in np.argsort(rel)[-3:]], np.max(rel))
         assert np.any(a[1:] != a[:-1])                              # the outputs do change

@@ -20,9 +20,11 @@ def _run(params, t_end, q_BO_of_t=lambda t: np.array([0.0, 0.0, 0.0, 1.0]), extr
     rows = []
     # no wheel dynamics here (the tachometers read 0) and ideal sensors (a constant gyro): faults
     # to the FDIR, which would keep the modes from what these tests check; the paper's entry (no
-    # eclipse look-ahead, which has its own tests in test_nominal_entry_eclipse.py)
+    # eclipse look-ahead, which has its own tests in test_nominal_entry_eclipse.py); no magnetometer
+    # bias to calibrate (at rest in the orbit frame TWOSTEP pins its prior down only after ~190 s,
+    # and until then the filter counts as unconverged about the sun)
     fsw = FswCore({"fdir_wheels": False, "fdir_sensors": False, "acq_eclipse_margin": 0.0,
-                    **params})
+                   "mag_cal_on": False, **params})
     for k in range(round(t_end / H)):
         t = k * H
         q_BO = q_BO_of_t(t)
@@ -50,8 +52,9 @@ def test_acquisition_to_nominal_exactly_at_persistence():
 
 
 def test_acquisition_waits_for_the_filter():
-    """acq_persistence 0: NOMINAL on the first cycle at which the MEKF reports convergence."""
-    rows = _run({"mode_initial": 1, "acq_persistence": 0.0}, 60.0)
+    """acq_persistence 0: NOMINAL on the first cycle at which the MEKF reports convergence (the
+    paper's tuning, whose loose R takes a dozen cycles; the spec tuning's converges at once)."""
+    rows = _run({"mode_initial": 1, "acq_persistence": 0.0, "mekf_tuning": 0}, 60.0)
     t_conv = next(r[0] for r in rows if r[2])
     assert t_conv > 1.0
     assert _transitions(rows) == [(t_conv, 2)]

@@ -1,7 +1,6 @@
 """The magnetometer-bias estimate (fmus/adcs_fsw/mag_cal.c, TWOSTEP) on a synthetic field with a
-known bias, and the measurement covariances of the spec tuning (sun_sensing.c's sun-vector
-covariance, attitude.c's TRIAD and QUEST covariances) against Monte Carlo samples of the very
-functions they describe (fsw_sun_vector, fsw_triad, fsw_quest)."""
+known bias, and the sun vector's covariance of the spec tuning (sun_sensing.c) against Monte Carlo
+samples of the very function it describes (fsw_sun_vector)."""
 import ctypes
 import math
 from ctypes import POINTER, c_double, c_int, c_int64
@@ -113,12 +112,6 @@ def _ratio_eigs(P_model, P_sample):
     return np.linalg.eigvalsh(T.T @ P_sample @ T)
 
 
-def _perp_noise(rng, v, S):
-    """A sample of a unit vector's error of covariance S (normal to v)."""
-    w, V = np.linalg.eigh(S)
-    return V @ (np.sqrt(np.maximum(w, 0.0)) * rng.normal(size=3))
-
-
 @pytest.mark.parametrize("normals", ["cube", "tilted"])
 def test_sun_vector_covariance_matches_its_samples(normals):
     """Relative current noise 1 % (Carrara et al., eq. 21): the sample covariance of
@@ -142,68 +135,3 @@ def test_sun_vector_covariance_matches_its_samples(normals):
         ratios = _ratio_eigs(S, _sample_cov(errs))
         assert np.all(np.abs(ratios - 1.0) < 0.08), (s, ratios)
         assert abs(S @ s).max() < 1e-15                 # normal to s
-
-
-def _err_vec(C_est, C_true):
-    """phi with C_est = (I - [phi x]) C_true to first order."""
-    E = C_est @ C_true.T
-    return 0.5 * np.array([E[1, 2] - E[2, 1], E[2, 0] - E[0, 2], E[0, 1] - E[1, 0]])
-
-
-@pytest.mark.parametrize("sep_deg, anisotropic", [(90.0, False), (50.0, False), (20.0, True), (50.0, True)])
-def test_triad_covariance_matches_its_samples(sep_deg, anisotropic):
-    """TRIAD from a 0.5 deg primary and a 2 deg secondary (or an anisotropic primary, as the sun
-    sensors give): fsw_triad's sample error covariance over 3000 draws against
-    fsw_triad_covariance, within 8 % per principal axis."""
-    rng = np.random.default_rng(11)
-    triad = _fn("fsw_triad", c_int, *(POINTER(c_double),) * 5)
-    tcov = _fn("fsw_triad_covariance", c_int, *(POINTER(c_double),) * 5)
-    C_true = _rot(rng.normal(size=3), 2.0)
-    r1 = np.array([1.0, 0.0, 0.0])
-    r2 = np.array([math.cos(math.radians(sep_deg)), math.sin(math.radians(sep_deg)), 0.0])
-    b1, b2 = C_true @ r1, C_true @ r2
-    P1 = np.eye(3) - np.outer(b1, b1)
-    S1 = math.radians(0.5) ** 2 * P1
-    if anisotropic:
-        d = np.cross(b1, b2) / np.linalg.norm(np.cross(b1, b2))
-        S1 = S1 + math.radians(1.0) ** 2 * np.outer(d, d)
-    S2 = math.radians(2.0) ** 2 * (np.eye(3) - np.outer(b2, b2))
-    P = (c_double * 9)()
-    assert tcov(_arr(b1), _arr(S1), _arr(b2), _arr(S2), P) == 1
-    P = np.array(P).reshape(3, 3)
-    C, errs = (c_double * 9)(), []
-    for _ in range(3000):
-        m1, m2 = b1 + _perp_noise(rng, b1, S1), b2 + _perp_noise(rng, b2, S2)
-        assert triad(_arr(m1), _arr(m2), _arr(r1), _arr(r2), C) == 1
-        errs.append(_err_vec(np.array(C).reshape(3, 3), C_true))
-    ratios = _ratio_eigs(P, _sample_cov(errs))
-    assert np.all(np.abs(ratios - 1.0) < 0.08), ratios
-
-
-def test_quest_covariance_matches_its_samples():
-    """QUEST with the optimal weights (1/sigma^2, normalised), 1 and 2 deg, 60 deg apart:
-    fsw_quest's sample error covariance against fsw_quest_covariance, within 8 %."""
-    rng = np.random.default_rng(13)
-    quest = _fn("fsw_quest", c_int, c_int, *(POINTER(c_double),) * 4)
-    qcov = _fn("fsw_quest_covariance", c_int, c_int, POINTER(c_double), POINTER(c_double), POINTER(c_double))
-    C_true = _rot(rng.normal(size=3), 1.0)
-    r = np.array([[0.0, 0.0, 1.0], [math.sin(math.radians(60)), 0.0, math.cos(math.radians(60))]])
-    b = r @ C_true.T
-    var = np.radians([1.0, 2.0]) ** 2
-    w = (1 / var) / np.sum(1 / var)
-    P = (c_double * 9)()
-    assert qcov(2, _arr(b), _arr(var), P) == 1
-    P = np.array(P).reshape(3, 3)
-    q, errs = (c_double * 4)(), []
-    for _ in range(3000):
-        m = np.array([bk + _perp_noise(rng, bk, v * (np.eye(3) - np.outer(bk, bk))) for bk, v in zip(b, var)])
-        assert quest(2, _arr(m), _arr(r), _arr(w), q) == 1
-        errs.append(_err_vec(_qdcm(np.array(q)), C_true))
-    ratios = _ratio_eigs(P, _sample_cov(errs))
-    assert np.all(np.abs(ratios - 1.0) < 0.08), ratios
-
-
-def _qdcm(q):
-    e, n = q[:3], q[3]
-    k = np.array([[0, -e[2], e[1]], [e[2], 0, -e[0]], [-e[1], e[0], 0]])
-    return (n * n - e @ e) * np.eye(3) + 2 * np.outer(e, e) - 2 * n * k

@@ -48,7 +48,7 @@ def lib():
     lib.fsw_sensor_fdir_update.argtypes = [POINTER(SensorFdir), POINTER(Inputs)]
     lib.fsw_sensor_fdir_update.restype = c_int
     lib.fsw_mekf_init.argtypes = [POINTER(Mekf), D, D, c_double, c_double, c_double, c_double, c_double]
-    lib.fsw_mekf_update_vector.argtypes = [POINTER(Mekf), D, D, c_double, D]
+    lib.fsw_mekf_update_vector.argtypes = [POINTER(Mekf), D, D, D, D, D]
     return lib
 
 
@@ -196,8 +196,9 @@ def dcm(q):
 
 
 def test_vector_update_is_the_kalman_update_of_its_linearisation(lib):
-    """z = b - C(q-) r, H = [2 [b^ x], 0] on (de, db): numpy's K = P H^T (H P H^T + R)^-1,
-    P+ = (I - K H) P, q+ = (de, 1) (x) q- normalised, b+ = b + db."""
+    """z = b - C(q-) r, H = [2 [b^ x], 0] on (de, db), with a full, anisotropic R (the sun
+    sensors' covariance is one): numpy's K = P H^T (H P H^T + R)^-1, P+ = (I - K H) P,
+    q+ = (de, 1) (x) q- normalised, b+ = b + db."""
     rng = np.random.default_rng(9)
     f = Mekf()
     q0 = np.array([0.1, -0.2, 0.3, 0.9])
@@ -210,11 +211,12 @@ def test_vector_update_is_the_kalman_update_of_its_linearisation(lib):
     r = np.array([0.3, 0.5, -0.8])
     r /= np.linalg.norm(r)
     b_meas = dcm(q0) @ r + np.array([0.01, -0.02, 0.005])
-    var = (2 * math.pi / 180) ** 2
-    lib.fsw_mekf_update_vector(ctypes.byref(f), arr(r), arr(b_meas), var, None)
+    M = rng.standard_normal((3, 3))
+    R = math.radians(2.0) ** 2 * (M @ M.T + 0.1 * np.eye(3))
+    lib.fsw_mekf_update_vector(ctypes.byref(f), arr(r), arr(b_meas), arr(R), None, None)
     bh = dcm(q0) @ r
     H = np.hstack([2.0 * cross(bh), np.zeros((3, 3))])
-    K = Pm @ H.T @ np.linalg.inv(H @ Pm @ H.T + var * np.eye(3))
+    K = Pm @ H.T @ np.linalg.inv(H @ Pm @ H.T + R)
     x = K @ (b_meas - bh)
     Pp = (np.eye(6) - K @ H) @ Pm
     de = x[:3]
@@ -244,7 +246,8 @@ def test_two_vectors_in_turn_find_a_static_attitude(lib):
     for k in range(400):
         j = k % 2
         b = dcm(q_true) @ refs[j] + sig[j] * rng.standard_normal(3)
-        lib.fsw_mekf_update_vector(ctypes.byref(f), arr(refs[j]), arr(b / np.linalg.norm(b)), sig[j] ** 2, None)
+        lib.fsw_mekf_update_vector(ctypes.byref(f), arr(refs[j]), arr(b / np.linalg.norm(b)),
+                                   arr(sig[j] ** 2 * np.eye(3)), None, None)
     qe = np.array(f.q)
     err = 2.0 * math.acos(min(1.0, abs(qe @ q_true)))
     sigma = math.sqrt(4.0 * (f.A[0] + f.A[4] + f.A[8]))
