@@ -262,13 +262,29 @@ int fsw_sensor_fdir_update(FswSensorFdir *f, const FswSensorInputs *in)
             const double low = in->css[2 * j] < in->css[2 * j + 1] ? in->css[2 * j] : in->css[2 * j + 1];
             if (low > pair) pair = low;
         }
-        if (frozen_test(f, c, in->css, 6, !in->lit_model)
-            || noise_test(f, FSW_CSS, in->css, 6, 1, in->css_lit && c->lit1 && c->lit2, NULL)
+        const int frozen = frozen_test(f, c, in->css, 6, !in->lit_model);
+        /* frozen currents that no single sun lights (two opposite faces) are a bias in the dark,
+           where the cells' relative noise vanishes, not a stuck sensor */
+        if (frozen && in->cube && pair > f->css_pair_tol) c->health = FSW_SENSOR_BIAS;
+        if (frozen || noise_test(f, FSW_CSS, in->css, 6, 1, in->css_lit && c->lit1 && c->lit2, NULL)
             || (in->cube && bias_test(f, c, pair, f->css_pair_tol)))
             declared |= 1 << FSW_CSS;
         remember(c, in->css, 6);
         c->lit2 = c->lit1;
         c->lit1 = in->css_lit;
+    }
+    /* the MEKF's gate: with the gyro healthy, a vector left out alone while the other is taken,
+       for as long as the bias tests' windows take to declare (n_win x persistence cycles), is
+       its sensor's bias: the gyro and the other vector agree on an attitude it does not fit. It
+       sees what the norm test cannot, a magnetometer bias normal to the field */
+    const int64_t n_vote = f->n_win * (int64_t)f->persistence;
+    if (g->health == FSW_SENSOR_OK && m->health == FSW_SENSOR_OK && in->blame[FSW_MAG] >= n_vote) {
+        m->health = FSW_SENSOR_BIAS;
+        declared |= 1 << FSW_MAG;
+    }
+    if (g->health == FSW_SENSOR_OK && c->health == FSW_SENSOR_OK && in->blame[FSW_CSS] >= n_vote) {
+        c->health = FSW_SENSOR_BIAS;
+        declared |= 1 << FSW_CSS;
     }
     /* gyro against the single-frame attitudes, while the magnetometer and sun sensors pass */
     const int vectors_ok = m->health == FSW_SENSOR_OK && c->health == FSW_SENSOR_OK && !m->noise_fails
@@ -301,8 +317,15 @@ int fsw_sensor_fdir_update(FswSensorFdir *f, const FswSensorInputs *in)
        sun's mean was below half of it at most DRIFT_RISE_WINDOWS windows before: a jump that
        matters turns the estimate within seconds, while a vector sensor's undeclared fault (a
        magnetometer bias along no field direction yet) pulls the filter's estimate off the sun
-       over hundreds of seconds, and blaming the gyro then loses the attitude. */
-    if (g->health == FSW_SENSOR_OK && vectors_ok && in->sun_residual >= 0.0 && in->field_residual >= 0.0) {
+       over hundreds of seconds, and blaming the gyro then loses the attitude. Faster still, the
+       MEKF's innovation gate leaving out both vectors for n_drift cycles: a consistent filter
+       gates one update in 270 000, and a vector sensor's fault gates only its own. */
+    const int drift_on = g->health == FSW_SENSOR_OK && vectors_ok && in->sun_residual >= 0.0
+                         && in->field_residual >= 0.0;
+    if (drift_on && in->blame[FSW_GYRO] >= f->n_drift) {
+        g->health = FSW_SENSOR_BIAS;
+        declared |= 1 << FSW_GYRO;
+    } else if (drift_on) {
         f->d_sun += in->sun_residual;
         f->d_field += in->field_residual;
         if (++f->d_n >= f->n_drift) {

@@ -64,6 +64,8 @@
 #define MRES_MIN_BLOCKS 10
 #define MRES_FORGET 0.99
 #define H_TRACK_S 100.0   /* s: the angular momentum follows the healthy gyro this slowly */
+#define GATE_RESTART_S 10.0   /* s of every vector update gated before the attitude restarts: well
+                                 beyond the gate's own vote on the gyro (1 s, fdir.c) */
 /* rad/s: the MPC plans once every rate relative to the target is below this (back to the PD
    above twice it, which damps faster): its RK4 steps of FSW_MPC_DT then turn the body by at
    most 0.3 rad */
@@ -346,9 +348,26 @@ static int model_sunlit(const ModelState *s, double margin)
     return rot_dot(s->r, s->sun_I) > 0.0 || rot_norm(x) > R_EARTH + margin;
 }
 
-/* the sensor tests of this cycle (fdir.c); each declaration logged with its cause. A gyro left
-   out restarts the filter's bias state with its initial uncertainty: it will be the error of
-   the substitute rate */
+/* the gate's counts from zero: a new or restarted estimate */
+static void restart_gate(ModelState *s)
+{
+    s->n_gated = 0;
+    for (int i = 0; i < 3; i++) s->n_blame[i] = 0;
+}
+
+/* The MEKF's attitude restarted from the single-frame attitude q_meas with the initial
+   uncertainty mekf_P0_q, its correlations cleared: the estimate has been carried by what can no
+   longer be trusted (a faulty gyro before its declaration, or updates the gate left out) */
+static void restart_attitude(ModelState *s, const double q_meas[4])
+{
+    copy(s->mekf.q, q_meas, 4);
+    for (int i = 0; i < 9; i++) {
+        s->mekf.A[i] = i % 4 == 0 ? s->mekf_P0_q : 0.0;
+        s->mekf.B[i] = s->mekf.Xa[i] = s->mekf.Xca[i] = 0.0;
+    }
+    restart_gate(s);
+}
+
 /* the angle between the measured direction v_B and the reference v_I seen through q (rad) */
 static double residual_angle(const double q[4], const double v_I[3], const double v_B[3])
 {
@@ -360,6 +379,11 @@ static double residual_angle(const double q[4], const double v_I[3], const doubl
     return atan2(rot_norm(c), rot_dot(a, b));
 }
 
+/* the sensor tests of this cycle (fdir.c); each declaration logged with its cause. A gyro left
+   out restarts the filter's bias state with its initial uncertainty (it will be the error of
+   the substitute rate) and its attitude from the single-frame one: over the seconds before the
+   declaration the faulty gyro turned the estimate, and the bias state would take that turn
+   as its own (1e4-1e5 deg/h in the gyro bias-jump campaign) */
 static void sensor_fdir(ModelData *d, double tc, const double B_I[3], const double *q_meas, const double s_B[3],
                         int css_lit, Report *r)
 {
@@ -379,7 +403,7 @@ static void sensor_fdir(ModelData *d, double tc, const double B_I[3], const doub
                                 s->has_gyro_prev ? w_prev : NULL,
                                 residuals ? residual_angle(s->mekf.q, s->sun_I, s_B) : -1.0,
                                 residuals ? residual_angle(s->mekf.q, B_I, d->v + V_mag_B_B) : -1.0,
-                                rot_norm(B_I), s->P, model_sunlit(s, SUNLIT_MARGIN), css_lit,
+                                s->n_blame, rot_norm(B_I), s->P, model_sunlit(s, SUNLIT_MARGIN), css_lit,
                                 fsw_css_is_cube(s->css_normals)};
     const int declared = fsw_sensor_fdir_update(&s->sensor_fdir, &in);
     for (int i = 0; i < FSW_N_SENSORS; i++)
@@ -395,6 +419,7 @@ static void sensor_fdir(ModelData *d, double tc, const double B_I[3], const doub
             s->mekf.Xb[i] = s->mekf.Xcb[i] = 0.0;
             if (i < 3) s->mekf.b[i] = 0.0;
         }
+        if (q_meas) restart_attitude(s, q_meas);
         /* the wheel PID slowed to the estimated rate's pace: kp = J wn^2, kd = 2 zeta J wn,
            ki = kp wn / 10 (J the mean principal inertia, zeta 0.85) */
         const double J = (s->J[0] + s->J[4] + s->J[8]) / 3.0, wn = s->gyroless_wn, i_torque = s->pid.i_max * s->pid.ki;
@@ -514,19 +539,19 @@ static void diagonal(double x, double m[9])
 /* The MEKF's vector update of the sun direction s_B (unit, body axes) with the covariance R of its
    error normal to it (mekf.c, fsw_mekf_update_vector). Along s_B the residual is of second order
    and H has no column: R gets the mean of its normal variances there, so that it stays regular. */
-static void sun_update(ModelState *s, const double s_B[3], const double S[9])
+static int sun_update(ModelState *s, const double s_B[3], const double S[9])
 {
     double R[9];
     const double along = 0.5 * (S[0] + S[4] + S[8]);
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) R[3 * i + j] = S[3 * i + j] + along * s_B[i] * s_B[j];
-    fsw_mekf_update_vector(&s->mekf, s->sun_I, s_B, R, NULL, NULL);
+    return fsw_mekf_update_vector(&s->mekf, s->sun_I, s_B, R, NULL, NULL, s->gate);
 }
 
 /* The MEKF's vector update of the calibrated field direction, var (rad^2) per axis normal to it;
    with the consider terms, its error (I - b b^T) e / |B| from an error e of the field in body
    axes: e = p, the magnetometer-bias estimate's error, and e = C(q-) c, the field model's (mekf.c) */
-static void field_update(ModelState *s, const double B_I[3], const double B_B[3], double var)
+static int field_update(ModelState *s, const double B_I[3], const double B_B[3], double var)
 {
     double b_I[3], b_B[3], G[9], Gc[9], C[9], R[9];
     const double B = rot_norm(B_B);
@@ -537,7 +562,8 @@ static void field_update(ModelState *s, const double B_I[3], const double B_B[3]
     rot_dcm(s->mekf.q, C);
     rot_mm(G, C, Gc);
     diagonal(var, R);
-    fsw_mekf_update_vector(&s->mekf, b_I, b_B, R, s->mekf.consider ? G : NULL, s->mekf.field_consider ? Gc : NULL);
+    return fsw_mekf_update_vector(&s->mekf, b_I, b_B, R, s->mekf.consider ? G : NULL,
+                                  s->mekf.field_consider ? Gc : NULL, s->gate);
 }
 
 /* The spacecraft's angular momentum H = J w + h (body axes, h the tachometers' wheel momentum),
@@ -679,7 +705,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         ecl = !model_sunlit(s, 0.0);
     }
     /* 5. the MEKF: propagated with the previous reading, updated when a measurement exists */
-    int mekf_on = s->has_mekf;
+    int mekf_on = s->has_mekf, taken = 0;
     double innovation = 0.0;
     if (mekf_on) {
         /* with a sensor left out the paper's loose attitude noise would forget the attitude
@@ -730,19 +756,34 @@ static int cycle(ModelData *d, int64_t k, Report *r)
                attitude about the sun (NEES 23 over conasat-nominal with TRIAD's covariance as R) */
             double S_sun[9];
             fsw_sun_covariance(css, s->css_normals, s->css_min, s->spec_css, S_sun);
-            sun_update(s, s_B, S_sun);
-            field_update(s, B_I, B_B, s->spec_field_var / rot_dot(B_B, B_B));
+            const int sun = sun_update(s, s_B, S_sun);
+            const int field = field_update(s, B_I, B_B, s->spec_field_var / rot_dot(B_B, B_B));
+            taken = sun + field;
+            /* the gate's vote (fdir.c): with the gyro, one vector gated alone is its sensor's fault,
+               both together the gyro's */
+            const int blamed = !sun && !field ? FSW_GYRO : !field ? FSW_MAG : !sun ? FSW_CSS : -1;
+            for (int i = 0; i < 3; i++) s->n_blame[i] = i == blamed ? s->n_blame[i] + 1 : 0;
         } else if (q_upd) {
             if (s->mekf.consider || s->mekf.field_consider) fsw_mekf_update_consider(&s->mekf, q_upd, NULL);
             else fsw_mekf_update(&s->mekf, q_upd);
+            taken = 1;
         } else if (!mag_ok && sun_valid) {          /* the sun alone, var_sun per axis */
             double S[9];
             for (int i = 0; i < 3; i++)
                 for (int j = 0; j < 3; j++) S[3 * i + j] = s->var_sun * ((i == j ? 1.0 : 0.0) - s_B[i] * s_B[j]);
-            sun_update(s, s_B, S);
+            taken = sun_update(s, s_B, S);
         } else if ((!css_ok || !gyro_ok) && rot_norm(B_B) > s->mag_min) {   /* the field alone */
-            field_update(s, B_I, B_B, s->var_mag);
+            taken = field_update(s, B_I, B_B, s->var_mag);
+        } else {
+            taken = -1;   /* nothing measured */
         }
+        if (!(q_upd == q_meas && s->spec_tuning))
+            for (int i = 0; i < 3; i++) s->n_blame[i] = 0;
+        /* every update gated for GATE_RESTART_S: the estimate, not a sensor, is what is off (a
+           sensor's fault leaves the other vector's update taken, and a gyro's is declared within
+           seconds), so it restarts from the single-frame attitude */
+        s->n_gated = taken == 0 ? s->n_gated + 1 : taken > 0 ? 0 : s->n_gated;
+        if (meas && (double)s->n_gated * s->P >= GATE_RESTART_S) restart_attitude(s, q_meas);
     }
     if (!mag_ok && mekf_on) {   /* the control's field: the onboard model in the estimated body axes */
         rot_rotate(s->mekf.q, B_I, B_B);
@@ -832,6 +873,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             fsw_mekf_field_error(&s->mekf, s->field_sigma * s->field_sigma, s->field_tau);
         if (consider) fsw_mekf_consider(&s->mekf, s->magcal.P);
         s->has_mekf = 1;
+        restart_gate(s);
     }
     /* 6. control */
     double tau[FSW_MAX_WHEELS] = {0.0}, m[3] = {0.0, 0.0, 0.0}, m_pd[3], w_est[3];
@@ -1091,6 +1133,8 @@ int model_init(ModelData *d, double t0, Report *r)
         s->mekf_P0_b = sb * sb;
     }
     s->spec_css = PARAM(spec_css_noise);
+    CHECK(spec_innovation_gate, x >= 0.0, ">= 0");
+    s->gate = s->spec_tuning ? PARAM(spec_innovation_gate) : 0.0;
     {   /* the field error per cycle: the white noise; the model's correlated error is the MEKF's
            consider parameter c (mekf.c), or white when uncorrelated (tau_c = 0). TWOSTEP takes it
            as the white noise of the same low-frequency power, sigma_c^2 (2 tau_c / P) */

@@ -55,6 +55,7 @@ ADCS_FSW = Interface(
         param("spec_mag_noise_nT", 100.0, "nT", "Magnetometer white-noise sigma per axis (the sensors' mag_noise_nT, Carrara et al.)"),
         param("spec_field_model_nT", 30.0, "nT", "Error of the onboard field model, sigma per axis (IGRF degree 8 against 13 along CONASAT's orbit: 26-31 nT)"),
         param("spec_field_model_corr_s", 150.0, "s", "Correlation time of the onboard field model's error along the orbit (CONASAT: 120-220 s)"),
+        param("spec_innovation_gate", 25.0, "", "Spec tuning: a vector update whose normalised innovation squared exceeds this is left out (2 degrees of freedom: 25 is exceeded once in 270 000 updates of a consistent filter), so that a sensor's undeclared fault does not pull the estimate; 0 = every update taken. After 10 s with every update left out, the attitude restarts from the single-frame one"),
         param("mag_cal_on", True, "", "Estimate the magnetometer bias on board (TWOSTEP, attitude-independent) and subtract it from the measured field; false = the raw field (Carrara et al., CONASAT)", "Boolean"),
         param("mag_cal_prior_nT", 1000.0, "nT", "Prior sigma of each magnetometer-bias component about zero (TWOSTEP)"),
         param("st_new_samples_only", True, "", "The MEKF takes each star-tracker sample once: a quaternion equal to the last one taken is the tracker's held output between samples, and the filter only propagates; false = an update every cycle, with the held sample again", "Boolean"),
@@ -132,7 +133,7 @@ ADCS_FSW = Interface(
         param("fdir_gyroless_Q_q", 1e-4, "1/s", "MEKF attitude process noise density while the gyro is left out (the paper's mekf_Q_q: the attitude follows the single-frame attitudes)"),
         param("fdir_gyroless_Q_b", 1e-10, "rad2/s3", "MEKF bias-state noise density while the gyro is left out: the state is then the error of the substitute rate (fdir_gyroless_rate), with 1 the unmodelled torque integrated: (1e-8 N.m / J)^2 over ~1000 s; with 0 the body's whole rate relative to the orbit frame (1e-6 then)"),
         param("fdir_gyroless_rate", 1, "", "The rate once the gyro is left out: 0 = the body turning with the orbit frame; 1 = from the angular momentum J w + h, set so and propagated by Euler's equation with the commanded and estimated residual dipoles, the gravity gradient and the tachometers' wheel momentum", "Integer"),
-        param("fdir_gyroless_wn", 0.05, "rad/s", "Wheel PID natural frequency once the gyro is left out (kp = J wn^2, kd = 2 0.85 J wn, ki = kp wn / 10, J the mean principal inertia): below the estimated rate's bandwidth"),
+        param("fdir_gyroless_wn", 0.1, "rad/s", "Wheel PID natural frequency once the gyro is left out (kp = J wn^2, kd = 2 0.85 J wn, ki = kp wn / 10, J the mean principal inertia): below the estimated rate's bandwidth"),
         # ---- inputs: measurements
         inp("gyro_w_B", (0.0,) * 3, "rad/s", "Measured body rate"),
         inp("mag_B_B", (0.0,) * 3, "T", "Measured geomagnetic field, body axes"),

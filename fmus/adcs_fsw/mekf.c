@@ -393,9 +393,11 @@ static void add_consider_share(const double G[9], const double Cz[9], double S[9
 }
 
 /* The update of z = H de + G p + G_c c + v, cov(v) = Rm, in the reduced blocks (and the consider
-   terms, see above; G or Gc NULL: p or c does not enter this measurement) */
-static void general_update(FswMekf *f, const double H[9], const double *G, const double *Gc, const double Rm[9],
-                           const double z[3])
+   terms, see above; G or Gc NULL: p or c does not enter this measurement). With gate > 0, a
+   normalised innovation squared z^T S^-1 z beyond it leaves the update out: returns 0 then, 1
+   when applied */
+static int general_update(FswMekf *f, const double H[9], const double *G, const double *Gc, const double Rm[9],
+                          const double z[3], double gate)
 {
     double Ht[9], Pa[9], Pb[9], Cz[9], Czc[9], S[9], W[9], Ka[9], Kb[9], T[9], U[9], de[3], db[3];
     static const double ZERO[9] = {0.0};
@@ -419,6 +421,11 @@ static void general_update(FswMekf *f, const double H[9], const double *G, const
     if (xc) add_consider_share(Gc, Czc, S);
     for (int i = 0; i < 9; i++) S[i] += Rm[i];
     rot_inv3(S, W);
+    if (gate > 0.0) {
+        double Wz[3];
+        rot_mv(W, z, Wz);
+        if (rot_dot(z, Wz) > gate) return 0;
+    }
     rot_mm(Pa, W, Ka);
     rot_mm(Pb, W, Kb);
     rot_mv(Ka, z, de);
@@ -461,6 +468,7 @@ static void general_update(FswMekf *f, const double H[9], const double *G, const
     }
     rot_add(f->b, db, f->b);
     apply_attitude(f, de);
+    return 1;
 }
 
 /* As fsw_mekf_update, with the consider terms: G (quaternion components per T) maps the
@@ -470,7 +478,7 @@ void fsw_mekf_update_consider(FswMekf *f, const double q_meas[4], const double G
     double z[3];
     static const double I3[9] = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
     quaternion_residual(f, q_meas, z);
-    general_update(f, I3, G, NULL, f->R, z);
+    general_update(f, I3, G, NULL, f->R, z, 0.0);
 }
 
 /* Process one measured unit direction b_meas (body axes: the sun or the field) of the
@@ -479,16 +487,16 @@ void fsw_mekf_update_consider(FswMekf *f, const double q_meas[4], const double G
    (rad^2, body axes; H A H^T is singular along b^, so Rm must be regular there): the standard
    vector update of the MEKF (Lefferts, Markley and Shuster 1982), written in the reduced blocks
    A, B, D. G, Gc: the direction's error per T of the bias estimate's error and of the field
-   model's (the field), or NULL. */
-void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], const double Rm[9],
-                            const double G[9], const double Gc[9])
+   model's (the field), or NULL. gate: as general_update's (0: none); returns 1 when applied. */
+int fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], const double Rm[9],
+                           const double G[9], const double Gc[9], double gate)
 {
     double bh[3], z[3];
     rot_rotate(f->q, r_I, bh);
     rot_sub(b_meas, bh, z);
     const double H[9] = {0.0, -2.0 * bh[2], 2.0 * bh[1], 2.0 * bh[2], 0.0, -2.0 * bh[0],
                          -2.0 * bh[1], 2.0 * bh[0], 0.0};
-    general_update(f, H, G, Gc, Rm, z);
+    return general_update(f, H, G, Gc, Rm, z, gate);
 }
 
 /* The bias estimate's covariance Pp (T^2) from TWOSTEP, every cycle it solves: the first call

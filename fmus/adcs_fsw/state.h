@@ -60,8 +60,8 @@ void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0
 void fsw_mekf_propagate(FswMekf *f, const double w_meas[3], double dt);
 void fsw_mekf_update(FswMekf *f, const double q_meas[4]);
 void fsw_mekf_update_consider(FswMekf *f, const double q_meas[4], const double G[9]);
-void fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], const double Rm[9],
-                            const double G[9], const double Gc[9]);
+int fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], const double Rm[9],
+                           const double G[9], const double Gc[9], double gate);
 void fsw_mekf_field_error(FswMekf *f, double var_c, double tau_c);
 void fsw_mekf_consider(FswMekf *f, const double Pp[9]);
 void fsw_mekf_set_noise(FswMekf *f, double Q_q, double Q_b);
@@ -243,6 +243,7 @@ typedef struct {
 typedef struct {
     const double *gyro, *mag, *css, *gyro_d2, *q_meas, *w_prev;
     double sun_residual, field_residual;      /* measured against the converged filter's (rad); < 0: none */
+    const int64_t *blame;                     /* the MEKF gate's votes (ModelState's n_blame) */
     double B_model_norm, P;
     int lit_model, css_lit, cube;
 } FswSensorInputs;
@@ -320,6 +321,10 @@ typedef struct {
     int mag_cal_on, spec_tuning;
     double spec_css, spec_field_var;      /* sun-sensor relative noise; field error variance (T^2) */
     double field_sigma, field_tau;        /* the field model's error: sigma per axis (T), correlation time (s) */
+    double gate;                          /* the vector updates' innovation gate (0: none) */
+    int64_t n_gated;                      /* cycles in a row whose every vector update the gate left out */
+    int64_t n_blame[3];                   /* cycles in a row the gate pointed at FSW_GYRO (both vectors
+                                             left out), FSW_MAG or FSW_CSS (its vector alone) */
     double bdot_gain, mag_kp, mag_kd, deadzone, bdot_rate, m_comp[3], ecl_rate, point_kp, point_kd;
     double lqr_wn, lqr_zeta, lqr_angle, damp_kd;
     double dump_gain, sat_fraction, kp_z, kd_z, xy_kp[2], xy_kd[2], xy_tmax[2];

@@ -40,6 +40,7 @@ DIMENSIONLESS = {
         "css_min_current", "spec_css_noise", "css_I", "dump_threshold", "wheel_sat_fraction",
         "mekf_R", "mekf_P0_q",                            # variances of a quaternion component
         "fdir_wheel_k_sigma", "fdir_wheel_ratio", "fdir_noise_ratio",   # ratios
+        "spec_innovation_gate",                           # a normalised innovation squared
         "fdir_css_sigma", "fdir_css_pair_tol",            # relative current, normalised current
         "acq_lqr_zeta",                                   # a damping ratio
     },

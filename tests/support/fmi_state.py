@@ -2,7 +2,7 @@
 tests/fmi/test_fmi3.py) per FMU, and a stepper that reads every output after each step."""
 import math
 
-from support.adcs_fsw import World, dcm, flat, qmul, quat_from_axis_angle, quat_from_euler123, unit
+from support.adcs_fsw import EPOCH, World, dcm, flat, qmul, quat_from_axis_angle, quat_from_euler123, unit
 
 H = 0.1
 
@@ -50,7 +50,7 @@ CASES = {
     # faults to the FDIR. The World's first eclipse begins 1857 s in: beyond an eclipse margin of
     # 1000 s, so the look-ahead runs (its prediction is in the state) and NOMINAL still comes at 60 s
     "AdcsFsw": (fsw_inputs, {"mode_initial": 1, "acq_persistence": 60.0, "fdir_wheels": False,
-                             "fdir_sensors": False, "acq_eclipse_margin": 1000.0},
+                             "fdir_sensors": False, "acq_eclipse_margin": 1000.0, "epoch_utc": EPOCH},
                 {"mode_initial": 0}),
 }
 

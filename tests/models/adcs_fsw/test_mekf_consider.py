@@ -18,7 +18,7 @@ Checked against independent references:
 from __future__ import annotations
 
 import ctypes
-from ctypes import POINTER, c_double
+from ctypes import POINTER, c_double, c_int
 
 import numpy as np
 import pytest
@@ -31,7 +31,7 @@ update = fn("fsw_mekf_update", None, POINTER(Mekf), D)
 update_consider = fn("fsw_mekf_update_consider", None, POINTER(Mekf), D, D)
 consider = fn("fsw_mekf_consider", None, POINTER(Mekf), D)
 field_error = fn("fsw_mekf_field_error", None, POINTER(Mekf), c_double, c_double)
-update_vector = fn("fsw_mekf_update_vector", None, POINTER(Mekf), D, D, D, D, D)
+update_vector = fn("fsw_mekf_update_vector", c_int, POINTER(Mekf), D, D, D, D, D, c_double)
 converged = fn("fsw_mekf_converged", ctypes.c_int, POINTER(Mekf), c_double)
 
 
@@ -201,7 +201,7 @@ def test_field_error_update_is_the_schmidt_filter_in_joseph_form():
     G = (np.eye(3) - np.outer(bh, bh)) / B
     Gc = G @ C
     R = np.eye(3) * (100e-9 / B) ** 2
-    update_vector(ctypes.byref(f), darr(r_I), darr(b_meas), darr(R), darr(G), darr(Gc))
+    update_vector(ctypes.byref(f), darr(r_I), darr(b_meas), darr(R), darr(G), darr(Gc), 0.0)
     H = np.hstack([2.0 * _cross(bh), np.zeros((3, 3)), G, Gc])
     S = H @ P @ H.T + R
     K = np.vstack([(P @ H.T)[:6] @ np.linalg.inv(S), np.zeros((6, 3))])
@@ -261,9 +261,9 @@ def _field_monte_carlo(with_terms, draws=200, steps=1200, dt=0.1, seed=5):
             c = phi * c + rng.normal(scale=sc * np.sqrt(1.0 - phi * phi), size=3)
             b = b_I + G @ (c + rng.normal(scale=sm, size=3))
             update_vector(ctypes.byref(f), darr(b_I), darr(b / np.linalg.norm(b)), darr(var_b * np.eye(3)),
-                          None, darr(G) if with_terms else None)
+                          None, darr(G) if with_terms else None, 0.0)
             s = s_I + rng.normal(scale=np.radians(1.0), size=3)
-            update_vector(ctypes.byref(f), darr(s_I), darr(s / np.linalg.norm(s)), darr(Rs), None, None)
+            update_vector(ctypes.byref(f), darr(s_I), darr(s / np.linalg.norm(s)), darr(Rs), None, None, 0.0)
         q = np.array(f.q[:])
         e = -q[:3] / q[3]
         nees.append(e @ np.linalg.solve(np.array(f.A[:]).reshape(3, 3), e))

@@ -37,7 +37,8 @@ class SensorFdir(Structure):
 
 class Inputs(Structure):
     _fields_ = [*[(f, D) for f in ("gyro", "mag", "css", "gyro_d2", "q_meas", "w_prev")],
-                ("sun_residual", c_double), ("field_residual", c_double), ("B_model_norm", c_double), ("P", c_double), ("lit_model", c_int), ("css_lit", c_int), ("cube", c_int)]
+                ("sun_residual", c_double), ("field_residual", c_double), ("blame", POINTER(c_int64)),
+                ("B_model_norm", c_double), ("P", c_double), ("lit_model", c_int), ("css_lit", c_int), ("cube", c_int)]
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +49,8 @@ def lib():
     lib.fsw_sensor_fdir_update.argtypes = [POINTER(SensorFdir), POINTER(Inputs)]
     lib.fsw_sensor_fdir_update.restype = c_int
     lib.fsw_mekf_init.argtypes = [POINTER(Mekf), D, D, c_double, c_double, c_double, c_double, c_double]
-    lib.fsw_mekf_update_vector.argtypes = [POINTER(Mekf), D, D, D, D, D]
+    lib.fsw_mekf_update_vector.argtypes = [POINTER(Mekf), D, D, D, D, D, c_double]
+    lib.fsw_mekf_update_vector.restype = c_int
     return lib
 
 
@@ -57,9 +59,9 @@ def arr(x):
     return (c_double * len(x))(*x)
 
 
-def run(lib, n, reading, mag_norm=30e-6, lit=True, q_meas=None, w_prev=None, residuals=None):
+def run(lib, n, reading, mag_norm=30e-6, lit=True, q_meas=None, w_prev=None, residuals=None, blame=None):
     """n cycles of reading(k) -> (gyro, mag, css); returns the health codes and the cycles at
-    which each sensor was declared."""
+    which each sensor was declared. blame(k): the MEKF gate's counts (gyro, mag, css)."""
     f = SensorFdir()
     lib.fsw_sensor_fdir_init(ctypes.byref(f), 1, N_FROZEN, N_WIN, PERSIST, 9.0, arr(SIGMA), 3e-6, 0.05, 5e-3,
                              N_DRIFT, DRIFT_TOL)
@@ -70,7 +72,8 @@ def run(lib, n, reading, mag_norm=30e-6, lit=True, q_meas=None, w_prev=None, res
         qm = arr(q_meas(k)) if q_meas else None
         wp = arr(w_prev(k)) if w_prev else None
         sun_r, field_r = residuals(k) if residuals else (-1.0, -1.0)
-        inp = Inputs(*keep, qm, wp, sun_r, field_r, mag_norm, P, int(lit), int(sum(c) >= 0.1), 1)
+        votes = (c_int64 * 3)(*(blame(k) if blame else (0, 0, 0)))
+        inp = Inputs(*keep, qm, wp, sun_r, field_r, votes, mag_norm, P, int(lit), int(sum(c) >= 0.1), 1)
         bits = lib.fsw_sensor_fdir_update(ctypes.byref(f), ctypes.byref(inp))
         for i in range(3):
             if bits & (1 << i):
@@ -213,7 +216,7 @@ def test_vector_update_is_the_kalman_update_of_its_linearisation(lib):
     b_meas = dcm(q0) @ r + np.array([0.01, -0.02, 0.005])
     M = rng.standard_normal((3, 3))
     R = math.radians(2.0) ** 2 * (M @ M.T + 0.1 * np.eye(3))
-    lib.fsw_mekf_update_vector(ctypes.byref(f), arr(r), arr(b_meas), arr(R), None, None)
+    lib.fsw_mekf_update_vector(ctypes.byref(f), arr(r), arr(b_meas), arr(R), None, None, 0.0)
     bh = dcm(q0) @ r
     H = np.hstack([2.0 * cross(bh), np.zeros((3, 3))])
     K = Pm @ H.T @ np.linalg.inv(H @ Pm @ H.T + R)
@@ -227,6 +230,40 @@ def test_vector_update_is_the_kalman_update_of_its_linearisation(lib):
     Pc = np.block([[np.reshape(f.A, (3, 3)), np.reshape(f.B, (3, 3))],
                    [np.reshape(f.B, (3, 3)).T, np.reshape(f.D, (3, 3))]])
     assert np.allclose(Pc, 0.5 * (Pp + Pp.T), rtol=0, atol=1e-15 * np.abs(Pm).max())
+
+
+def test_the_gate_leaves_out_an_innovation_beyond_it(lib):
+    """The update of the Kalman test above with a gate just above its normalised innovation
+    squared z^T (H P H^T + R)^-1 z (numpy) is taken, bit for bit as without a gate; just below,
+    it is left out and the filter is untouched."""
+    rng = np.random.default_rng(14)
+    q0 = np.array([0.1, -0.2, 0.3, 0.9])
+    q0 /= np.linalg.norm(q0)
+    L = rng.standard_normal((6, 6)) * 1e-2
+    Pm = L @ L.T + np.diag([1e-3] * 3 + [1e-5] * 3)
+    r = np.array([0.3, 0.5, -0.8])
+    r /= np.linalg.norm(r)
+    b_meas = dcm(q0) @ r + np.array([0.01, -0.02, 0.005])
+    R = math.radians(0.5) ** 2 * np.eye(3)
+    bh = dcm(q0) @ r
+    H = 2.0 * cross(bh)
+    z = b_meas - bh
+    nis = z @ np.linalg.solve(H @ Pm[:3, :3] @ H.T + R, z)
+
+    def update(gate):
+        f = Mekf()
+        lib.fsw_mekf_init(ctypes.byref(f), arr(q0), arr([0.0, 0.0, 0.0]), 2.5e-3, 1e-3, 1e-4, 1e-10, 1e-4)
+        for name, block in (("A", Pm[:3, :3]), ("B", Pm[:3, 3:]), ("D", Pm[3:, 3:])):
+            getattr(f, name)[:] = block.ravel()
+        before = bytes(f)
+        taken = lib.fsw_mekf_update_vector(ctypes.byref(f), arr(r), arr(b_meas), arr(R), None, None, gate)
+        return taken, before, bytes(f)
+    print(f"NIS {nis:.2f}")
+    assert nis > 0.1
+    taken, _, after = update(nis * (1 + 1e-9))
+    assert taken == 1 and after == update(0.0)[2]
+    taken, before, after = update(nis * (1 - 1e-9))
+    assert taken == 0 and after == before
 
 
 def test_two_vectors_in_turn_find_a_static_attitude(lib):
@@ -247,9 +284,42 @@ def test_two_vectors_in_turn_find_a_static_attitude(lib):
         j = k % 2
         b = dcm(q_true) @ refs[j] + sig[j] * rng.standard_normal(3)
         lib.fsw_mekf_update_vector(ctypes.byref(f), arr(refs[j]), arr(b / np.linalg.norm(b)),
-                                   arr(sig[j] ** 2 * np.eye(3)), None, None)
+                                   arr(sig[j] ** 2 * np.eye(3)), None, None, 0.0)
     qe = np.array(f.q)
     err = 2.0 * math.acos(min(1.0, abs(qe @ q_true)))
     sigma = math.sqrt(4.0 * (f.A[0] + f.A[4] + f.A[8]))
     print(f"two vectors in turn: error {math.degrees(err):.3f} deg, filter 1-sigma {math.degrees(sigma):.3f} deg")
     assert math.degrees(err) < 0.5 and err < 3.0 * sigma
+
+
+def test_frozen_currents_no_single_sun_makes_are_a_bias(lib):
+    """In the shadow the cells' relative noise vanishes, so a bias jump there reads frozen: 0.1 on
+    all six faces, which no single sun lights (two opposite faces), is a bias jump (3), not stuck."""
+    base = nominal(np.random.default_rng(11))
+    biased_dark = lambda k: (*base(k)[:2], np.full(6, 0.1))       # noqa: E731
+    health, declared = run(lib, 100, biased_dark, lit=False)
+    assert health == [0, 0, 3] and declared[CSS] == N_FROZEN
+
+
+@pytest.mark.parametrize("i", [MAG, CSS])
+def test_the_gate_leaving_out_one_vector_blames_its_sensor(lib, i):
+    """The MEKF's gate leaving out one vector while it takes the other, with the gyro healthy,
+    declares that vector's sensor a bias jump once the count reaches the bias tests' n_win x
+    persistence cycles (from cycle 50: declared at 50 + 199); one cycle short, nothing."""
+    n_vote = N_WIN * PERSIST
+    for stop, code in ((50 + n_vote - 1, 3), (50 + n_vote - 2, 0)):
+        votes = lambda k: tuple(max(0, min(k, stop) - 49) if j == i else 0 for j in range(3))   # noqa: E731
+        health, declared = run(lib, 300, nominal(np.random.default_rng(12)), blame=votes)
+        assert health == [code if j == i else 0 for j in range(3)]
+        assert declared[i] == (50 + n_vote - 1 if code else None)
+
+
+def test_the_gate_leaving_out_both_vectors_blames_the_gyro(lib):
+    """Both vectors left out for n_drift cycles in the drift test's conditions (its residuals
+    given) declare the gyro at once; without the residuals (no converged filter in NOMINAL),
+    nothing."""
+    votes = lambda k: (max(0, k - 49), 0, 0)                             # noqa: E731
+    small = lambda k: (math.radians(0.5), math.radians(0.5))             # noqa: E731
+    health, declared = run(lib, 100, nominal(np.random.default_rng(13)), residuals=small, blame=votes)
+    assert health == [3, 0, 0] and declared[GYRO] == 50 + N_DRIFT - 1
+    assert run(lib, 100, nominal(np.random.default_rng(13)), blame=votes)[0] == [0, 0, 0]
