@@ -45,7 +45,8 @@ def validate(reuse=False, runs=50, workers=1):
             f"{others} other flag(s); {'; '.join(_value(q) for q in pointing)}",
             f"{req['detected']['margin']:+.0f} s" if req["detected"]["margin"] is not None else "-",
             all(q["passed"] for q in req.values()), r.command))
-    rows += [_telecommand_row(reuse), _gyro_eclipse_row(reuse), _false_alarm_row(runs, workers)]
+    rows += [_telecommand_row(reuse), _gyro_eclipse_row(reuse), _false_alarm_row(runs, workers),
+             _campaigns_row(runs, workers)]
     return rows, [_latency_figure(latency)]
 
 
@@ -107,6 +108,28 @@ def _false_alarm_row(runs, workers):
                "(beyond the papers) no health flag raised", f"{total} flag(s) raised",
                f"{-total:+d}", total == 0 and len(flags) == runs,
                f"adcs-cosim montecarlo conasat-nominal --runs {runs} --workers {workers}")
+
+
+def _campaigns_row(runs, workers):
+    """Each fault scenario's own campaign ([montecarlo]: the nominal dispersions and the fault at a
+    dispersed time, events[1].time): the runs meeting its success criteria (cause found, no other
+    flag, pointing), the latency from each run's fault time, the worst pointing."""
+    from orchestration.campaign.montecarlo import run_campaign
+    parts, met = [], True
+    for scenario, _, key, index in CASES:
+        res = run_campaign(scenario, runs, out_dir=OUT / f"{scenario}-campaign", workers=workers, progress=True)
+        recs = [r for r in res.records.values() if r["status"] == "ok"]
+        lat = np.array([np.nan if (d := r["kpis"]["health"][f"{key}_declared_s"][index - 1]) is None
+                        else d - r["overrides"]["events[1].time"] for r in recs])
+        ok = res.statistics["success"]["count"]
+        met = met and ok == runs and len(recs) == runs
+        worst = max(r["kpis"]["pointing"]["max_deg"] for r in recs)
+        parts.append(f"{scenario.removeprefix('conasat-')} {ok}/{len(recs)} (latency median "
+                     f"{np.nanmedian(lat):.0f}, max {np.nanmax(lat):.0f} s; pointing max {worst:.1f} deg)")
+    return Row(f"fault campaigns: each fault scenario, {runs} runs, the fault at a dispersed time "
+               "(its [montecarlo])", "(beyond the papers) every run: declared with its cause, no other flag, "
+               "its pointing limit", "; ".join(parts), "-", met,
+               f"adcs-cosim montecarlo conasat-<fault> --runs {runs} --workers {workers}")
 
 
 def _latency_figure(latency: dict):
