@@ -705,7 +705,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         ecl = !model_sunlit(s, 0.0);
     }
     /* 5. the MEKF: propagated with the previous reading, updated when a measurement exists */
-    int mekf_on = s->has_mekf, taken = 0;
+    int mekf_on = s->has_mekf;
     double innovation = 0.0;
     if (mekf_on) {
         /* with a sensor left out the paper's loose attitude noise would forget the attitude
@@ -746,6 +746,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             rot_qmul(q_upd, qc, tmp);
             innovation = rot_rotation_angle(tmp);
         }
+        int taken = -1, blamed = -1;   /* vector updates taken (-1: nothing measured); the gate's vote */
         if (q_upd == q_meas && s->spec_tuning) {
             /* the spec tuning: the two directions in turn, each with the covariance of its own
                error (the field's white part; the model's correlated error is the consider
@@ -761,8 +762,7 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             taken = sun + field;
             /* the gate's vote (fdir.c): with the gyro, one vector gated alone is its sensor's fault,
                both together the gyro's */
-            const int blamed = !sun && !field ? FSW_GYRO : !field ? FSW_MAG : !sun ? FSW_CSS : -1;
-            for (int i = 0; i < 3; i++) s->n_blame[i] = i == blamed ? s->n_blame[i] + 1 : 0;
+            blamed = !sun && !field ? FSW_GYRO : !field ? FSW_MAG : !sun ? FSW_CSS : -1;
         } else if (q_upd) {
             if (s->mekf.consider || s->mekf.field_consider) fsw_mekf_update_consider(&s->mekf, q_upd, NULL);
             else fsw_mekf_update(&s->mekf, q_upd);
@@ -774,11 +774,8 @@ static int cycle(ModelData *d, int64_t k, Report *r)
             taken = sun_update(s, s_B, S);
         } else if ((!css_ok || !gyro_ok) && rot_norm(B_B) > s->mag_min) {   /* the field alone */
             taken = field_update(s, B_I, B_B, s->var_mag);
-        } else {
-            taken = -1;   /* nothing measured */
         }
-        if (!(q_upd == q_meas && s->spec_tuning))
-            for (int i = 0; i < 3; i++) s->n_blame[i] = 0;
+        for (int i = 0; i < 3; i++) s->n_blame[i] = i == blamed ? s->n_blame[i] + 1 : 0;
         /* every update gated for GATE_RESTART_S: the estimate, not a sensor, is what is off (a
            sensor's fault leaves the other vector's update taken, and a gyro's is declared within
            seconds), so it restarts from the single-frame attitude */
