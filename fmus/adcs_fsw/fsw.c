@@ -363,7 +363,7 @@ static void restart_attitude(ModelState *s, const double q_meas[4])
     copy(s->mekf.q, q_meas, 4);
     for (int i = 0; i < 9; i++) {
         s->mekf.A[i] = i % 4 == 0 ? s->mekf_P0_q : 0.0;
-        s->mekf.B[i] = s->mekf.Xa[i] = s->mekf.Xca[i] = 0.0;
+        s->mekf.B[i] = s->mekf.Xa[i] = s->mekf.Xsa[i] = s->mekf.Xna[i] = s->mekf.Xra[i] = 0.0;
     }
     restart_gate(s);
 }
@@ -416,7 +416,7 @@ static void sensor_fdir(ModelData *d, double tc, const double B_I[3], const doub
         for (int i = 0; i < 9; i++) {
             s->mekf.B[i] = 0.0;
             s->mekf.D[i] = i % 4 == 0 ? s->gyroless_P0_b : 0.0;
-            s->mekf.Xb[i] = s->mekf.Xcb[i] = 0.0;
+            s->mekf.Xb[i] = s->mekf.Xsb[i] = s->mekf.Xnb[i] = s->mekf.Xrb[i] = 0.0;
             if (i < 3) s->mekf.b[i] = 0.0;
         }
         if (q_meas) restart_attitude(s, q_meas);
@@ -866,8 +866,9 @@ static int cycle(ModelData *d, int64_t k, Report *r)
         && (mode == FSW_NOMINAL || mode == FSW_TWO_AXIS || (mode == FSW_ACQUISITION && rates_low))) {
         /* the first update on the next cycle */
         fsw_mekf_init(&s->mekf, q_meas, ZERO3, s->mekf_P0_q, s->mekf_P0_b, s->mekf_Q_q, s->mekf_Q_b, s->mekf_R);
-        if (s->spec_tuning && s->field_tau > 0.0 && s->field_sigma > 0.0)
-            fsw_mekf_field_error(&s->mekf, s->field_sigma * s->field_sigma, s->field_tau);
+        if (s->spec_tuning)
+            fsw_mekf_field_error(&s->mekf, s->field_var_s, s->field_tau_s, s->field_var_n, s->field_w_n,
+                                 s->field_zeta_n);
         if (consider) fsw_mekf_consider(&s->mekf, s->magcal.P);
         s->has_mekf = 1;
         restart_gate(s);
@@ -1116,6 +1117,9 @@ int model_init(ModelData *d, double t0, Report *r)
     CHECK(spec_css_noise, x > 0.0, "> 0");
     CHECK(spec_mag_noise_nT, x > 0.0, "> 0 nT");
     CHECK(spec_field_model_nT, x >= 0.0, ">= 0 nT");
+    CHECK(spec_field_model_period_s, x >= 0.0, ">= 0 s");
+    CHECK(spec_field_model_damping, x > 0.0, "> 0");
+    CHECK(spec_field_model_offset_nT, x >= 0.0, ">= 0 nT");
     CHECK(spec_field_model_corr_s, x >= 0.0, ">= 0 s");
     if (s->spec_tuning) {
         /* the angle of a cycle gains sigma_v^2 P^2 + N^2 P (white rate noise held over P, plus
@@ -1133,16 +1137,22 @@ int model_init(ModelData *d, double t0, Report *r)
     CHECK(spec_innovation_gate, x >= 0.0, ">= 0");
     s->gate = s->spec_tuning ? PARAM(spec_innovation_gate) : 0.0;
     {   /* the field error per cycle: the white noise; the model's correlated error is the MEKF's
-           consider parameter c (mekf.c), or white when uncorrelated (tau_c = 0). TWOSTEP takes it
-           as the white noise of the same low-frequency power, sigma_c^2 (2 tau_c / P) */
-        const double sm = PARAM(spec_mag_noise_nT) * 1e-9, sc = PARAM(spec_field_model_nT) * 1e-9;
-        const double var_c = sc * sc * 2.0 * PARAM(spec_field_model_corr_s) / P;
-        s->field_sigma = sc;
-        s->field_tau = PARAM(spec_field_model_corr_s);
-        s->spec_field_var = sm * sm + (s->field_tau > 0.0 ? 0.0 : sc * sc);
+           consider parameter c = c_s + c_n (mekf.c), a part white where its time is 0. TWOSTEP
+           takes it as the white noise of the same low-frequency power, the spectral density at
+           zero frequency per cycle: sigma_s^2 (2 tau_s) / P and sigma_n^2 (4 zeta_n / w_n) / P */
+        const double sm = PARAM(spec_mag_noise_nT) * 1e-9, sn = PARAM(spec_field_model_nT) * 1e-9;
+        const double ss = PARAM(spec_field_model_offset_nT) * 1e-9, T_n = PARAM(spec_field_model_period_s);
+        s->field_tau_s = PARAM(spec_field_model_corr_s);
+        s->field_zeta_n = PARAM(spec_field_model_damping);
+        s->field_w_n = T_n > 0.0 ? 2.0 * ROT_PI / T_n : 0.0;
+        s->field_var_s = s->field_tau_s > 0.0 ? ss * ss : 0.0;
+        s->field_var_n = T_n > 0.0 ? sn * sn : 0.0;
+        s->spec_field_var = sm * sm + (ss * ss - s->field_var_s) + (sn * sn - s->field_var_n);
+        const double var_lf = (s->field_var_s * 2.0 * s->field_tau_s
+                               + (T_n > 0.0 ? s->field_var_n * 4.0 * s->field_zeta_n / s->field_w_n : 0.0)) / P;
         s->mag_cal_on = PARAM(mag_cal_on) != 0.0;
         CHECK(mag_cal_prior_nT, x > 0.0, "> 0 nT");
-        fsw_magcal_init(&s->magcal, sm, sqrt(var_c), PARAM(mag_cal_prior_nT) * 1e-9);
+        fsw_magcal_init(&s->magcal, sm, sqrt(var_lf), PARAM(mag_cal_prior_nT) * 1e-9);
     }
     s->st_new_only = PARAM(st_new_samples_only) != 0.0;
     CHECK(mekf_converged_deg, x > 0.0, "> 0 deg");

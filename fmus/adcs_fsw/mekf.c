@@ -56,18 +56,30 @@
    least squares), so X is carried over as X Po^-1 Pn when Pp goes from Po to Pn.
 
    The field model's error (the spec tuning). The onboard field model errs by c (inertial axes,
-   T) along the orbit, an error correlated over minutes (IGRF degree 8 against the truth's 13:
-   30 nT per axis, a correlation time of 150 s), which no white noise describes: white noise of the
-   same low-frequency power (sigma^2 2 tau / dt per sample) overstates the error of a short
-   average, while a white noise of the same variance lets the filter average it away. c is a
-   second consider parameter, a first-order Gauss-Markov process c_k+1 = phi c_k + w_k,
-   phi = 1 / (1 + dt / tau_c) (exp(-dt / tau_c) to (dt / tau_c)^2, 4e-7 at 0.1 s and 150 s, in
-   the basic operations: the hosts' libms round exp differently, by an ulp the covariance
-   carries into every output), stationary with cov(c) = var_c I (Bryson and Henrikson 1968: coloured
-   measurement noise as a state; here considered, not estimated). It enters a field direction
-   measurement as G_c c with G_c = (I - b b^T) C(q-) / |B|; its cross-covariances are propagated
-   as Xca- = (Lambda Xca + K* Xcb) phi, Xcb- = Xcb phi, and updated as Xa, Xb are, with
-   Czc = H Xca + var_c G_c in place of H Xa + G Pp. p and c are taken as independent.
+   T) along the orbit (IGRF degree 8 against the truth's 13), an error correlated over minutes,
+   which no white noise describes: white noise of the same low-frequency power overstates the
+   error of a short average, while a white noise of the same variance lets the filter average it
+   away. Along CONASAT's orbit it is narrowband: the omitted harmonics (degree 9-13) pass under
+   the spacecraft with periods of an orbit over n, and its autocorrelation is 0.44 at 150 s and
+   -0.33 at 300 s (a first-order process's stays positive), over an offset that drifts as the
+   ground track does. c = c_s + c_n, two consider parameters (Bryson and Henrikson 1968: coloured
+   measurement noise as a state; here considered, not estimated), independent, each stationary:
+     c_s, the slow part: a first-order Gauss-Markov process c_s,k+1 = phi c_s,k + w_k,
+       phi = 1 / (1 + dt / tau_s), cov(c_s) = var_s I;
+     c_n, the narrowband part: the displacement of a damped oscillator (a second-order
+       Gauss-Markov process, Gelb 1974, table 3.8-1), c_n'' + 2 zeta_n w_n c_n' + w_n^2 c_n = w,
+       stationary with cov(c_n) = var_n I, cov(c_n, r_n) = 0 (r_n = c_n'); over dt, per axis,
+       (c_n, r_n)+ = Phi_n (c_n, r_n) + noise with Phi_n = (I - F dt/2)^-1 (I + F dt/2),
+       F = [[0, 1], [-w_n^2, -2 zeta_n w_n]] (the bilinear transform: it keeps the stationary
+       covariance exactly, and exp(F dt) to (w_n dt)^3).
+   Both transitions use the basic operations only: the hosts' libms round exp and cos
+   differently, by an ulp the covariance carries into every output. c enters a field direction
+   measurement as G_c c with G_c = (I - b b^T) C(q-) / |B|. Each part's cross-covariances are
+   propagated as the state is, Xs- = (Lambda Xsa + K* Xsb) phi, Xsb- = Xsb phi, and
+   [Xn Xr]- = (Lambda [Xna Xra] + K* [Xnb Xrb]) Phi_n^T (the same for the b rows), and updated
+   as Xa, Xb are, with Czs = H Xsa + var_s G_c and Czn = H Xna + var_n G_c in place of
+   H Xa + G Pp, and Czr = H Xra for the rate, which enters no measurement. p, c_s and c_n are
+   taken as independent.
 
    The 3x3 products are written out element by element in a fixed order (the reference's). */
 #include <math.h>
@@ -103,15 +115,32 @@ void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0
     f->qd_dt = 0.0;
     f->consider = 0;
     f->field_consider = 0;
+    f->var_s = f->var_n = 0.0;
 }
 
-/* Start the field model's error terms (X = 0): cov(c) = var_c I (T^2), time constant tau_c > 0 */
-void fsw_mekf_field_error(FswMekf *f, double var_c, double tau_c)
+/* Start the field model's error terms (X = 0): the slow part, cov(c_s) = var_s I (T^2) with the
+   time constant tau_s > 0, and the narrowband part, cov(c_n) = var_n I with the angular frequency
+   w_n > 0 (rad/s) and the damping zeta_n > 0; a part with a zero variance is left out */
+void fsw_mekf_field_error(FswMekf *f, double var_s, double tau_s, double var_n, double w_n, double zeta_n)
 {
-    for (int i = 0; i < 9; i++) f->Xca[i] = f->Xcb[i] = 0.0;
-    f->var_c = var_c;
-    f->tau_c = tau_c;
-    f->field_consider = 1;
+    for (int i = 0; i < 9; i++) f->Xsa[i] = f->Xsb[i] = f->Xna[i] = f->Xnb[i] = f->Xra[i] = f->Xrb[i] = 0.0;
+    f->var_s = var_s;
+    f->tau_s = tau_s;
+    f->var_n = var_n;
+    f->w_n = w_n;
+    f->zeta_n = zeta_n;
+    f->field_consider = var_s > 0.0 || var_n > 0.0;
+}
+
+/* Phi_n = (I - F dt/2)^-1 (I + F dt/2), F = [[0, 1], [-w^2, -2 zeta w]], row-major 2x2 */
+static void narrowband_transition(double w, double zeta, double dt, double phi[4])
+{
+    const double h = 0.5 * dt, a = 2.0 * zeta * w * h, w2h = w * w * h;
+    const double det = 1.0 + a + w2h * h;   /* of I - F dt/2 = [[1, -h], [w^2 h, 1 + a]] */
+    phi[0] = (1.0 + a - w2h * h) / det;     /* its inverse [[1 + a, h], [-w^2 h, 1]] / det times */
+    phi[1] = 2.0 * h / det;                 /* I + F dt/2 = [[1, h], [-w^2 h, 1 - a]] */
+    phi[2] = -2.0 * w2h / det;
+    phi[3] = (1.0 - a - w2h * h) / det;
 }
 
 /* P- = Phi~ P^ Phi~^T + Qd (eq. 17), Phi~ = [[Lambda, K*], [0, I]], blockwise: G = Lambda B,
@@ -234,14 +263,29 @@ void fsw_mekf_propagate(FswMekf *f, const double w_meas[3], double dt)
         rot_mm(kst, f->Xb, U);
         for (int i = 0; i < 9; i++) f->Xa[i] = T[i] + U[i];
     }
-    if (f->field_consider) {   /* Xca- = (Lambda Xca + K* Xcb) phi, Xcb- = Xcb phi */
+    if (f->var_s > 0.0) {   /* Xsa- = (Lambda Xsa + K* Xsb) phi, Xsb- = Xsb phi */
         double T[9], U[9];
-        const double phi = 1.0 / (1.0 + dt / f->tau_c);   /* exp(-dt / tau_c) to (dt / tau_c)^2 */
-        rot_mm(lam, f->Xca, T);
-        rot_mm(kst, f->Xcb, U);
+        const double phi = 1.0 / (1.0 + dt / f->tau_s);   /* exp(-dt / tau_s) to (dt / tau_s)^2 */
+        rot_mm(lam, f->Xsa, T);
+        rot_mm(kst, f->Xsb, U);
         for (int i = 0; i < 9; i++) {
-            f->Xca[i] = (T[i] + U[i]) * phi;
-            f->Xcb[i] = f->Xcb[i] * phi;
+            f->Xsa[i] = (T[i] + U[i]) * phi;
+            f->Xsb[i] = f->Xsb[i] * phi;
+        }
+    }
+    if (f->var_n > 0.0) {   /* [Xna Xra]- = (Lambda [Xna Xra] + K* [Xnb Xrb]) Phi_n^T, [Xnb Xrb]- = [Xnb Xrb] Phi_n^T */
+        double T[9], U[9], V[9], W[9], p[4];
+        narrowband_transition(f->w_n, f->zeta_n, dt, p);
+        rot_mm(lam, f->Xna, T);
+        rot_mm(kst, f->Xnb, U);
+        rot_mm(lam, f->Xra, V);
+        rot_mm(kst, f->Xrb, W);
+        for (int i = 0; i < 9; i++) {
+            const double mn = T[i] + U[i], mr = V[i] + W[i], bn = f->Xnb[i], br = f->Xrb[i];
+            f->Xna[i] = mn * p[0] + mr * p[1];
+            f->Xra[i] = mn * p[2] + mr * p[3];
+            f->Xnb[i] = bn * p[0] + br * p[1];
+            f->Xrb[i] = bn * p[2] + br * p[3];
         }
     }
 }
@@ -392,6 +436,19 @@ static void add_consider_share(const double G[9], const double Cz[9], double S[9
     for (int i = 0; i < 9; i++) S[i] += U[i];
 }
 
+/* X -= K Cz: Xp -= Ka Cz, Xq -= Kb Cz (the cross-covariances of one consider parameter) */
+static void consider_correction(const double Ka[9], const double Kb[9], const double Cz[9], double Xp[9],
+                                double Xq[9])
+{
+    double T[9], U[9];
+    rot_mm(Ka, Cz, T);
+    rot_mm(Kb, Cz, U);
+    for (int i = 0; i < 9; i++) {
+        Xp[i] -= T[i];
+        Xq[i] -= U[i];
+    }
+}
+
 /* The update of z = H de + G p + G_c c + v, cov(v) = Rm, in the reduced blocks (and the consider
    terms, see above; G or Gc NULL: p or c does not enter this measurement). With gate > 0, a
    normalised innovation squared z^T S^-1 z beyond it leaves the update out: returns 0 then, 1
@@ -399,26 +456,33 @@ static void add_consider_share(const double G[9], const double Cz[9], double S[9
 static int general_update(FswMekf *f, const double H[9], const double *G, const double *Gc, const double Rm[9],
                           const double z[3], double gate)
 {
-    double Ht[9], Pa[9], Pb[9], Cz[9], Czc[9], S[9], W[9], Ka[9], Kb[9], T[9], U[9], de[3], db[3];
+    double Ht[9], Pa[9], Pb[9], Cz[9], Czs[9], Czn[9], Czr[9], S[9], W[9], Ka[9], Kb[9], T[9], de[3], db[3];
     static const double ZERO[9] = {0.0};
-    const int x = f->consider, xc = f->field_consider;
+    const int x = f->consider, xs = f->var_s > 0.0, xn = f->var_n > 0.0;
     if (!G) G = ZERO;
     if (!Gc) Gc = ZERO;
     rot_transpose(H, Ht);
-    /* Pa = A H^T + Xa G^T + Xca Gc^T = cov(de, z), Pb = B^T H^T + Xb G^T + Xcb Gc^T = cov(db, z) */
+    /* Pa = A H^T + Xa G^T + (Xsa + Xna) Gc^T = cov(de, z), Pb = B^T H^T + Xb G^T + (Xsb + Xnb) Gc^T = cov(db, z) */
     rot_mm(f->A, Ht, Pa);
     rot_transpose(f->B, T);
     rot_mm(T, Ht, Pb);
     if (x) consider_terms(H, G, f->Xa, f->Xb, f->Pp, Pa, Pb, Cz);
-    if (xc) {
+    if (xs) {
         double Pc[9];
-        diag3(f->var_c, Pc);
-        consider_terms(H, Gc, f->Xca, f->Xcb, Pc, Pa, Pb, Czc);
+        diag3(f->var_s, Pc);
+        consider_terms(H, Gc, f->Xsa, f->Xsb, Pc, Pa, Pb, Czs);
     }
-    /* S = H Pa + G Cz^T + Gc Czc^T + R (= H A H^T + H Xa G^T + G Xa^T H^T + G Pp G^T + (c's) + R) */
+    if (xn) {
+        double Pc[9];
+        diag3(f->var_n, Pc);
+        consider_terms(H, Gc, f->Xna, f->Xnb, Pc, Pa, Pb, Czn);
+        rot_mm(H, f->Xra, Czr);   /* cov(z, r_n): the rate enters no measurement */
+    }
+    /* S = H Pa + G Cz^T + Gc (Czs + Czn)^T + R (= H A H^T + H Xa G^T + G Xa^T H^T + G Pp G^T + (c's) + R) */
     rot_mm(H, Pa, S);
     if (x) add_consider_share(G, Cz, S);
-    if (xc) add_consider_share(Gc, Czc, S);
+    if (xs) add_consider_share(Gc, Czs, S);
+    if (xn) add_consider_share(Gc, Czn, S);
     for (int i = 0; i < 9; i++) S[i] += Rm[i];
     rot_inv3(S, W);
     if (gate > 0.0) {
@@ -450,21 +514,11 @@ static int general_update(FswMekf *f, const double H[9], const double *G, const 
             f->B[3 * i + j] = B[3 * i + j];
             f->D[3 * i + j] = 0.5 * (D[3 * i + j] + D[3 * j + i]);
         }
-    if (x) {   /* X - K Cz */
-        rot_mm(Ka, Cz, T);
-        rot_mm(Kb, Cz, U);
-        for (int i = 0; i < 9; i++) {
-            f->Xa[i] -= T[i];
-            f->Xb[i] -= U[i];
-        }
-    }
-    if (xc) {
-        rot_mm(Ka, Czc, T);
-        rot_mm(Kb, Czc, U);
-        for (int i = 0; i < 9; i++) {
-            f->Xca[i] -= T[i];
-            f->Xcb[i] -= U[i];
-        }
+    if (x) consider_correction(Ka, Kb, Cz, f->Xa, f->Xb);
+    if (xs) consider_correction(Ka, Kb, Czs, f->Xsa, f->Xsb);
+    if (xn) {
+        consider_correction(Ka, Kb, Czn, f->Xna, f->Xnb);
+        consider_correction(Ka, Kb, Czr, f->Xra, f->Xrb);
     }
     rot_add(f->b, db, f->b);
     apply_attitude(f, de);

@@ -51,8 +51,10 @@ typedef struct {
     double R[9], qq[3], qb[3];
     int consider;                            /* Schmidt terms on: Xa = cov(de, p), Xb = cov(db, p), Pp = cov(p) */
     double Xa[9], Xb[9], Pp[9];
-    int field_consider;                      /* and for the field model's error c: Xca = cov(de, c), Xcb = cov(db, c), */
-    double Xca[9], Xcb[9], var_c, tau_c;     /* cov(c) = var_c I, Gauss-Markov with the time constant tau_c */
+    int field_consider;                      /* and for the field model's error c = c_s + c_n (0: none): */
+    double Xsa[9], Xsb[9], var_s, tau_s;     /* cov(de, c_s), cov(db, c_s); cov(c_s) = var_s I, time constant tau_s */
+    double Xna[9], Xnb[9], Xra[9], Xrb[9];   /* cov(de, c_n), cov(db, c_n), cov(de, r_n), cov(db, r_n), r_n = c_n' */
+    double var_n, w_n, zeta_n;               /* cov(c_n) = var_n I, an oscillator of w_n (rad/s), damping zeta_n */
 } FswMekf;
 
 void fsw_mekf_init(FswMekf *f, const double q0[4], const double b0[3], double P0_q, double P0_b,
@@ -62,7 +64,7 @@ void fsw_mekf_update(FswMekf *f, const double q_meas[4]);
 void fsw_mekf_update_consider(FswMekf *f, const double q_meas[4], const double G[9]);
 int fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[3], const double Rm[9],
                            const double G[9], const double Gc[9], double gate);
-void fsw_mekf_field_error(FswMekf *f, double var_c, double tau_c);
+void fsw_mekf_field_error(FswMekf *f, double var_s, double tau_s, double var_n, double w_n, double zeta_n);
 void fsw_mekf_consider(FswMekf *f, const double Pp[9]);
 void fsw_mekf_set_noise(FswMekf *f, double Q_q, double Q_b);
 int fsw_mekf_converged(const FswMekf *f, double sigma3_deg);
@@ -320,7 +322,8 @@ typedef struct {
     double H_B[3];                        /* the spacecraft's angular momentum J w + h, body axes */
     int mag_cal_on, spec_tuning;
     double spec_css, spec_field_var;      /* sun-sensor relative noise; field error variance (T^2) */
-    double field_sigma, field_tau;        /* the field model's error: sigma per axis (T), correlation time (s) */
+    double field_var_s, field_tau_s;      /* the field model's error (mekf.c): its slow part, variance (T^2) and time (s), */
+    double field_var_n, field_w_n, field_zeta_n;   /* its narrowband part, variance, angular frequency (rad/s), damping */
     double gate;                          /* the vector updates' innovation gate (0: none) */
     int64_t n_gated;                      /* cycles in a row whose every vector update the gate left out */
     int64_t n_blame[3];                   /* cycles in a row the gate pointed at FSW_GYRO (both vectors

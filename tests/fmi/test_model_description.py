@@ -41,6 +41,7 @@ DIMENSIONLESS = {
         "mekf_R", "mekf_P0_q",                            # variances of a quaternion component
         "fdir_wheel_k_sigma", "fdir_wheel_ratio", "fdir_noise_ratio",   # ratios
         "spec_innovation_gate",                           # a normalised innovation squared
+        "spec_field_model_damping",                       # a damping ratio
         "fdir_css_sigma", "fdir_css_pair_tol",            # relative current, normalised current
         "acq_lqr_zeta",                                   # a damping ratio
     },

@@ -152,7 +152,9 @@ class Mekf(Structure):
                 ("D", c_double * 9), ("qd", c_double * 9), ("qd_dt", c_double), ("w_meas", c_double * 3),
                 ("R", c_double * 9), ("qq", c_double * 3), ("qb", c_double * 3), ("consider", c_int),
                 ("Xa", c_double * 9), ("Xb", c_double * 9), ("Pp", c_double * 9), ("field_consider", c_int),
-                ("Xca", c_double * 9), ("Xcb", c_double * 9), ("var_c", c_double), ("tau_c", c_double)]
+                ("Xsa", c_double * 9), ("Xsb", c_double * 9), ("var_s", c_double), ("tau_s", c_double),
+                ("Xna", c_double * 9), ("Xnb", c_double * 9), ("Xra", c_double * 9), ("Xrb", c_double * 9),
+                ("var_n", c_double), ("w_n", c_double), ("zeta_n", c_double)]
 
     def P_reduced(self) -> np.ndarray:
         a, b, d = (np.array(x[:]).reshape(3, 3) for x in (self.A, self.B, self.D))

@@ -4,7 +4,7 @@ enter the MEKF as two vector updates, each with the covariance of its own error.
 A Monte Carlo on noisy sensors drawn as the sensors FMU draws them (Carrara et al.: each cell's
 current c (1 + tau), tau ~ N(0, 0.01^2), eq. 21; the magnetometer's 100 nT per axis, eq. 23; the
 gyro's 5 deg/h per sample, eq. 24), the field of the truth world at IGRF degree 13 against the
-onboard degree 8 (the correlated model error spec_field_model_nT and spec_field_model_corr_s
+onboard degree 8 (the correlated model error the spec_field_model_* parameters
 describe, the filter's consider parameter c). The body turns
 slowly about a fixed axis, so that the sun's components in body axes cross zero, where one
 cell's current vanishes and with it the sun's covariance in one direction. With the attitude TRIAD

@@ -9,11 +9,13 @@ Checked against independent references:
   averages 3 (consistent) and without them it does not; TWOSTEP's shrinking covariance (the
   carry-over X Po^-1 Pn) keeps it consistent; and the part of the error fsw_mekf_converged
   judges (A - Xa Pp^-1 Xa^T) is consistent with the error less S p;
-- the field model's error: a vector update and a propagation against the augmented 12-state
-  covariance (de, db, p, c), c's transition phi = 1 / (1 + dt / tau) (mekf.c's exp(-dt / tau) to
-  second order); a Monte Carlo of a body at rest
-  whose field direction carries a Gauss-Markov error c: consistent with the terms, and not with the
-  same error taken as white noise of its variance.
+- the field model's error c = c_s + c_n: a vector update and a propagation against the augmented
+  18-state covariance (de, db, p, c_s, c_n, r_n), c_s's transition phi = 1 / (1 + dt / tau)
+  (mekf.c's exp(-dt / tau) to second order), c_n's the bilinear transform of the damped
+  oscillator, itself checked against the matrix exponential and for the stationary covariance it
+  keeps; Monte Carlos of a body at rest whose field direction carries a Gauss-Markov error c_s,
+  or a narrowband one c_n: consistent with the terms, and not with the same error taken as white
+  noise of its variance.
 """
 from __future__ import annotations
 
@@ -30,13 +32,30 @@ propagate = fn("fsw_mekf_propagate", None, POINTER(Mekf), D, c_double)
 update = fn("fsw_mekf_update", None, POINTER(Mekf), D)
 update_consider = fn("fsw_mekf_update_consider", None, POINTER(Mekf), D, D)
 consider = fn("fsw_mekf_consider", None, POINTER(Mekf), D)
-field_error = fn("fsw_mekf_field_error", None, POINTER(Mekf), c_double, c_double)
+field_error = fn("fsw_mekf_field_error", None, POINTER(Mekf), c_double, c_double, c_double, c_double, c_double)
 update_vector = fn("fsw_mekf_update_vector", c_int, POINTER(Mekf), D, D, D, D, D, c_double)
 converged = fn("fsw_mekf_converged", ctypes.c_int, POINTER(Mekf), c_double)
 
 
 def _blocks(f):
-    return {k: np.array(getattr(f, k)[:]).reshape(3, 3) for k in ("A", "B", "D", "Xa", "Xb", "Pp", "Xca", "Xcb")}
+    return {k: np.array(getattr(f, k)[:]).reshape(3, 3) for k, _ in _BLOCKS}
+
+
+# the reduced blocks against the augmented covariance of (de, db, p, c_s, c_n, r_n): rows, columns
+_BLOCKS = (("A", (0, 0)), ("B", (0, 3)), ("D", (3, 3)), ("Xa", (0, 6)), ("Xb", (3, 6)), ("Pp", (6, 6)),
+           ("Xsa", (0, 9)), ("Xsb", (3, 9)), ("Xna", (0, 12)), ("Xnb", (3, 12)), ("Xra", (0, 15)), ("Xrb", (3, 15)))
+VAR_S, TAU_S = (5e-9) ** 2, 3000.0                       # the field model's error, the defaults
+VAR_N, W_N, ZETA_N = (30e-9) ** 2, 2.0 * np.pi / 640.0, 0.31
+
+
+def _oscillator(w, zeta):
+    """F of c_n'' + 2 zeta w c_n' + w^2 c_n = noise (state (c_n, r_n)) and its stationary covariance
+    for a unit displacement variance"""
+    return np.array([[0.0, 1.0], [-w * w, -2.0 * zeta * w]]), np.diag([1.0, w * w])
+
+
+def _bilinear(F, dt):
+    return np.linalg.solve(np.eye(2) - 0.5 * dt * F, np.eye(2) + 0.5 * dt * F)
 
 
 def _cross(v):
@@ -48,26 +67,35 @@ def _dcm(q):
     return (n * n - e @ e) * np.eye(3) + 2.0 * np.outer(e, e) - 2.0 * n * _cross(e)
 
 
-def _filter_with(rng, var_c, tau):
-    """A filter with a full, correlated 12x12 covariance of (de, db, p, c) set into its blocks."""
+def _filter_with(rng):
+    """A filter with a full, correlated 18x18 covariance of (de, db, p, c_s, c_n, r_n) set into its
+    blocks; the parameters stationary and independent of one another."""
     f = Mekf()
     init(ctypes.byref(f), darr([0.1, -0.2, 0.3, 0.9]), darr([1e-5, 0.0, -2e-5]), 1e-4, 1e-9, 1e-10, 0.0, 1e-5)
     consider(ctypes.byref(f), darr(np.eye(3) * 1e-14))
-    field_error(ctypes.byref(f), var_c, tau)
-    s = np.diag([1e-2] * 3 + [1e-4] * 3 + [3e-7] * 3 + [np.sqrt(var_c)] * 3)
-    P = s @ (_spd(rng, 12, 1.0) / 12.0) @ s
-    P[9:, 9:] = var_c * np.eye(3)          # c stationary, isotropic
-    P[6:9, 9:] = P[9:, 6:9] = 0.0          # p and c independent
-    _set(f, "A", P[:3, :3]); _set(f, "B", P[:3, 3:6]); _set(f, "D", P[3:6, 3:6])
-    _set(f, "Xa", P[:3, 6:9]); _set(f, "Xb", P[3:6, 6:9]); _set(f, "Pp", P[6:9, 6:9])
-    _set(f, "Xca", P[:3, 9:]); _set(f, "Xcb", P[3:6, 9:])
+    field_error(ctypes.byref(f), VAR_S, TAU_S, VAR_N, W_N, ZETA_N)
+    s = np.diag([1e-2] * 3 + [1e-4] * 3 + [3e-7] * 3 + [np.sqrt(VAR_S)] * 3 + [np.sqrt(VAR_N)] * 3
+                + [W_N * np.sqrt(VAR_N)] * 3)
+    P = s @ (_spd(rng, 18, 1.0) / 18.0) @ s
+    P[6:, 6:] = _parameters_covariance(P[6:9, 6:9])
+    for name, (i, j) in _BLOCKS:
+        _set(f, name, P[i:i + 3, j:j + 3])
     return f, P
+
+
+def _parameters_covariance(Pp):
+    """cov(p, c_s, c_n, r_n): Pp, then the stationary field-error parts, independent"""
+    _, Pu = _oscillator(W_N, ZETA_N)
+    out = np.zeros((12, 12))
+    out[:3, :3], out[3:6, 3:6] = Pp, VAR_S * np.eye(3)
+    out[6:, 6:] = np.kron(VAR_N * Pu, np.eye(3))
+    return out
 
 
 def _check_blocks(f, P):
     got = _blocks(f)
-    for name, ref in (("A", P[:3, :3]), ("B", P[:3, 3:6]), ("D", P[3:6, 3:6]), ("Xa", P[:3, 6:9]),
-                      ("Xb", P[3:6, 6:9]), ("Xca", P[:3, 9:]), ("Xcb", P[3:6, 9:])):
+    for name, (i, j) in _BLOCKS:
+        ref = P[i:i + 3, j:j + 3]
         np.testing.assert_allclose(got[name], ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max(), err_msg=name)
 
 
@@ -188,11 +216,11 @@ def test_converged_judges_the_filters_own_part():
 
 
 def test_field_error_update_is_the_schmidt_filter_in_joseph_form():
-    """A field direction update z = H de + G p + G_c c + v (H = [2 [b x], 0]) against the augmented
-    12-state filter in Joseph form with the gain [K; 0; 0]."""
+    """A field direction update z = H de + G p + G_c (c_s + c_n) + v (H = [2 [b x], 0]) against the
+    augmented 18-state filter in Joseph form with the gain [K; 0]; a sun update (no p, no c) moves
+    the cross-covariances too."""
     rng = np.random.default_rng(8)
-    var_c, tau = (30e-9) ** 2, 150.0
-    f, P = _filter_with(rng, var_c, tau)
+    f, P = _filter_with(rng)
     r_I = np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81])
     C = _dcm(np.array(f.q[:]))
     bh = C @ r_I
@@ -201,20 +229,43 @@ def test_field_error_update_is_the_schmidt_filter_in_joseph_form():
     G = (np.eye(3) - np.outer(bh, bh)) / B
     Gc = G @ C
     R = np.eye(3) * (100e-9 / B) ** 2
-    update_vector(ctypes.byref(f), darr(r_I), darr(b_meas), darr(R), darr(G), darr(Gc), 0.0)
-    H = np.hstack([2.0 * _cross(bh), np.zeros((3, 3)), G, Gc])
-    S = H @ P @ H.T + R
-    K = np.vstack([(P @ H.T)[:6] @ np.linalg.inv(S), np.zeros((6, 3))])
-    IKH = np.eye(12) - K @ H
-    _check_blocks(f, IKH @ P @ IKH.T + K @ R @ K.T)
+    Z = np.zeros((3, 3))
+    for g, gc, h_p, h_c in ((G, Gc, G, Gc), (None, None, Z, Z)):
+        bh = _dcm(np.array(f.q[:])) @ r_I
+        update_vector(ctypes.byref(f), darr(r_I), darr(b_meas), darr(R), None if g is None else darr(g),
+                      None if gc is None else darr(gc), 0.0)
+        H = np.hstack([2.0 * _cross(bh), Z, h_p, h_c, h_c, Z])
+        S = H @ P @ H.T + R
+        K = np.vstack([(P @ H.T)[:6] @ np.linalg.inv(S), np.zeros((12, 3))])
+        IKH = np.eye(18) - K @ H
+        P = IKH @ P @ IKH.T + K @ R @ K.T
+        _check_blocks(f, P)
 
 
-def test_field_error_propagates_as_a_gauss_markov_process():
-    """Over dt: x- = Phi x + noise, c- = phi c + w with phi = 1 / (1 + dt / tau): the blocks
-    against Phi_aug P Phi_aug^T + Q_aug (the filter's Qd on (de, db), c's stationary variance kept)."""
+def test_narrowband_transition_is_the_oscillator_to_third_order_and_keeps_it_stationary():
+    """The bilinear transform (mekf.c's narrowband_transition, seen through the propagation below)
+    against exp(F dt), and the stationary covariance Pu it keeps: Pu - Phi Pu Phi^T is the
+    continuous process noise through the transform, a covariance (positive semi-definite)."""
+    from scipy.linalg import expm
+    F, Pu = _oscillator(W_N, ZETA_N)
+    u = np.diag([1.0, W_N])   # the state (c_n, r_n / w_n): entries of one unit
+    for dt in (0.1, 1.0, 10.0):
+        Phi = _bilinear(F, dt)
+        err = np.abs(np.linalg.solve(u, (Phi - expm(F * dt)) @ u)).max()
+        assert err < (W_N * dt) ** 3 / 6.0, dt
+        # the continuous noise density on the rate, 4 zeta w^3 per unit variance, through the transform
+        M = np.linalg.inv(np.eye(2) - 0.5 * dt * F)
+        Qd = dt * M @ np.diag([0.0, 4.0 * ZETA_N * W_N ** 3]) @ M.T
+        np.testing.assert_allclose(Pu - Phi @ Pu @ Phi.T, Qd, rtol=1e-6, atol=1e-9 * np.abs(Qd).max())
+
+
+def test_field_error_propagates_as_its_gauss_markov_processes():
+    """Over dt: x- = Phi x + noise, c_s- = phi c_s + w with phi = 1 / (1 + dt / tau), (c_n, r_n)- =
+    Phi_n (c_n, r_n) + w: the blocks against Phi_aug P Phi_aug^T + Q_aug (the filter's Qd on
+    (de, db), the parameters' stationary covariance kept)."""
     rng = np.random.default_rng(9)
-    var_c, tau, dt = (30e-9) ** 2, 150.0, 0.1
-    f, P = _filter_with(rng, var_c, tau)
+    dt = 0.1
+    f, P = _filter_with(rng)
     w = np.array([1e-3, -2e-3, 1.5e-3])
     propagate(ctypes.byref(f), darr(w + np.array(f.b[:])), dt)
     th = np.linalg.norm(w) * dt
@@ -222,46 +273,58 @@ def test_field_error_propagates_as_a_gauss_markov_process():
     lam = np.eye(3) - np.sin(th) / np.linalg.norm(w) * W + (1 - np.cos(th)) / np.linalg.norm(w) ** 2 * W @ W
     kst = -0.5 * (dt * np.eye(3) - (1 - np.cos(th)) / np.linalg.norm(w) ** 2 * W
                   + (th - np.sin(th)) / np.linalg.norm(w) ** 3 * W @ W)
-    Phi = np.eye(12)
+    Phi = np.eye(18)
     Phi[:3, :3], Phi[:3, 3:6] = lam, kst
-    Phi[9:, 9:] /= 1.0 + dt / tau
+    Phi[9:12, 9:12] /= 1.0 + dt / TAU_S
+    Phi[12:, 12:] = np.kron(_bilinear(_oscillator(W_N, ZETA_N)[0], dt), np.eye(3))
     Pn = Phi @ P @ Phi.T
-    Pn[9:, 9:] = var_c * np.eye(3)
-    got = _blocks(f)
-    for name, ref in (("Xa", Pn[:3, 6:9]), ("Xb", Pn[3:6, 6:9]), ("Xca", Pn[:3, 9:]), ("Xcb", Pn[3:6, 9:])):
-        np.testing.assert_allclose(got[name], ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max(), err_msg=name)
-    # A and B also gain the filter's Qd (Q_q dt on A here, Q_b = 0)
-    np.testing.assert_allclose(got["A"], Pn[:3, :3] + 1e-10 * dt * np.eye(3), rtol=1e-9,
-                               atol=1e-12 * np.abs(Pn[:3, :3]).max())
+    Pn[6:, 6:] = _parameters_covariance(P[6:9, 6:9])
+    Pn[:3, :3] += 1e-10 * dt * np.eye(3)   # the filter's Qd: Q_q dt on A here, Q_b = 0
+    _check_blocks(f, Pn)
 
 
-def _field_monte_carlo(with_terms, draws=200, steps=1200, dt=0.1, seed=5):
+def _field_monte_carlo(model, draws=200, steps=1200, dt=0.1, seed=5):
     """A body at rest, q_BI = identity, gyro reading zero: every cycle a field direction (30 uT along
-    a fixed inertial axis) whose error is G_c c + v, c a Gauss-Markov process (30 nT per axis,
-    150 s), v white (100 nT); the sun direction, normal to it, to 1 deg. Returns the final attitude
-    NEES per draw; without the terms the filter takes c as white noise of its variance."""
+    a fixed inertial axis) whose error is G_c c + v, v white (100 nT), c (30 nT per axis) a
+    first-order Gauss-Markov process of 150 s or the narrowband oscillator of the defaults (drawn
+    with the exact transition exp(F dt)); the sun direction, normal to it, to 1 deg. Returns the
+    final attitude NEES per draw. The filter's model of c: `model`
+    "slow" or "narrowband" (as drawn), "white" or "white-narrowband" (the slow or the narrowband
+    error drawn, taken as white noise of its variance)."""
+    from scipy.linalg import expm
     rng = np.random.default_rng(seed)
     sc, sm, tau, B = 30e-9, 100e-9, 150.0, 30e-6
+    drawn = "slow" if model in ("slow", "white") else "narrowband"
+    model = "white" if model == "white-narrowband" else model
+    F, Pu = _oscillator(W_N, ZETA_N)
+    Phi_n = expm(F * dt)
+    L = np.linalg.cholesky(sc ** 2 * (Pu - Phi_n @ Pu @ Phi_n.T))
     phi = np.exp(-dt / tau)
     b_I, s_I = np.array([0.0, 0.6, 0.8]), np.array([1.0, 0.0, 0.0])
     G = (np.eye(3) - np.outer(b_I, b_I)) / B
-    var_b = (sm ** 2 + (0.0 if with_terms else sc ** 2)) / B ** 2
+    var_b = (sm ** 2 + (sc ** 2 if model == "white" else 0.0)) / B ** 2
     Rs = np.eye(3) * np.radians(1.0) ** 2
+    terms = {"slow": (sc ** 2, tau, 0.0, 0.0, 0.0), "narrowband": (0.0, 0.0, sc ** 2, W_N, ZETA_N)}.get(model)
     nees = []
     for _ in range(draws):
         f = Mekf()
         init(ctypes.byref(f), darr([0.0, 0.0, 0.0, 1.0]), darr([0.0, 0.0, 0.0]), 1e-4, 1e-16, 1e-14, 0.0, 1e-6)
-        if with_terms:
-            field_error(ctypes.byref(f), sc ** 2, tau)
+        if terms:
+            field_error(ctypes.byref(f), *terms)
         de0 = rng.normal(scale=1e-2, size=3)
         f.q[:] = list(_q_of(-de0))
+        u = rng.normal(size=(2, 3)) * np.sqrt(np.diag(Pu))[:, None] * sc   # (c_n, r_n) per axis, stationary
         c = rng.normal(scale=sc, size=3)
         for _ in range(steps):
             propagate(ctypes.byref(f), darr([0.0, 0.0, 0.0]), dt)
-            c = phi * c + rng.normal(scale=sc * np.sqrt(1.0 - phi * phi), size=3)
+            if drawn == "slow":
+                c = phi * c + rng.normal(scale=sc * np.sqrt(1.0 - phi * phi), size=3)
+            else:
+                u = Phi_n @ u + L @ rng.normal(size=(2, 3))
+                c = u[0]
             b = b_I + G @ (c + rng.normal(scale=sm, size=3))
             update_vector(ctypes.byref(f), darr(b_I), darr(b / np.linalg.norm(b)), darr(var_b * np.eye(3)),
-                          None, darr(G) if with_terms else None, 0.0)
+                          None, darr(G) if terms else None, 0.0)
             s = s_I + rng.normal(scale=np.radians(1.0), size=3)
             update_vector(ctypes.byref(f), darr(s_I), darr(s / np.linalg.norm(s)), darr(Rs), None, None, 0.0)
         q = np.array(f.q[:])
@@ -271,9 +334,18 @@ def _field_monte_carlo(with_terms, draws=200, steps=1200, dt=0.1, seed=5):
 
 
 def test_field_error_terms_make_the_attitude_covariance_consistent():
-    nees = _field_monte_carlo(True)
+    nees = _field_monte_carlo("slow")
     # 200 draws of a chi-square with 3 dof: mean 3, standard error sqrt(6 / 200) = 0.17
-    assert 3.0 - 0.5 < nees.mean() < 3.0 + 0.5          # measured 2.84
-    white = _field_monte_carlo(False)
-    assert white.mean() > 2.0 * nees.mean()   # measured 138: the correlated error averaged away as if white
+    assert 3.0 - 0.5 < nees.mean() < 3.0 + 0.5          # measured 3.10
+    white = _field_monte_carlo("white")
+    assert white.mean() > 2.0 * nees.mean()   # measured 145: the correlated error averaged away as if white
     print(f"field model error: NEES {nees.mean():.2f} with the terms, {white.mean():.2f} as white noise")
+
+
+def test_narrowband_terms_make_the_attitude_covariance_consistent():
+    """Over two periods of the oscillator (1280 s at 0.5 s), 100 draws: mean 3, standard error 0.24"""
+    nees = _field_monte_carlo("narrowband", draws=100, steps=2560, dt=0.5)
+    print(f"narrowband field model error: NEES {nees.mean():.2f} with its terms")
+    assert 3.0 - 0.75 < nees.mean() < 3.0 + 0.75
+    white = _field_monte_carlo("white-narrowband", draws=100, steps=2560, dt=0.5)
+    assert white.mean() > 2.0 * nees.mean()
