@@ -755,8 +755,16 @@ static int cycle(ModelData *d, int64_t k, Report *r)
                error there is of second order (the field's error composed with the filter's),
                which the filter then took as exact, and through its correlations it lost the
                attitude about the sun (NEES 23 over conasat-nominal with TRIAD's covariance as R) */
-            double S_sun[9];
-            fsw_sun_covariance(css, s->css_normals, s->css_min, s->spec_css, S_sun);
+            /* the sun's covariance from the currents the filter expects (its predicted sun), not
+               the measured ones: a weight made of the sample's own noise correlates with its
+               error, and the estimate averaged that into a bias of order sigma_tau on the axis
+               normal to the sun in the sensors' plane (its error's mean square 1.2-1.4 times the
+               filter's variance over conasat-nominal) */
+            double S_sun[9], s_pred[3], c_pred[6];
+            rot_rotate(s->mekf.q, s->sun_I, s_pred);
+            fsw_css_expected(s_pred, s->css_normals, c_pred);
+            if (!fsw_sun_covariance(c_pred, s->css_normals, s->css_min, s->spec_css, S_sun))
+                fsw_sun_covariance(css, s->css_normals, s->css_min, s->spec_css, S_sun);
             const int sun = sun_update(s, s_B, S_sun);
             const int field = field_update(s, B_I, B_B, s->spec_field_var / rot_dot(B_B, B_B));
             taken = sun + field;

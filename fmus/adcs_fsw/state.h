@@ -35,6 +35,7 @@
 int fsw_css_is_cube(const double normals[18]);
 int fsw_eclipse(const double css[6], double min_current);
 int fsw_sun_vector(const double css[6], const double normals[18], double min_current, double s[3]);
+void fsw_css_expected(const double s[3], const double normals[18], double c[6]);
 int fsw_sun_covariance(const double css[6], const double normals[18], double min_current, double sigma_tau,
                        double S[9]);
 

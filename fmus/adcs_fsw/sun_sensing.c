@@ -88,6 +88,15 @@ int fsw_sun_vector(const double css[6], const double normals[18], double min_cur
     return 1;
 }
 
+/* the noise-free currents of a unit sun s (body axes): the cosine law, c_k = max(0, n_k . s) */
+void fsw_css_expected(const double s[3], const double normals[18], double c[6])
+{
+    for (int k = 0; k < 6; k++) {
+        const double x = rot_dot(normals + 3 * k, s);
+        c[k] = x > 0.0 ? x : 0.0;
+    }
+}
+
 /* The covariance S (3x3, body axes) of the error of the unit sun vector s of fsw_sun_vector, for
    a relative current noise sigma_tau (Carrara et al., eq. 21: I_j = c_j (1 + tau_j)), to first
    order: the raw vector v of fsw_sun_vector changes by dv = sum_lit I_j tau_j n_j (the cube)

@@ -31,6 +31,7 @@ WHEEL_H_MAX = CONASAT["wheel_h_max"][0]             # N.m.s
 PAPER_DETERMINATION = {"adcs_fsw.mag_cal_on": False, "adcs_fsw.mekf_tuning": 0}
 GOAL_FRACTION = 0.99                                # of the campaign within 2 deg after 300 s
 NEES_BAND = (0.2158, 9.3484)                        # chi-square, 3 dof: the 2.5 % and 97.5 % points
+NEES_SEEDS = 30                                     # noise seeds of the ensemble's NEES row
 
 def paper_determination_run(scenario, overrides, out_dir, *, stop_time=None, ssp=None, engine="inprocess"):
     """A campaign run (montecarlo run_fn) with the paper's determination instead of the defaults."""
@@ -114,6 +115,45 @@ def tuning_row(runs: dict) -> Row:
                f"(beyond the paper) NEES inside its 95 % band {NEES_BAND[0]:.3f}-{NEES_BAND[1]:.2f} at >= 95 % of "
                "the samples", "; ".join(parts), f"{100 * (fractions[0] - 0.95):+.1f} %", fractions[0] >= 0.95,
                " / ".join(r.command for r in runs.values()))
+
+
+def nees_shares(reuse: bool) -> np.ndarray:
+    """Each noise seed's share of NEES samples in the band, conasat-nominal with sensors.seed 1..NEES_SEEDS"""
+    shares = []
+    for seed in range(1, NEES_SEEDS + 1):
+        r = run("conasat-nominal", f"nees-seeds/seed-{seed}", overrides={"sensors.seed": seed}, reuse=reuse)
+        n = nees(r.sig)[r.sig["time"] >= 300.0]
+        shares.append(np.mean((n >= NEES_BAND[0]) & (n <= NEES_BAND[1])))
+    return np.array(shares)
+
+
+def nees_seeds_row(shares: np.ndarray) -> Row:
+    """One run's share scatters, its samples correlated over an orbit; the samples of every run
+    together (as many per run) show whether the filter is consistent."""
+    pooled = float(shares.mean())
+    return Row(f"MEKF consistency over {NEES_SEEDS} noise seeds of conasat-nominal, t >= 300 s",
+               f"(beyond the paper) NEES inside its 95 % band {NEES_BAND[0]:.3f}-{NEES_BAND[1]:.2f} at >= 95 % of "
+               "the samples of all runs",
+               f"{100 * pooled:.1f} % of all samples; one run's share {100 * shares.min():.1f}-"
+               f"{100 * shares.max():.1f} %, median {100 * np.median(shares):.1f} %",
+               f"{100 * (pooled - 0.95):+.1f} %", pooled >= 0.95,
+               f"adcs-cosim run conasat-nominal --set sensors.seed=<k> --out out/validation/nees-seeds/seed-<k>, "
+               f"k = 1..{NEES_SEEDS}")
+
+
+def nees_seeds_figure(shares: np.ndarray):
+    plt = pyplot()
+    fig, ax = plt.subplots(1, 1, figsize=(9, 3.2))
+    seeds = np.arange(1, len(shares) + 1)
+    ax.bar(seeds, 100.0 * shares, color="C0", label="one run's share")
+    ax.axhline(100.0 * shares.mean(), color="C1", lw=1.2, label=f"all samples: {100 * shares.mean():.1f} %")
+    ax.axhline(95.0, color="g", ls="--", lw=0.8, label="95 %, a consistent filter's")
+    ax.set_ylim(85.0, 100.0)
+    ax.set_xlabel("noise seed (sensors.seed)")
+    ax.set_ylabel("NEES samples in the band (%)")
+    ax.legend(fontsize=7, loc="lower right")
+    return (f"The NEES share in its 95 % band over {NEES_SEEDS} noise seeds of conasat-nominal",
+            _save(fig, "nominal_nees_seeds.png"))
 
 
 def tuning_figure(runs: dict):
@@ -241,6 +281,9 @@ def validate(reuse=False, runs=100, workers=2):
     tunings = {"spec tuning, calibration (default)": on, "the paper's tuning, no calibration": paper}
     rows.append(tuning_row(tunings))
     figs.append(tuning_figure(tunings))
+    shares = nees_shares(reuse)
+    rows.append(nees_seeds_row(shares))
+    figs.append(nees_seeds_figure(shares))
     if runs:
         worst = nominal_campaigns(runs, workers)
         rows.append(campaign_row(worst, runs))

@@ -41,6 +41,6 @@ def test_an_estimate_every_update_contradicts_restarts_after_10_s():
 
 def test_without_the_gate_the_updates_pull_it_back_slowly():
     """The comparison: every update taken, the filter's tight covariance brings it back only by
-    about 0.1 deg/s at first (19.0 deg off still at 10 s, 18.7 at 20 s)."""
+    about 0.2 deg/s after the first second (13.5 deg off still at 10 s, 11.2 at 20 s)."""
     err = _errors(0.0)
-    assert err[10.2] > 15.0 and err[19.9] > 15.0
+    assert err[10.2] > 10.0 and err[19.9] > 10.0

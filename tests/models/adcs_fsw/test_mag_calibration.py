@@ -135,3 +135,48 @@ def test_sun_vector_covariance_matches_its_samples(normals):
         ratios = _ratio_eigs(S, _sample_cov(errs))
         assert np.all(np.abs(ratios - 1.0) < 0.08), (s, ratios)
         assert abs(S @ s).max() < 1e-15                 # normal to s
+
+
+def test_sun_weights_from_the_expected_currents_leave_the_average_unbiased():
+    """The filter weighs each sun sample by the inverse of its covariance. Made of the measured
+    currents (I_k = c_k (1 + tau_k)), the weight shares the sample's noise and correlates with its
+    error; averaged over many samples, as the MEKF does between eclipses, that is a bias of order
+    sigma_tau^2, which outgrows the average's own error. Made of the currents the filter expects
+    (fsw_css_expected, the cosine law at the predicted sun, here the true one), the weights are
+    fixed and the average unbiased. 200 000 draws at 1 %, in the plane normal to the sun (basis U):
+    z^2 = e^T (sum W) e of the weighted mean error, W = (U^T S U)^-1 (chi-square, 2 dof)."""
+    rng = np.random.default_rng(11)
+    sun_vector = _fn("fsw_sun_vector", c_int, POINTER(c_double), POINTER(c_double), c_double, POINTER(c_double))
+    cov = _fn("fsw_sun_covariance", c_int, POINTER(c_double), POINTER(c_double), c_double, c_double,
+              POINTER(c_double))
+    expected = _fn("fsw_css_expected", None, POINTER(c_double), POINTER(c_double), POINTER(c_double))
+    s = np.array([0.86, 0.5, -0.05]) / np.linalg.norm([0.86, 0.5, -0.05])
+    U = np.linalg.svd(np.eye(3) - np.outer(s, s))[0][:, :2]
+    c = (c_double * 6)()
+    expected(_arr(s), _arr(CUBE), c)
+    np.testing.assert_array_equal(np.array(c), np.maximum(CUBE @ s, 0.0))
+    S = (c_double * 9)()
+
+    def weight():
+        return np.linalg.inv(U.T @ np.array(S).reshape(3, 3) @ U)
+
+    cov(c, _arr(CUBE), 0.1, 0.01, S)
+    W_fixed = weight()
+    n, out = 200_000, (c_double * 3)()
+    sums = {"measured": [np.zeros((2, 2)), np.zeros(2)], "expected": [np.zeros((2, 2)), np.zeros(2)]}
+    for I in np.array(c) * (1.0 + 0.01 * rng.normal(size=(n, 6))):
+        currents = _arr(I)
+        sun_vector(currents, _arr(CUBE), 0.1, out)
+        cov(currents, _arr(CUBE), 0.1, 0.01, S)
+        e = U.T @ (np.array(out) - s)
+        for name, W in (("measured", weight()), ("expected", W_fixed)):
+            sums[name][0] += W
+            sums[name][1] += W @ e
+    z2 = {}
+    for name, (Wsum, We) in sums.items():
+        mean = np.linalg.solve(Wsum, We)
+        z2[name] = mean @ Wsum @ mean
+    print(f"weighted mean sun error, z^2 (2 dof): {z2['measured']:.1f} with the measured currents' weights, "
+          f"{z2['expected']:.1f} with the expected ones'")
+    assert z2["measured"] > 25.0
+    assert z2["expected"] < 13.8         # chi-square 2 dof, 0.1 %
