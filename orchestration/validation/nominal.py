@@ -151,7 +151,7 @@ def nees_seeds_figure(shares: np.ndarray):
     ax.set_ylim(85.0, 100.0)
     ax.set_xlabel("noise seed (sensors.seed)")
     ax.set_ylabel("NEES samples in the band (%)")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="lower center", ncol=3, bbox_to_anchor=(0.5, 1.0))
     return (f"The NEES share in its 95 % band over {NEES_SEEDS} noise seeds of conasat-nominal",
             _save(fig, "nominal_nees_seeds.png"))
 
