@@ -360,11 +360,7 @@ static void restart_gate(ModelState *s)
    longer be trusted (a faulty gyro before its declaration, or updates the gate left out) */
 static void restart_attitude(ModelState *s, const double q_meas[4])
 {
-    copy(s->mekf.q, q_meas, 4);
-    for (int i = 0; i < 9; i++) {
-        s->mekf.A[i] = i % 4 == 0 ? s->mekf_P0_q : 0.0;
-        s->mekf.B[i] = s->mekf.Xa[i] = s->mekf.Xsa[i] = s->mekf.Xna[i] = s->mekf.Xra[i] = 0.0;
-    }
+    fsw_mekf_restart_attitude(&s->mekf, q_meas, s->mekf_P0_q);
     restart_gate(s);
 }
 
@@ -413,12 +409,7 @@ static void sensor_fdir(ModelData *d, double tc, const double B_I[3], const doub
                         fsw_sensor_name(i), fsw_sensor_health_name(s->sensor_fdir.s[i].health));
         }
     if (declared & (1 << FSW_GYRO)) {
-        for (int i = 0; i < 9; i++) {
-            s->mekf.B[i] = 0.0;
-            s->mekf.D[i] = i % 4 == 0 ? s->gyroless_P0_b : 0.0;
-            s->mekf.Xb[i] = s->mekf.Xsb[i] = s->mekf.Xnb[i] = s->mekf.Xrb[i] = 0.0;
-            if (i < 3) s->mekf.b[i] = 0.0;
-        }
+        fsw_mekf_restart_bias(&s->mekf, s->gyroless_P0_b);
         if (q_meas) restart_attitude(s, q_meas);
         /* the wheel PID slowed to the estimated rate's pace: kp = J wn^2, kd = 2 zeta J wn,
            ki = kp wn / 10 (J the mean principal inertia, zeta 0.85) */
@@ -534,6 +525,20 @@ static void diagonal(double x, double m[9])
 {
     for (int i = 0; i < 9; i++) m[i] = 0.0;
     m[0] = m[4] = m[8] = x;
+}
+
+/* The spec tuning's covariance of the sun vector's error from the currents the filter expects at
+   its predicted sun C(q-) s_I, not the measured ones css (those only where the expected ones give
+   no vector): a weight made of the sample's own noise correlates with its error, and the estimate
+   averaged that into a bias of order sigma_tau^2 on the axis normal to the sun in the sensors'
+   plane (its error's mean square 1.2-1.4 times the filter's variance over conasat-nominal) */
+static void expected_sun_covariance(const ModelState *s, const double css[6], double S[9])
+{
+    double s_pred[3], c_pred[6];
+    rot_rotate(s->mekf.q, s->sun_I, s_pred);
+    fsw_css_expected(s_pred, s->css_normals, c_pred);
+    if (!fsw_sun_covariance(c_pred, s->css_normals, s->css_min, s->spec_css, S))
+        fsw_sun_covariance(css, s->css_normals, s->css_min, s->spec_css, S);
 }
 
 /* The MEKF's vector update of the sun direction s_B (unit, body axes) with the covariance R of its
@@ -755,16 +760,8 @@ static int cycle(ModelData *d, int64_t k, Report *r)
                error there is of second order (the field's error composed with the filter's),
                which the filter then took as exact, and through its correlations it lost the
                attitude about the sun (NEES 23 over conasat-nominal with TRIAD's covariance as R) */
-            /* the sun's covariance from the currents the filter expects (its predicted sun), not
-               the measured ones: a weight made of the sample's own noise correlates with its
-               error, and the estimate averaged that into a bias of order sigma_tau on the axis
-               normal to the sun in the sensors' plane (its error's mean square 1.2-1.4 times the
-               filter's variance over conasat-nominal) */
-            double S_sun[9], s_pred[3], c_pred[6];
-            rot_rotate(s->mekf.q, s->sun_I, s_pred);
-            fsw_css_expected(s_pred, s->css_normals, c_pred);
-            if (!fsw_sun_covariance(c_pred, s->css_normals, s->css_min, s->spec_css, S_sun))
-                fsw_sun_covariance(css, s->css_normals, s->css_min, s->spec_css, S_sun);
+            double S_sun[9];
+            expected_sun_covariance(s, css, S_sun);
             const int sun = sun_update(s, s_B, S_sun);
             const int field = field_update(s, B_I, B_B, s->spec_field_var / rot_dot(B_B, B_B));
             taken = sun + field;

@@ -132,6 +132,23 @@ void fsw_mekf_field_error(FswMekf *f, double var_s, double tau_s, double var_n, 
     f->field_consider = var_s > 0.0 || var_n > 0.0;
 }
 
+/* The attitude restarted at q (unit) with cov(de) = P0_q I, its correlations with the bias and
+   with every consider parameter cleared */
+void fsw_mekf_restart_attitude(FswMekf *f, const double q[4], double P0_q)
+{
+    for (int i = 0; i < 4; i++) f->q[i] = q[i];
+    diag3(P0_q, f->A);
+    for (int i = 0; i < 9; i++) f->B[i] = f->Xa[i] = f->Xsa[i] = f->Xna[i] = f->Xra[i] = 0.0;
+}
+
+/* The bias restarted at zero with cov(db) = P0_b I, its correlations cleared */
+void fsw_mekf_restart_bias(FswMekf *f, double P0_b)
+{
+    for (int i = 0; i < 3; i++) f->b[i] = 0.0;
+    diag3(P0_b, f->D);
+    for (int i = 0; i < 9; i++) f->B[i] = f->Xb[i] = f->Xsb[i] = f->Xnb[i] = f->Xrb[i] = 0.0;
+}
+
 /* Phi_n = (I - F dt/2)^-1 (I + F dt/2), F = [[0, 1], [-w^2, -2 zeta w]], row-major 2x2 */
 static void narrowband_transition(double w, double zeta, double dt, double phi[4])
 {

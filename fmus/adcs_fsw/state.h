@@ -67,6 +67,8 @@ int fsw_mekf_update_vector(FswMekf *f, const double r_I[3], const double b_meas[
                            const double G[9], const double Gc[9], double gate);
 void fsw_mekf_field_error(FswMekf *f, double var_s, double tau_s, double var_n, double w_n, double zeta_n);
 void fsw_mekf_consider(FswMekf *f, const double Pp[9]);
+void fsw_mekf_restart_attitude(FswMekf *f, const double q[4], double P0_q);
+void fsw_mekf_restart_bias(FswMekf *f, double P0_b);
 void fsw_mekf_set_noise(FswMekf *f, double Q_q, double Q_b);
 int fsw_mekf_converged(const FswMekf *f, double sigma3_deg);
 
